@@ -1,0 +1,38 @@
+"""Point-contact vertical tire: a linear spring and damper between wheel and road.
+
+Sign convention (fixed once here):
+
+        wheel  ─┬─  z_wheel
+                │   δ = h − z_wheel > 0 when compressed
+        road   ─┴─  h
+                    F > 0 pushes the wheel up (and the road down)
+"""
+
+import jax.numpy as jnp
+
+TIRE_CONTACTS = ("unilateral", "bilateral")
+
+
+def check_contact(contact: str) -> str:
+    if contact not in TIRE_CONTACTS:
+        raise ValueError(f"tire_contact must be 'unilateral' or 'bilateral'; got {contact!r}")
+    return contact
+
+
+def tire_force(delta, delta_rate, stiffness, damping, contact: str):
+    """Normal tire force [N] from compression `delta` [m] and its rate [m/s].
+
+    Bilateral: F = c δ + μ δ' (may pull). Unilateral: F = c δ + μ δ' while in contact and pushing,
+    0 when the wheel is off the ground (δ ≤ 0) or the damper would pull (a tire cannot pull).
+    """
+    linear = stiffness * delta + damping * delta_rate
+    if contact == "bilateral":
+        return linear
+    return jnp.where(delta > 0, jnp.maximum(linear, 0.0), 0.0)
+
+
+def tire_elastic_energy(delta, stiffness, contact: str):
+    """Potential of the tire spring [J]: ½ c δ², or ½ c max(δ, 0)² for a unilateral tire."""
+    if contact == "unilateral":
+        delta = jnp.maximum(delta, 0.0)
+    return 0.5 * stiffness * delta**2

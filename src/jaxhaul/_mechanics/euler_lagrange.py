@@ -1,0 +1,139 @@
+"""Euler-Lagrange equations by autodiff, written once for every system.
+
+    M(t, q) q̈ = ∂T/∂q − (∂p/∂q) q̇ − ∂p/∂t − ∂Π/∂q − ∂D/∂q̇ + Q,    p = ∂T/∂q̇,  M = ∂p/∂q̇.
+
+Derivatives of the scalar energies use forward mode for small systems (n ≤ 16), where it is about
+4x cheaper than reverse mode on these problems (spec/benchmarks.md), and reverse mode above.
+"""
+
+from collections.abc import Callable
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import jax.scipy.linalg as jsl
+
+from .._custom_types import Coordinates, MassMatrix, Scalar, State, Velocities
+from .system import AbstractLagrangianSystem
+
+_FORWARD_MODE_MAX_DOF = 16
+
+
+def _gradient(fn: Callable, x: jax.Array) -> jax.Array:
+    if x.shape[0] <= _FORWARD_MODE_MAX_DOF:
+        return jax.jacfwd(fn)(x)
+    return jax.grad(fn)(x)
+
+
+def _momentum(system: AbstractLagrangianSystem, t, q, qd) -> Coordinates:
+    return _gradient(lambda v: system.kinetic_energy(t, q, v), qd)
+
+
+def check_coordinates(system: AbstractLagrangianSystem, q, qd=None) -> None:
+    """Raise a ValueError at trace time when `q` (or `qd`) does not match the system's coordinates."""
+    n = system.n_dof
+    for name, x in (("q", q), ("qd", qd)):
+        if x is not None and jnp.shape(x) != (n,):
+            raise ValueError(
+                f"{name} must have shape ({n},) for coordinates {system.coordinate_names}; "
+                f"got shape {jnp.shape(x)}"
+            )
+
+
+def mass_matrix(system: AbstractLagrangianSystem, t: Scalar, q: Coordinates) -> MassMatrix:
+    """M(t, q) = ∂²T/∂q̇² [kg, kg m, kg m²], exact because T is quadratic in q̇."""
+    check_coordinates(system, q)
+    zero = jnp.zeros_like(q)
+    return jax.jacfwd(lambda v: _momentum(system, t, q, v))(zero)
+
+
+def mass_cholesky(system: AbstractLagrangianSystem, t: Scalar, q: Coordinates) -> MassMatrix:
+    """Lower Cholesky factor of M, with an error (surviving jit and vmap) when M is not SPD."""
+    M = mass_matrix(system, t, q)
+    asymmetry = jnp.max(jnp.abs(M - M.T)) > 1e-9 * jnp.max(jnp.abs(M))
+    M = eqx.error_if(
+        M, asymmetry, "mass matrix d2T/dqd2 is not symmetric: check kinetic_energy"
+    )
+    L = jnp.linalg.cholesky(M)
+    return eqx.error_if(
+        L,
+        ~jnp.all(jnp.isfinite(L)),
+        "mass matrix d2T/dqd2 is not positive definite: every coordinate needs positive inertia "
+        "in kinetic_energy (check masses and inertias > 0)",
+    )
+
+
+def generalized_force_balance(
+    system: AbstractLagrangianSystem, t: Scalar, q: Coordinates, qd: Velocities
+) -> Coordinates:
+    """Right-hand side of M q̈ = f(t, q, q̇): every term of the Euler-Lagrange equations but M q̈."""
+    check_coordinates(system, q, qd)
+    f = -_gradient(lambda x: system.potential_energy(t, x), q)
+    f = f - _gradient(lambda v: system.dissipation(t, q, v), qd)
+    f = f + system.generalized_forces(t, q, qd)
+    if not system.has_constant_mass_matrix():
+        f = f + _gradient(lambda x: system.kinetic_energy(t, x, qd), q)
+        # (∂p/∂q) q̇ + ∂p/∂t in one forward-mode pass.
+        _, dp = jax.jvp(
+            lambda tau, x: _momentum(system, tau, x, qd),
+            (t, q),
+            (jnp.ones_like(t), qd),
+        )
+        f = f - dp
+    return f
+
+
+def accelerations(
+    system: AbstractLagrangianSystem,
+    t: Scalar,
+    q: Coordinates,
+    qd: Velocities,
+    cholesky: MassMatrix | None = None,
+) -> Coordinates:
+    """q̈ from the Euler-Lagrange equations, solved with a Cholesky factor of the SPD mass matrix.
+
+    **Arguments:**
+
+    - `cholesky`: a precomputed lower factor of M (for systems with a constant mass matrix).
+    """
+    t = jnp.asarray(t, dtype=q.dtype)
+    if cholesky is None:
+        cholesky = mass_cholesky(system, t, q)
+    rhs = generalized_force_balance(system, t, q, qd)
+    return jsl.cho_solve((cholesky, True), rhs)
+
+
+class NormalForm(eqx.Module):
+    """The first-order normal form x' = F(t, x), x = (q, q̇), of a Lagrangian system.
+
+    Built by `normal_form(system)`; a constant mass matrix is factored once here.
+    """
+
+    system: AbstractLagrangianSystem
+    cholesky: MassMatrix | None
+
+    def __call__(self, t: Scalar, x: State, args=None) -> State:
+        n = self.system.n_dof
+        q, qd = x[:n], x[n:]
+        qdd = accelerations(self.system, t, q, qd, self.cholesky)
+        return jnp.concatenate([qd, qdd])
+
+
+def normal_form(system: AbstractLagrangianSystem, t0: Scalar = 0.0) -> NormalForm:
+    """x' = F(t, x) for `system`, with M factored once when it is constant."""
+    if system.has_constant_mass_matrix():
+        q0 = jnp.zeros(system.n_dof)
+        return NormalForm(system, mass_cholesky(system, jnp.asarray(t0, q0.dtype), q0))
+    return NormalForm(system, None)
+
+
+def vector_field(t: Scalar, x: State, system: AbstractLagrangianSystem) -> State:
+    """The normal form F(t, x) of `system` at one point: x' = (q̇, q̈)."""
+    return normal_form(system)(t, x)
+
+
+def total_energy(
+    system: AbstractLagrangianSystem, t: Scalar, q: Coordinates, qd: Velocities
+) -> Scalar:
+    """T + Π [J]."""
+    return system.kinetic_energy(t, q, qd) + system.potential_energy(t, q)

@@ -1,0 +1,105 @@
+"""Coordinate suspension (seed 001): hold coordinates fixed, or move them at constant speed."""
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from .._custom_types import Coordinates, Scalar, Velocities
+from .system import AbstractLagrangianSystem
+
+
+class SuspendedSystem(AbstractLagrangianSystem):
+    """A reduced system: the named coordinates of `system` follow q_p(t) = position + velocity t.
+
+    `velocity = 0` is the seed 001 "suspension" (a coordinate held fixed); a nonzero velocity is a
+    kinematically driven coordinate (X = x0 + v t at constant speed). The reduced Lagrangian is
+    the full one with the prescribed motion substituted, so no model code is written again.
+
+    **Attributes:**
+
+    - `system`: the full system.
+    - `suspended`: names of the prescribed coordinates.
+    - `position`: their values at t = 0 [m or rad].
+    - `velocity`: their constant rates [m/s or rad/s].
+    """
+
+    system: AbstractLagrangianSystem
+    suspended: tuple[str, ...] = eqx.field(static=True)
+    position: Float[Array, " n_suspended"] = eqx.field(converter=jnp.asarray)
+    velocity: Float[Array, " n_suspended"] = eqx.field(converter=jnp.asarray)
+
+    def __check_init__(self):
+        names = self.system.coordinate_names
+        unknown = [n for n in self.suspended if n not in names]
+        if unknown:
+            raise ValueError(f"cannot suspend {unknown}: the system's coordinates are {names}")
+        shape = (len(self.suspended),)
+        for field in ("position", "velocity"):
+            if jnp.shape(getattr(self, field)) != shape:
+                raise ValueError(
+                    f"SuspendedSystem.{field} must have shape {shape}, one value per suspended "
+                    f"coordinate {self.suspended}; got {jnp.shape(getattr(self, field))}"
+                )
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        return tuple(n for n in self.system.coordinate_names if n not in self.suspended)
+
+    def _indices(self):
+        names = self.system.coordinate_names
+        free = [i for i, n in enumerate(names) if n not in self.suspended]
+        held = [names.index(n) for n in self.suspended]
+        return jnp.array(free, dtype=int), jnp.array(held, dtype=int)
+
+    def full_coordinates(self, t: Scalar, q: Coordinates) -> Coordinates:
+        """The full system's q from the reduced one."""
+        free, held = self._indices()
+        full = jnp.zeros(self.system.n_dof, dtype=q.dtype)
+        full = full.at[free].set(q)
+        return full.at[held].set(self.position + self.velocity * t)
+
+    def full_velocities(self, qd: Velocities) -> Velocities:
+        """The full system's q̇ from the reduced one."""
+        free, held = self._indices()
+        full = jnp.zeros(self.system.n_dof, dtype=qd.dtype)
+        full = full.at[free].set(qd)
+        return full.at[held].set(self.velocity.astype(qd.dtype))
+
+    def kinetic_energy(self, t, q, qd):
+        return self.system.kinetic_energy(
+            t, self.full_coordinates(t, q), self.full_velocities(qd)
+        )
+
+    def potential_energy(self, t, q):
+        return self.system.potential_energy(t, self.full_coordinates(t, q))
+
+    def dissipation(self, t, q, qd):
+        return self.system.dissipation(t, self.full_coordinates(t, q), self.full_velocities(qd))
+
+    def generalized_forces(self, t, q, qd):
+        free, _ = self._indices()
+        full = self.system.generalized_forces(
+            t, self.full_coordinates(t, q), self.full_velocities(qd)
+        )
+        return full[free]
+
+    def has_constant_mass_matrix(self) -> bool:
+        # T(q_full(t), q̇_full) keeps a constant M and gains only terms constant in t and q when the
+        # prescribed velocity is constant, so the mixed terms still vanish.
+        return self.system.has_constant_mass_matrix()
+
+
+def suspend(
+    system: AbstractLagrangianSystem,
+    values: dict[str, float],
+    velocities: dict[str, float] | None = None,
+) -> SuspendedSystem:
+    """Hold the named coordinates at `values` (or move them at constant `velocities`)."""
+    velocities = velocities or {}
+    extra = set(velocities) - set(values)
+    if extra:
+        raise ValueError(f"velocities given for {sorted(extra)} but no value to start from")
+    names = tuple(values)
+    position = jnp.array([values[n] for n in names], dtype=float)
+    velocity = jnp.array([velocities.get(n, 0.0) for n in names], dtype=float)
+    return SuspendedSystem(system, names, position, velocity)

@@ -1,0 +1,63 @@
+"""The Lagrangian system: the one abstraction the mechanics layer knows."""
+
+import abc
+
+import equinox as eqx
+import jax.numpy as jnp
+
+from .._custom_types import Coordinates, Scalar, Velocities
+
+
+class AbstractLagrangianSystem(eqx.Module):
+    """A mechanical system given by its energies; jaxhaul derives the equations of motion.
+
+    The Euler-Lagrange equations
+
+        d/dt ∂T/∂q̇ − ∂T/∂q + ∂Π/∂q + ∂D/∂q̇ = Q
+
+    are formed by autodiff in `jaxhaul.accelerations`. Sign conventions: `Q` is the generalized
+    force doing positive work `Q · q̇` on the system; the Rayleigh function `D` is half the
+    dissipated power of a linear damper, so its force on the system is `−∂D/∂q̇`.
+    """
+
+    @property
+    @abc.abstractmethod
+    def coordinate_names(self) -> tuple[str, ...]:
+        """Names of the generalized coordinates, in order (the length fixes `n_dof`)."""
+
+    @abc.abstractmethod
+    def kinetic_energy(self, t: Scalar, q: Coordinates, qd: Velocities) -> Scalar:
+        """T(t, q, q̇) [J]. Must be at most quadratic in `qd`: M = ∂²T/∂q̇² is then exact."""
+
+    @abc.abstractmethod
+    def potential_energy(self, t: Scalar, q: Coordinates) -> Scalar:
+        """Π(t, q) [J]: gravity, springs and elastic contacts."""
+
+    @abc.abstractmethod
+    def dissipation(self, t: Scalar, q: Coordinates, qd: Velocities) -> Scalar:
+        """Rayleigh function D(t, q, q̇) [W]; the damping force is −∂D/∂q̇."""
+
+    @abc.abstractmethod
+    def generalized_forces(self, t: Scalar, q: Coordinates, qd: Velocities) -> Coordinates:
+        """Q(t, q, q̇) [N or N m per coordinate] of elements with no potential or Rayleigh form.
+
+        Use `jaxhaul.virtual_work` to map an element force along its deflection `s(t, q)` to
+        `Q = (∂s/∂q)ᵀ F`.
+        """
+
+    @abc.abstractmethod
+    def has_constant_mass_matrix(self) -> bool:
+        """Structural flag: True when T = ½ q̇ᵀ M q̇ with M independent of t and q.
+
+        Then M is formed once per design and the mixed terms of d/dt ∂T/∂q̇ are known to vanish
+        (not computed as zeros). A test checks the flag against autodiff for every vehicle.
+        """
+
+    @property
+    def n_dof(self) -> int:
+        return len(self.coordinate_names)
+
+
+def zero_forces(q: Coordinates) -> Coordinates:
+    """Generalized forces of a system that has none beyond its energies."""
+    return jnp.zeros_like(q)

@@ -1,0 +1,54 @@
+"""Tabulated road profiles read from CSV (and XLSX when openpyxl is installed)."""
+
+from pathlib import Path
+
+import numpy as np
+
+from .profiles import TableProfile
+
+
+def read_profile_table(path: str | Path) -> TableProfile:
+    """Read columns x [m], h [m] from a CSV (header row optional) or XLSX file."""
+    path = Path(path)
+    if not path.exists():
+        raise ValueError(f"road table file not found: {path}")
+    if path.suffix.lower() in (".xlsx", ".xlsm"):
+        rows = _read_xlsx(path)
+    else:
+        rows = _read_csv(path)
+    data = np.asarray(rows, dtype=float)
+    if data.ndim != 2 or data.shape[1] < 2 or data.shape[0] < 2:
+        raise ValueError(f"road table {path} needs at least 2 rows of two columns x, h")
+    x, h = data[:, 0], data[:, 1]
+    if not np.all(np.diff(x) > 0):
+        raise ValueError(f"road table {path}: column x must be strictly increasing")
+    return TableProfile(x, h)
+
+
+def _read_csv(path: Path) -> list[list[float]]:
+    rows = []
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        cells = [c.strip() for c in line.replace(";", ",").replace("\t", ",").split(",")]
+        try:
+            rows.append([float(c) for c in cells[:2]])
+        except ValueError:
+            if rows:
+                raise ValueError(f"road table {path}, line {number}: not two numbers: {line!r}")
+            continue  # header row
+    return rows
+
+
+def _read_xlsx(path: Path) -> list[list[float]]:
+    try:
+        import openpyxl
+    except ImportError as e:
+        raise ValueError("reading XLSX road tables needs openpyxl: pip install openpyxl") from e
+    sheet = openpyxl.load_workbook(path, read_only=True, data_only=True).active
+    rows = []
+    for row in sheet.iter_rows(values_only=True):
+        if isinstance(row[0], int | float) and isinstance(row[1], int | float):
+            rows.append([float(row[0]), float(row[1])])
+    return rows

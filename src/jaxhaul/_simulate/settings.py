@@ -1,0 +1,87 @@
+"""Scenario and solver settings: what is simulated, and how accurately."""
+
+import diffrax as dfx
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+DRIVES = ("speed", "torque")
+METHODS = {
+    "tsit5": dfx.Tsit5,
+    "dopri5": dfx.Dopri5,
+    "dopri8": dfx.Dopri8,
+    "heun": dfx.Heun,
+    "kvaerno5": dfx.Kvaerno5,
+}
+
+
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
+class Scenario(eqx.Module):
+    """A run: how X moves, for how long, and where results are saved.
+
+    **Attributes:**
+
+    - `speed` [m/s]: constant speed of a kinematically driven X (drive "speed"), or the initial
+      speed of a free X (drive "torque").
+    - `x0` [m]: starting position of X (the body centre of mass) along the road.
+    - `duration` [s], `save_every` [s]: saves at 0, save_every, ..., duration.
+    - `drive`: "speed" (X = x0 + speed t, X leaves the equations) or "torque" (X free under
+      `drive_torque`, rolling resistance, drag and grade).
+    - `drive_torque` [N m]: total torque at the driven wheels (drive "torque").
+    """
+
+    speed: Float[Array, ""] = eqx.field(converter=_f, default=10.0)
+    x0: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    duration: float = eqx.field(static=True, default=10.0)
+    save_every: float = eqx.field(static=True, default=0.01)
+    drive: str = eqx.field(static=True, default="speed")
+    drive_torque: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+
+    def __check_init__(self):
+        if self.drive not in DRIVES:
+            raise ValueError(f"scenario.drive must be one of {DRIVES}; got {self.drive!r}")
+        if not self.duration > 0:
+            raise ValueError(f"scenario.duration must be > 0 s; got {self.duration}")
+        if not 0 < self.save_every <= self.duration:
+            raise ValueError(
+                f"scenario.save_every must be in (0, duration]; got {self.save_every} s "
+                f"with duration {self.duration} s"
+            )
+
+    @property
+    def n_saves(self) -> int:
+        return int(round(self.duration / self.save_every)) + 1
+
+    def save_times(self) -> Float[Array, " n_time"]:
+        """0, save_every, ..., duration [s]."""
+        return jnp.linspace(0.0, self.n_saves * self.save_every - self.save_every, self.n_saves)
+
+
+class SolverSettings(eqx.Module):
+    """Integration settings (diffrax).
+
+    **Attributes:**
+
+    - `rtol`, `atol`: PID step-size controller tolerances.
+    - `method`: one of "tsit5" (default), "dopri5", "dopri8", "heun", "kvaerno5" (implicit).
+    - `dtmax` [s]: largest step (None: the save interval, so no road feature is stepped over).
+    - `max_steps`: step budget; a run that needs more is flagged, not silently cut.
+    """
+
+    rtol: float = eqx.field(static=True, default=1e-8)
+    atol: float = eqx.field(static=True, default=1e-9)
+    method: str = eqx.field(static=True, default="tsit5")
+    dtmax: float | None = eqx.field(static=True, default=None)
+    max_steps: int = eqx.field(static=True, default=200_000)
+
+    def __check_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"solver.method must be one of {sorted(METHODS)}; got {self.method!r}")
+        if not (self.rtol > 0 and self.atol > 0):
+            raise ValueError(f"solver.rtol and solver.atol must be > 0; got {self.rtol}, {self.atol}")
+
+    def solver(self):
+        return METHODS[self.method]()

@@ -1,0 +1,40 @@
+"""Per-run status codes: 0 is success; every failure has a code and a reason."""
+
+import diffrax as dfx
+import numpy as np
+
+OK = 0
+NO_EQUILIBRIUM = 20
+NON_FINITE = 21
+INVALID_PARAMETERS = 30
+
+_OWN = {
+    OK: "",
+    NO_EQUILIBRIUM: "no static equilibrium found at the start (Newton did not converge)",
+    NON_FINITE: "non-finite (NaN or inf) values in the solution",
+    INVALID_PARAMETERS: "invalid parameters",
+}
+
+
+def _diffrax_reasons() -> dict[int, str]:
+    items = dfx.RESULTS._name_to_item
+    reasons = {}
+    for name, item in items.items():
+        code = int(item._value)
+        if code:
+            message = dfx.RESULTS._index_to_message[code].split("\n")[0].strip()
+            reasons[code] = f"solver: {name.replace('_', ' ')}" + (f" ({message})" if message else "")
+    return reasons
+
+
+def reason(code: int) -> str:
+    """Human-readable reason of a status code ('' for success)."""
+    code = int(code)
+    if code in _OWN:
+        return _OWN[code]
+    return _diffrax_reasons().get(code, f"unknown status {code}")
+
+
+def reasons(codes) -> np.ndarray:
+    """Vectorised `reason` over an array of codes."""
+    return np.array([reason(c) for c in np.ravel(codes)], dtype=object).reshape(np.shape(codes))

@@ -1,0 +1,92 @@
+"""Ride vehicles: design parameters plus the geometry of their springs, dampers and tires."""
+
+import abc
+
+import equinox as eqx
+from jaxtyping import Array, Float
+
+from .._custom_types import Coordinates, Scalar, Velocities
+
+GRAVITY = 9.80665  # standard gravity [m/s^2]
+AIR_DENSITY = 1.2  # [kg/m^3], sea level at 20 °C
+
+KINEMATICS = ("small-angle", "exact")
+
+
+class AbstractRideVehicle(eqx.Module):
+    """A vehicle with suspension elements between bodies and point-contact tires on the road.
+
+    Fields are the design parameters (arrays, so they can be swept, fitted and differentiated)
+    plus two structural options: `tire_contact` ("unilateral" or "bilateral") and `kinematics`
+    ("small-angle" or "exact"). The vehicle gives its kinetic energy, gravity potential and the
+    deflections of its elements as functions of the coordinates; `RideSystem` puts it on a road
+    and assembles Π, D and Q from them.
+
+    Coordinates are measured from the spring-free configuration, z up, pitch nose-up, roll left
+    side up (ISO 8855; see docs/models.md).
+    """
+
+    coordinate_names: eqx.AbstractClassVar[tuple[str, ...]]
+    tire_names: eqx.AbstractClassVar[tuple[str, ...]]
+    suspension_names: eqx.AbstractClassVar[tuple[str, ...]]
+    tire_sides: eqx.AbstractClassVar[tuple[int, ...]]
+    body_heave: eqx.AbstractClassVar[str]
+    longitudinal: eqx.AbstractClassVar[str | None]
+    tire_contact: eqx.AbstractVar[str]
+    kinematics: eqx.AbstractVar[str]
+
+    @abc.abstractmethod
+    def kinetic_energy(self, q: Coordinates, qd: Velocities) -> Scalar:
+        """T [J], quadratic in `qd` with a constant mass matrix."""
+
+    @abc.abstractmethod
+    def gravity_potential(self, q: Coordinates, angle: Scalar) -> Scalar:
+        """Gravity potential [J] on a grade of `angle` [rad]."""
+
+    @abc.abstractmethod
+    def suspension_compression(self, q: Coordinates) -> Float[Array, " n_suspension"]:
+        """Compression of each suspension element [m] (> 0 when the ends approach)."""
+
+    @abc.abstractmethod
+    def wheel_heights(self, q: Coordinates) -> Float[Array, " n_tire"]:
+        """Height of each tire's wheel point over the undeformed road plane [m]."""
+
+    @abc.abstractmethod
+    def contact_offsets(self) -> Float[Array, " n_tire"]:
+        """Position of each contact patch ahead of the body centre of mass along x [m]."""
+
+    @abc.abstractmethod
+    def suspension_rates(self) -> Float[Array, " n_suspension"]:
+        """Stiffness of each suspension element [N/m]."""
+
+    @abc.abstractmethod
+    def suspension_damping(self) -> Float[Array, " n_suspension"]:
+        """Damping coefficient of each suspension element [N s/m]."""
+
+    @abc.abstractmethod
+    def tire_rates(self) -> Float[Array, " n_tire"]:
+        """Vertical stiffness of each tire [N/m]."""
+
+    @abc.abstractmethod
+    def tire_damping(self) -> Float[Array, " n_tire"]:
+        """Vertical damping of each tire [N s/m]."""
+
+    @abc.abstractmethod
+    def positive_parameters(self) -> dict[str, Float[Array, "..."]]:
+        """Parameters that must be > 0 (masses, inertias, lengths), by name, for validation."""
+
+
+class AbstractTruck(AbstractRideVehicle):
+    """A ride vehicle with a longitudinal coordinate X, rolling wheels and a drive."""
+
+    @abc.abstractmethod
+    def wheel_radius(self) -> Scalar:
+        """Rolling radius r [m]: drive torque at the wheels / r is the traction force."""
+
+    @abc.abstractmethod
+    def rolling_resistance(self) -> Float[Array, " n_tire"]:
+        """Rolling-resistance coefficient of each tire [-]."""
+
+    @abc.abstractmethod
+    def drag(self) -> Scalar:
+        """Aerodynamic drag area C_d A [m^2]."""

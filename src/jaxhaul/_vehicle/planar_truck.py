@@ -1,0 +1,129 @@
+"""Planar dump truck, 5 coordinates (seed 000 eq. 1, 2, 6; models-ride.md)."""
+
+from typing import ClassVar
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from .._force.tire import check_contact
+from .base import GRAVITY, KINEMATICS, AbstractTruck
+
+
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
+class PlanarDumpTruck(AbstractTruck):
+    """Body (heave, pitch) on front and rear axles (heave), moving along X.
+
+    Coordinates `(X, Z, phi, Z1, Z2)` [m, m, rad, m, m] from the spring-free configuration, pitch
+    positive nose-up. Per-axle parameters. Kinematics "small-angle": body corner heights
+    Z + a phi, Z − b phi (as the seed writes them); "exact": Z + a sin(phi), Z − b sin(phi).
+    Defaults: an 80 t (sprung) rigid-frame haul truck, the spec's benchmark B1 values; r, J1, J2,
+    f_k1, f_k2 for 27.00R49 tires on a haul road (docs/models.md).
+
+    **Attributes:**
+
+    - `m_B` [kg], `J_YB` [kg m^2]: body mass and pitch inertia.
+    - `m1`, `m2` [kg]: front and rear axle (unsprung) masses.
+    - `a`, `b` [m]: body centre of mass to front and rear axle.
+    - `c_s1`, `c_s2` [N/m], `mu_s1`, `mu_s2` [N s/m]: suspension stiffness and damping per axle.
+    - `c_w1`, `c_w2` [N/m], `mu_w1`, `mu_w2` [N s/m]: tire stiffness and damping per axle.
+    - `r` [m]: wheel rolling radius; `J1`, `J2` [kg m^2]: wheel spin inertia per axle.
+    - `f_k1`, `f_k2` [-]: rolling-resistance coefficients; `drag_area` [m^2]: C_d A (0: seed).
+    """
+
+    m_B: Float[Array, ""] = eqx.field(converter=_f, default=8.0e4)
+    J_YB: Float[Array, ""] = eqx.field(converter=_f, default=4.0e5)
+    m1: Float[Array, ""] = eqx.field(converter=_f, default=4.0e3)
+    m2: Float[Array, ""] = eqx.field(converter=_f, default=8.0e3)
+    a: Float[Array, ""] = eqx.field(converter=_f, default=2.0)
+    b: Float[Array, ""] = eqx.field(converter=_f, default=2.5)
+    c_s1: Float[Array, ""] = eqx.field(converter=_f, default=1.2e6)
+    c_s2: Float[Array, ""] = eqx.field(converter=_f, default=2.4e6)
+    mu_s1: Float[Array, ""] = eqx.field(converter=_f, default=6.0e4)
+    mu_s2: Float[Array, ""] = eqx.field(converter=_f, default=1.2e5)
+    c_w1: Float[Array, ""] = eqx.field(converter=_f, default=4.0e6)
+    c_w2: Float[Array, ""] = eqx.field(converter=_f, default=8.0e6)
+    mu_w1: Float[Array, ""] = eqx.field(converter=_f, default=1.0e4)
+    mu_w2: Float[Array, ""] = eqx.field(converter=_f, default=2.0e4)
+    r: Float[Array, ""] = eqx.field(converter=_f, default=1.35)
+    J1: Float[Array, ""] = eqx.field(converter=_f, default=4.0e3)
+    J2: Float[Array, ""] = eqx.field(converter=_f, default=8.0e3)
+    f_k1: Float[Array, ""] = eqx.field(converter=_f, default=0.02)
+    f_k2: Float[Array, ""] = eqx.field(converter=_f, default=0.02)
+    drag_area: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
+    kinematics: str = eqx.field(static=True, default="small-angle")
+
+    coordinate_names: ClassVar[tuple[str, ...]] = ("X", "Z", "phi", "Z1", "Z2")
+    tire_names: ClassVar[tuple[str, ...]] = ("front", "rear")
+    suspension_names: ClassVar[tuple[str, ...]] = ("front", "rear")
+    tire_sides: ClassVar[tuple[int, ...]] = (0, 0)
+    body_heave: ClassVar[str] = "Z"
+    longitudinal: ClassVar[str | None] = "X"
+
+    def __check_init__(self):
+        if self.kinematics not in KINEMATICS:
+            raise ValueError(f"kinematics must be one of {KINEMATICS}; got {self.kinematics!r}")
+
+    def longitudinal_mass(self):
+        """M_X = m_B + m1 + m2 + (J1 + J2)/r^2 [kg] (wheels roll without slip)."""
+        return self.m_B + self.m1 + self.m2 + (self.J1 + self.J2) / self.r**2
+
+    def kinetic_energy(self, q, qd):
+        Xd, Zd, phid, Z1d, Z2d = qd
+        return 0.5 * (
+            self.longitudinal_mass() * Xd**2
+            + self.m_B * Zd**2
+            + self.J_YB * phid**2
+            + self.m1 * Z1d**2
+            + self.m2 * Z2d**2
+        )
+
+    def gravity_potential(self, q, angle):
+        X, Z, _, Z1, Z2 = q
+        vertical = self.m_B * Z + self.m1 * Z1 + self.m2 * Z2
+        return GRAVITY * (
+            jnp.cos(angle) * vertical + jnp.sin(angle) * (self.m_B + self.m1 + self.m2) * X
+        )
+
+    def _pitch_lever(self, phi):
+        return phi if self.kinematics == "small-angle" else jnp.sin(phi)
+
+    def suspension_compression(self, q):
+        _, Z, phi, Z1, Z2 = q
+        p = self._pitch_lever(phi)
+        return jnp.stack([Z1 - (Z + self.a * p), Z2 - (Z - self.b * p)])
+
+    def wheel_heights(self, q):
+        return jnp.stack([q[3], q[4]])
+
+    def contact_offsets(self):
+        return jnp.stack([self.a, -self.b])
+
+    def suspension_rates(self):
+        return jnp.stack([self.c_s1, self.c_s2])
+
+    def suspension_damping(self):
+        return jnp.stack([self.mu_s1, self.mu_s2])
+
+    def tire_rates(self):
+        return jnp.stack([self.c_w1, self.c_w2])
+
+    def tire_damping(self):
+        return jnp.stack([self.mu_w1, self.mu_w2])
+
+    def wheel_radius(self):
+        return self.r
+
+    def rolling_resistance(self):
+        return jnp.stack([self.f_k1, self.f_k2])
+
+    def drag(self):
+        return self.drag_area
+
+    def positive_parameters(self):
+        names = ("m_B", "J_YB", "m1", "m2", "a", "b", "c_w1", "c_w2", "r")
+        return {n: getattr(self, n) for n in names}
