@@ -61,3 +61,9 @@ from ._vehicle.ride_system import RideSystem as RideSystem
 from ._vehicle.spatial_truck import SpatialDumpTruck as SpatialDumpTruck
 
 __version__ = "0.1.0"
+
+from ._config import ConfigError as ConfigError, load_config as load_config
+from ._config import parse_config as parse_config, RunConfig as RunConfig
+from ._models import MODELS as MODELS, parameter_defaults as parameter_defaults
+from ._run import run_config as run_config
+from ._simulate.dataset import to_dataset as to_dataset, write_dataset as write_dataset

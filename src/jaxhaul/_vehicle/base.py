@@ -27,6 +27,7 @@ class AbstractRideVehicle(eqx.Module):
     """
 
     coordinate_names: eqx.AbstractClassVar[tuple[str, ...]]
+    coordinate_units: eqx.AbstractClassVar[tuple[str, ...]]
     tire_names: eqx.AbstractClassVar[tuple[str, ...]]
     suspension_names: eqx.AbstractClassVar[tuple[str, ...]]
     tire_sides: eqx.AbstractClassVar[tuple[int, ...]]

@@ -58,6 +58,7 @@ class PlanarDumpTruck(AbstractTruck):
     kinematics: str = eqx.field(static=True, default="small-angle")
 
     coordinate_names: ClassVar[tuple[str, ...]] = ("X", "Z", "phi", "Z1", "Z2")
+    coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "m", "m")
     tire_names: ClassVar[tuple[str, ...]] = ("front", "rear")
     suspension_names: ClassVar[tuple[str, ...]] = ("front", "rear")
     tire_sides: ClassVar[tuple[int, ...]] = (0, 0)

@@ -38,6 +38,7 @@ class QuarterCar(AbstractRideVehicle):
     kinematics: str = eqx.field(static=True, default="small-angle")
 
     coordinate_names: ClassVar[tuple[str, ...]] = ("z_s", "z_u")
+    coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m")
     tire_names: ClassVar[tuple[str, ...]] = ("tire",)
     suspension_names: ClassVar[tuple[str, ...]] = ("suspension",)
     tire_sides: ClassVar[tuple[int, ...]] = (0,)

@@ -66,6 +66,7 @@ class SpatialDumpTruck(AbstractTruck):
     coordinate_names: ClassVar[tuple[str, ...]] = (
         "X", "Z", "phi", "psi", "Z1", "Z2", "phi1", "phi2",
     )  # fmt: skip
+    coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "rad", "m", "m", "rad", "rad")
     tire_names: ClassVar[tuple[str, ...]] = ("FL", "FR", "RL", "RR")
     suspension_names: ClassVar[tuple[str, ...]] = ("FL", "FR", "RL", "RR")
     tire_sides: ClassVar[tuple[int, ...]] = (1, -1, 1, -1)

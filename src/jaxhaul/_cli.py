@@ -1,0 +1,80 @@
+"""The `jaxhaul` command line: parse, validate, delegate."""
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _cmd_list(args) -> int:
+    from ._models import MODELS, parameter_defaults
+    from .presets import load_preset, preset_names
+
+    print("Models (parameter defaults in SI; see docs/models.md):")
+    for name, cls in MODELS.items():
+        v = cls()
+        print(f"\n  {name}  ({cls.__name__})")
+        print(f"    coordinates: {', '.join(v.coordinate_names)}")
+        print(f"    tires:       {', '.join(v.tire_names)}")
+        params = ", ".join(f"{k}={val:g}" for k, val in parameter_defaults(cls).items())
+        print(f"    parameters:  {params}")
+    print("\nPresets:")
+    for name in preset_names():
+        preset = load_preset(name)
+        print(f"  {name:28s} {preset['model']:20s} {preset.get('description', '')}")
+    return 0
+
+
+def _cmd_simulate(args) -> int:
+    from ._config import load_config
+    from ._run import run_config
+    from ._simulate.dataset import write_dataset
+
+    config = load_config(args.config)
+    ds = run_config(config)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_dataset(ds, out)
+    failed = int((ds.status != 0).sum())
+    n = 1 if config.n_designs is None else config.n_designs
+    print(f"wrote {out}: {config.model}, {n} design(s), {ds.sizes['time']} samples, "
+          f"{failed} failed")  # fmt: skip
+    if failed and config.n_designs is None:
+        print(f"run failed: {ds.reason.item()}", file=sys.stderr)
+    if args.plot:
+        from . import plotting
+
+        paths = plotting.plot_run(ds, Path(args.plot))
+        print(f"wrote {len(paths)} plots to {args.plot}")
+    return 0 if failed == 0 else 3
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="jaxhaul", description="Differentiable, batched vehicle dynamics in JAX."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="the vehicles and presets").set_defaults(func=_cmd_list)
+    sim = sub.add_parser("simulate", help="one run (or a batch) from a TOML config")
+    sim.add_argument("config", help="CONFIG.toml")
+    sim.add_argument("--out", required=True, help="RESULT.nc (netCDF, xarray Dataset)")
+    sim.add_argument("--plot", metavar="DIR", help="write time-history plots to DIR")
+    sim.set_defaults(func=_cmd_simulate)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from ._config import ConfigError
+
+    try:
+        return args.func(args)
+    except ConfigError as e:
+        print(f"config error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,260 @@
+"""TOML run configs (interface contract): parse, validate with clear errors, build objects."""
+
+import dataclasses
+import difflib
+import tomllib
+from pathlib import Path
+
+import equinox as eqx
+import jax.numpy as jnp
+import jax.random as jr
+import numpy as np
+
+from ._models import MODELS, parameter_defaults
+from ._road.base import make_road, Road
+from ._road.iso8608 import ISO8608_GD_N0, iso8608_profile
+from ._road.profiles import CosineBump, FlatProfile, Harmonic, SumProfile
+from ._road.table import read_profile_table
+from ._simulate.settings import DRIVES, METHODS, Scenario, SolverSettings
+from ._vehicle.base import AbstractRideVehicle
+from .presets import load_preset
+
+
+class ConfigError(ValueError):
+    """A config value is missing, unknown or invalid; the message names the field and the fix."""
+
+
+@dataclasses.dataclass
+class RunConfig:
+    """A parsed config: the (possibly batched) vehicle and everything around it."""
+
+    model: str
+    vehicle: AbstractRideVehicle
+    design_params: dict[str, np.ndarray]
+    road: Road
+    scenario: Scenario
+    settings: SolverSettings
+    raw: dict
+    n_designs: int | None  # None: a single run
+
+
+def _check_keys(table: dict, allowed, where: str) -> None:
+    for key in table:
+        if key not in allowed:
+            hint = difflib.get_close_matches(key, list(allowed), n=1)
+            fix = f" (did you mean {hint[0]!r}?)" if hint else f"; allowed: {', '.join(allowed)}"
+            raise ConfigError(f"[{where}] unknown key {key!r}{fix}")
+
+
+def _number(table, key, where, default=None, *, positive=False, nonnegative=False):
+    if key not in table:
+        if default is None:
+            raise ConfigError(f"[{where}] {key} is required")
+        return default
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"[{where}] {key} must be a number; got {value!r}")
+    if not np.isfinite(value):
+        raise ConfigError(f"[{where}] {key} must be finite; got {value!r}")
+    if positive and value <= 0:
+        raise ConfigError(f"[{where}] {key} must be > 0; got {value!r}")
+    if nonnegative and value < 0:
+        raise ConfigError(f"[{where}] {key} must be >= 0; got {value!r}")
+    return float(value)
+
+
+def _choice(table, key, where, choices, default):
+    value = table.get(key, default)
+    if value not in choices:
+        raise ConfigError(f"[{where}] {key} must be one of {list(choices)}; got {value!r}")
+    return value
+
+
+def load_config(path: str | Path) -> RunConfig:
+    """Read and validate a TOML config file."""
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"config file not found: {path}")
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from e
+    return parse_config(raw, base_dir=path.parent)
+
+
+def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
+    """Validate a config dict and build vehicle, road, scenario and solver settings."""
+    _check_keys(raw, ("vehicle", "road", "scenario", "solver", "sweep", "lipschitz", "output"),
+                "top level")  # fmt: skip
+    if "vehicle" not in raw:
+        raise ConfigError("[vehicle] table is required (model = \"quarter-car\" or preset = \"...\")")
+    model, vehicle, design_params, n = build_vehicle(raw["vehicle"])
+    road = build_road(raw.get("road", {"type": "flat"}), base_dir)
+    scenario = build_scenario(raw.get("scenario", {}), vehicle)
+    settings = build_solver(raw.get("solver", {}))
+    return RunConfig(model, vehicle, design_params, road, scenario, settings, raw, n)
+
+
+def vehicle_parameters(table: dict) -> tuple[str, dict]:
+    """(model name, parameter name -> value or list of values) after preset and overrides."""
+    _check_keys(table, ("model", "preset", "params", "tire_contact", "kinematics"), "vehicle")
+    params = {}
+    if "preset" in table:
+        try:
+            preset = load_preset(table["preset"])
+        except ValueError as e:
+            raise ConfigError(f"[vehicle] preset: {e}") from e
+        model = preset["model"]
+        if "model" in table and table["model"] != model:
+            raise ConfigError(
+                f"[vehicle] preset {table['preset']!r} is a {model!r}; "
+                f"remove model = {table['model']!r} or choose another preset"
+            )
+        params.update(preset.get("params", {}))
+    elif "model" in table:
+        model = table["model"]
+    else:
+        raise ConfigError("[vehicle] needs model = \"...\" or preset = \"...\"")
+    if model not in MODELS:
+        raise ConfigError(f"[vehicle] model must be one of {list(MODELS)}; got {model!r}")
+    params.update(table.get("params", {}))
+    return model, params
+
+
+def build_vehicle(table: dict):
+    """(model, vehicle, design_params, n_designs) from a [vehicle] table; lists make a batch."""
+    model, params = vehicle_parameters(table)
+    cls = MODELS[model]
+    defaults = parameter_defaults(cls)
+    if "alpha" in params:
+        raise ConfigError("[vehicle.params] alpha: the grade belongs to the road; set [road] grade")
+    _check_keys(params, defaults, "vehicle.params")
+    lengths = {k: len(v) for k, v in params.items() if isinstance(v, list)}
+    if len(set(lengths.values())) > 1:
+        raise ConfigError(f"[vehicle.params] listed designs must have equal lengths; got {lengths}")
+    n = next(iter(lengths.values()), None)
+    values = {}
+    positive = set(cls().positive_parameters())
+    for name, default in defaults.items():
+        raw = params.get(name, default)
+        items = raw if isinstance(raw, list) else [raw]
+        for item in items:
+            _number({name: item}, name, "vehicle.params", positive=name in positive,
+                    nonnegative=True)  # fmt: skip
+        values[name] = np.asarray(raw, dtype=float)
+    structure = {
+        "tire_contact": _choice(table, "tire_contact", "vehicle", ("unilateral", "bilateral"),
+                                "unilateral"),
+        "kinematics": _choice(table, "kinematics", "vehicle", ("small-angle", "exact"),
+                              "small-angle"),
+    }  # fmt: skip
+    if n is None:
+        vehicle = cls(**values, **structure)
+        return model, vehicle, {}, None
+    batched = {k: np.broadcast_to(v, (n,)) for k, v in values.items()}
+    vehicle = eqx.filter_vmap(lambda p: cls(**p, **structure))(
+        {k: jnp.asarray(v) for k, v in batched.items()}
+    )
+    return model, vehicle, {k: batched[k] for k in lengths}, n
+
+
+def build_profile(table: dict, base_dir: Path, where: str = "road"):
+    kind = table.get("type", "flat")
+    common = ("type", "grade", "track")
+    if kind == "flat":
+        _check_keys(table, common, where)
+        return FlatProfile()
+    if kind == "bump":
+        _check_keys(table, common + ("height", "length", "position"), where)
+        return CosineBump(
+            _number(table, "height", where),
+            _number(table, "length", where, positive=True),
+            _number(table, "position", where, 0.0),
+        )
+    if kind == "harmonic":
+        _check_keys(table, common + ("amplitude", "wavelength", "phase"), where)
+        return Harmonic(
+            _number(table, "amplitude", where),
+            _number(table, "wavelength", where, positive=True),
+            _number(table, "phase", where, 0.0),
+        )
+    if kind == "iso8608":
+        _check_keys(table, common + ("class", "seed", "scale", "components"), where)
+        road_class = _choice(table, "class", where, tuple(ISO8608_GD_N0), "C")
+        seed = table.get("seed", 0)
+        if not isinstance(seed, int):
+            raise ConfigError(f"[{where}] seed must be an integer; got {seed!r}")
+        return iso8608_profile(
+            road_class,
+            key=jr.PRNGKey(seed),
+            scale=_number(table, "scale", where, 1.0, nonnegative=True),
+            n_components=int(_number(table, "components", where, 256, positive=True)),
+        )
+    if kind == "table":
+        _check_keys(table, common + ("file",), where)
+        if "file" not in table:
+            raise ConfigError(f"[{where}] type = \"table\" needs file = \"profile.csv\" (x, h in m)")
+        try:
+            return read_profile_table(base_dir / table["file"])
+        except ValueError as e:
+            raise ConfigError(f"[{where}] file: {e}") from e
+    if kind == "sum":
+        _check_keys(table, common + ("parts",), where)
+        parts = table.get("parts")
+        if not parts or not isinstance(parts, list):
+            raise ConfigError(f"[{where}] type = \"sum\" needs [[{where}.parts]] tables")
+        return SumProfile(tuple(
+            build_profile(p, base_dir, f"{where}.parts[{i}]") for i, p in enumerate(parts)
+        ))  # fmt: skip
+    raise ConfigError(
+        f"[{where}] type must be one of flat, bump, harmonic, iso8608, table, sum; got {kind!r}"
+    )
+
+
+def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
+    """A Road from a [road] table."""
+    profile = build_profile(table, base_dir)
+    grade = _number(table, "grade", "road", 0.0)
+    track = _choice(table, "track", "road", ("both", "left", "right"), "both")
+    return make_road(profile, grade=grade, track=track)
+
+
+def build_scenario(table: dict, vehicle=None) -> Scenario:
+    """A Scenario from a [scenario] table."""
+    where = "scenario"
+    _check_keys(table, ("speed", "x0", "duration", "save_every", "start", "drive", "drive_torque"),
+                where)  # fmt: skip
+    _choice(table, "start", where, ("equilibrium",), "equilibrium")
+    drive = _choice(table, "drive", where, DRIVES, "torque" if "drive_torque" in table else "speed")
+    if drive == "torque" and vehicle is not None and vehicle.longitudinal is None:
+        raise ConfigError(
+            f"[scenario] drive = \"torque\" needs a vehicle with a longitudinal coordinate X; "
+            f"{type(vehicle).__name__} moves at the scenario speed"
+        )
+    duration = _number(table, "duration", where, 10.0, positive=True)
+    save_every = _number(table, "save_every", where, 0.01, positive=True)
+    if save_every > duration:
+        raise ConfigError(f"[scenario] save_every ({save_every} s) must not exceed duration "
+                          f"({duration} s)")  # fmt: skip
+    return Scenario(
+        speed=_number(table, "speed", where, 10.0 if drive == "speed" else 0.0, nonnegative=True),
+        x0=_number(table, "x0", where, 0.0),
+        duration=duration,
+        save_every=save_every,
+        drive=drive,
+        drive_torque=_number(table, "drive_torque", where, 0.0),
+    )
+
+
+def build_solver(table: dict) -> SolverSettings:
+    """SolverSettings from a [solver] table."""
+    where = "solver"
+    _check_keys(table, ("rtol", "atol", "method", "dtmax", "max_steps"), where)
+    dtmax = table.get("dtmax")
+    return SolverSettings(
+        rtol=_number(table, "rtol", where, 1e-8, positive=True),
+        atol=_number(table, "atol", where, 1e-9, positive=True),
+        method=_choice(table, "method", where, tuple(METHODS), "tsit5"),
+        dtmax=None if dtmax is None else _number(table, "dtmax", where, positive=True),
+        max_steps=int(_number(table, "max_steps", where, 200_000, positive=True)),
+    )

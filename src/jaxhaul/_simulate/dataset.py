@@ -1,0 +1,82 @@
+"""Ride results as labelled xarray Datasets (the interface contract's result files)."""
+
+import jax
+import numpy as np
+import xarray as xr
+
+from .._vehicle.base import AbstractRideVehicle
+from .ride import RideSolution
+from .status import reasons
+
+
+def to_dataset(
+    solution: RideSolution,
+    vehicle: AbstractRideVehicle,
+    *,
+    design_params: dict[str, np.ndarray] | None = None,
+    attrs: dict | None = None,
+) -> xr.Dataset:
+    """A Dataset with dims (`design`,) `time`, `coordinate`, `tire`, `suspension`.
+
+    A batched solution (leading axis on every array) gets a `design` dim, with the parameters in
+    `design_params` as its coordinates.
+
+    **Arguments:**
+
+    - `solution`: from `simulate_ride` or `simulate_ride_batch`.
+    - `vehicle`: the (unbatched or batched) vehicle, for names and units.
+    - `design_params`: parameter name -> values per design, stored as `design` coordinates.
+    - `attrs`: extra global attributes (for example the config text).
+    """
+    s = jax.tree_util.tree_map(np.asarray, solution)
+    batched = s.status.ndim == 1
+    lead = ("design",) if batched else ()
+    ts = s.ts[0] if batched else s.ts
+    heave = vehicle.coordinate_names.index(vehicle.body_heave)
+    units = np.array(vehicle.coordinate_units)
+    rate_units = np.array([f"{u}/s" for u in units])
+    acc_units = np.array([f"{u}/s^2" for u in units])
+
+    def var(dims, data, unit, long_name):
+        return xr.Variable(lead + dims, data, {"units": unit, "long_name": long_name})
+
+    data = {
+        "q": var(("time", "coordinate"), s.q, "m or rad (coordinate_unit)", "generalized coordinates"),
+        "qd": var(("time", "coordinate"), s.qd, "m/s or rad/s", "generalized velocities"),
+        "qdd": var(("time", "coordinate"), s.qdd, "m/s^2 or rad/s^2", "generalized accelerations"),
+        "tire_force": var(("time", "tire"), s.tire_force, "N", "tire normal force (> 0 pushing the wheel up)"),
+        "tire_compression": var(("time", "tire"), s.tire_compression, "m", "tire compression (> 0 compressed)"),
+        "tire_in_contact": var(("time", "tire"), (s.tire_force > 0).astype(np.int8), "1", "tire transmits force"),
+        "road_height": var(("time", "tire"), s.road_height, "m", "road irregularity under each tire"),
+        "suspension_compression": var(("time", "suspension"), s.suspension_compression, "m",
+                                      "suspension compression (> 0 compressed)"),
+        "suspension_power": var(("time", "suspension"), s.suspension_power, "W", "power dissipated per damper"),
+        "tire_damper_power": var(("time", "tire"), s.tire_damper_power, "W", "power dissipated in tire damping"),
+        "power_dissipated": var(("time",), s.suspension_power.sum(-1) + s.tire_damper_power.sum(-1), "W",
+                                "total power dissipated"),
+        "body_acc": var(("time",), s.qdd[..., heave], "m/s^2", "body centre-of-mass vertical acceleration"),
+        "status": xr.Variable(lead, s.status.astype(np.int32), {"long_name": "0 = ok, else see reason"}),
+        "reason": xr.Variable(lead, reasons(s.status).astype(str)),
+        "num_steps": xr.Variable(lead, s.num_steps.astype(np.int64), {"long_name": "accepted solver steps"}),
+    }  # fmt: skip
+    coords = {
+        "time": ("time", ts, {"units": "s"}),
+        "coordinate": list(vehicle.coordinate_names),
+        "coordinate_unit": ("coordinate", units),
+        "coordinate_rate_unit": ("coordinate", rate_units),
+        "coordinate_acc_unit": ("coordinate", acc_units),
+        "tire": list(vehicle.tire_names),
+        "suspension": list(vehicle.suspension_names),
+    }
+    for name, values in (design_params or {}).items():
+        coords[name] = ("design", np.asarray(values))
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update({"model": type(vehicle).__name__, "tire_contact": vehicle.tire_contact,
+                     "kinematics": vehicle.kinematics, "producer": "jaxhaul"})  # fmt: skip
+    ds.attrs.update(attrs or {})
+    return ds
+
+
+def write_dataset(ds: xr.Dataset, path) -> None:
+    """Write to netCDF (netCDF4 engine), with string variables stored as text."""
+    ds.to_netcdf(path, engine="netcdf4")
