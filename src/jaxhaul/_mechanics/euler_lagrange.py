@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 
-from .._custom_types import Coordinates, MassMatrix, Scalar, State, Velocities
+from .._custom_types import Coordinates, MassMatrix, Scalar, ScalarLike, State, Velocities
 from .system import AbstractLagrangianSystem
 
 _FORWARD_MODE_MAX_DOF = 16
@@ -40,14 +40,14 @@ def check_coordinates(system: AbstractLagrangianSystem, q, qd=None) -> None:
             )
 
 
-def mass_matrix(system: AbstractLagrangianSystem, t: Scalar, q: Coordinates) -> MassMatrix:
+def mass_matrix(system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates) -> MassMatrix:
     """M(t, q) = ∂²T/∂q̇² [kg, kg m, kg m²], exact because T is quadratic in q̇."""
     check_coordinates(system, q)
     zero = jnp.zeros_like(q)
     return jax.jacfwd(lambda v: _momentum(system, t, q, v))(zero)
 
 
-def mass_cholesky(system: AbstractLagrangianSystem, t: Scalar, q: Coordinates) -> MassMatrix:
+def mass_cholesky(system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates) -> MassMatrix:
     """Lower Cholesky factor of M, with an error (surviving jit and vmap) when M is not SPD."""
     M = mass_matrix(system, t, q)
     asymmetry = jnp.max(jnp.abs(M - M.T)) > 1e-9 * jnp.max(jnp.abs(M))
@@ -64,7 +64,7 @@ def mass_cholesky(system: AbstractLagrangianSystem, t: Scalar, q: Coordinates) -
 
 
 def generalized_force_balance(
-    system: AbstractLagrangianSystem, t: Scalar, q: Coordinates, qd: Velocities
+    system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates, qd: Velocities
 ) -> Coordinates:
     """Right-hand side of M q̈ = f(t, q, q̇): every term of the Euler-Lagrange equations but M q̈."""
     check_coordinates(system, q, qd)
@@ -85,7 +85,7 @@ def generalized_force_balance(
 
 def accelerations(
     system: AbstractLagrangianSystem,
-    t: Scalar,
+    t: ScalarLike,
     q: Coordinates,
     qd: Velocities,
     cholesky: MassMatrix | None = None,
@@ -112,7 +112,7 @@ class NormalForm(eqx.Module):
     system: AbstractLagrangianSystem
     cholesky: MassMatrix | None
 
-    def __call__(self, t: Scalar, x: State, args=None) -> State:
+    def __call__(self, t: ScalarLike, x: State, args=None) -> State:
         n = self.system.n_dof
         q, qd = x[:n], x[n:]
         qdd = accelerations(self.system, t, q, qd, self.cholesky)
@@ -127,13 +127,13 @@ def normal_form(system: AbstractLagrangianSystem, t0: Scalar = 0.0) -> NormalFor
     return NormalForm(system, None)
 
 
-def vector_field(t: Scalar, x: State, system: AbstractLagrangianSystem) -> State:
+def vector_field(t: ScalarLike, x: State, system: AbstractLagrangianSystem) -> State:
     """The normal form F(t, x) of `system` at one point: x' = (q̇, q̈)."""
     return normal_form(system)(t, x)
 
 
 def total_energy(
-    system: AbstractLagrangianSystem, t: Scalar, q: Coordinates, qd: Velocities
+    system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates, qd: Velocities
 ) -> Scalar:
     """T + Π [J]."""
     return system.kinetic_energy(t, q, qd) + system.potential_energy(t, q)

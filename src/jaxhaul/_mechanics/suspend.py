@@ -4,7 +4,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from .._custom_types import Coordinates, Scalar, Velocities
+from .._custom_types import Coordinates, Scalar, ScalarLike, Velocities
 from .system import AbstractLagrangianSystem
 
 
@@ -51,14 +51,14 @@ class SuspendedSystem(AbstractLagrangianSystem):
         held = [names.index(n) for n in self.suspended]
         return jnp.array(free, dtype=int), jnp.array(held, dtype=int)
 
-    def full_coordinates(self, t: Scalar, q: Coordinates) -> Coordinates:
+    def full_coordinates(self, t: ScalarLike, q: Coordinates) -> Float[Array, " n_full"]:
         """The full system's q from the reduced one."""
         free, held = self._indices()
         full = jnp.zeros(self.system.n_dof, dtype=q.dtype)
         full = full.at[free].set(q)
         return full.at[held].set(self.position + self.velocity * t)
 
-    def full_velocities(self, qd: Velocities) -> Velocities:
+    def full_velocities(self, qd: Velocities) -> Float[Array, " n_full"]:
         """The full system's q̇ from the reduced one."""
         free, held = self._indices()
         full = jnp.zeros(self.system.n_dof, dtype=qd.dtype)

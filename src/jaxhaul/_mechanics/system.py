@@ -5,7 +5,7 @@ import abc
 import equinox as eqx
 import jax.numpy as jnp
 
-from .._custom_types import Coordinates, Scalar, Velocities
+from .._custom_types import Coordinates, Scalar, ScalarLike, Velocities
 
 
 class AbstractLagrangianSystem(eqx.Module):
@@ -26,23 +26,23 @@ class AbstractLagrangianSystem(eqx.Module):
         """Names of the generalized coordinates, in order (the length fixes `n_dof`)."""
 
     @abc.abstractmethod
-    def kinetic_energy(self, t: Scalar, q: Coordinates, qd: Velocities) -> Scalar:
+    def kinetic_energy(self, t: ScalarLike, q: Coordinates, qd: Velocities) -> Scalar:
         """T(t, q, q̇) [J]. Must be at most quadratic in `qd`: M = ∂²T/∂q̇² is then exact."""
 
     @abc.abstractmethod
-    def potential_energy(self, t: Scalar, q: Coordinates) -> Scalar:
+    def potential_energy(self, t: ScalarLike, q: Coordinates) -> Scalar:
         """Π(t, q) [J]: gravity, springs and elastic contacts."""
 
     @abc.abstractmethod
-    def dissipation(self, t: Scalar, q: Coordinates, qd: Velocities) -> Scalar:
+    def dissipation(self, t: ScalarLike, q: Coordinates, qd: Velocities) -> Scalar:
         """Rayleigh function D(t, q, q̇) [W]; the damping force is −∂D/∂q̇."""
 
     @abc.abstractmethod
-    def generalized_forces(self, t: Scalar, q: Coordinates, qd: Velocities) -> Coordinates:
+    def generalized_forces(self, t: ScalarLike, q: Coordinates, qd: Velocities) -> Coordinates:
         """Q(t, q, q̇) [N or N m per coordinate] of elements with no potential or Rayleigh form.
 
-        Use `jaxhaul.virtual_work` to map an element force along its deflection `s(t, q)` to
-        `Q = (∂s/∂q)ᵀ F`.
+        Use `jaxhaul.virtual_work` to map the force F of an element with compression `s(t, q)`
+        to `Q = −(∂s/∂q)ᵀ F`.
         """
 
     @abc.abstractmethod

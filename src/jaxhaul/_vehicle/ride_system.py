@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from .._custom_types import Coordinates, Scalar, TireVector, Velocities
+from .._custom_types import Coordinates, Scalar, ScalarLike, TireVector, Velocities
 from .._force.tire import tire_elastic_energy, tire_force
 from .._mechanics.system import AbstractLagrangianSystem
 from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
@@ -56,14 +56,14 @@ class RideSystem(AbstractLagrangianSystem):
             return self.x0 + self.speed * t
         return q[self.coordinate_names.index(name)]
 
-    def tire_compression(self, t: Scalar, q: Coordinates) -> TireVector:
+    def tire_compression(self, t: ScalarLike, q: Coordinates) -> TireVector:
         """δ = h(x_contact) − z_wheel [m] per tire (> 0 when compressed)."""
         x = self._travel(t, q) + self.vehicle.contact_offsets()
         h = jnp.stack([self.road.height(x[i], side) for i, side in
                        enumerate(self.vehicle.tire_sides)])  # fmt: skip
         return h - self.vehicle.wheel_heights(q)
 
-    def tire_forces(self, t: Scalar, q: Coordinates, qd: Velocities) -> TireVector:
+    def tire_forces(self, t: ScalarLike, q: Coordinates, qd: Velocities) -> TireVector:
         """Normal force of each tire on its wheel [N] (> 0 pushing up)."""
         delta, rate = deflection_rate(self.tire_compression, t, q, qd)
         v = self.vehicle
@@ -115,7 +115,7 @@ class RideSystem(AbstractLagrangianSystem):
         drag = 0.5 * AIR_DENSITY * v.drag() * Xd * jnp.abs(Xd)
         return jnp.zeros_like(qd).at[i].set(self.drive_torque / v.wheel_radius() - rolling - drag)
 
-    def damper_powers(self, t: Scalar, q: Coordinates, qd: Velocities):
+    def damper_powers(self, t: ScalarLike, q: Coordinates, qd: Velocities):
         """Power dissipated in each suspension damper and each tire's damping [W] (≥ 0)."""
         v = self.vehicle
         _, s_rate = jax.jvp(v.suspension_compression, (q,), (qd,))
@@ -125,8 +125,3 @@ class RideSystem(AbstractLagrangianSystem):
             jnp.maximum(delta, 0.0) if v.tire_contact == "unilateral" else delta
         )
         return v.suspension_damping() * s_rate**2, (force - elastic) * rate
-
-    def road_power(self, t: Scalar, q: Coordinates, qd: Velocities) -> Scalar:
-        """Power the moving road puts into the tires, Σ F_i ∂δ_i/∂t [W] (zero for a free X)."""
-        _, ddt, _ = deflection_jacobians(self.tire_compression, t, q)
-        return jnp.sum(self.tire_forces(t, q, qd) * ddt)

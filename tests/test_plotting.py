@@ -1,0 +1,135 @@
+"""jaxhaul.plotting: the seed-000 figure set is written as readable PNGs."""
+
+import struct
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import jaxhaul as jh
+from jaxhaul import plotting
+
+ROOT = Path(__file__).resolve().parents[1]
+QUARTER_CAR = ROOT / "experiments" / "configs" / "quarter_car_bump.toml"
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _quarter_car_raw(**params):
+    raw = tomllib.loads(QUARTER_CAR.read_text())
+    raw["scenario"].update(duration=1.0, save_every=0.005)
+    raw["road"].update(height=0.2, position=2.0)  # a tall bump early: the wheel lifts off
+    raw["vehicle"]["params"] = params
+    return raw
+
+
+def _png_size(path: Path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == PNG_SIGNATURE, f"{path.name} is not a PNG"
+    return struct.unpack(">II", data[16:24])
+
+
+def _check_pngs(paths, out_dir, expected):
+    assert [p.name for p in paths] == [f"{n}.png" for n in expected]
+    assert sorted(p.name for p in Path(out_dir).iterdir()) == sorted(f"{n}.png" for n in expected)
+    for p in paths:
+        assert p.stat().st_size > 10_000, f"{p.name} is (nearly) empty"
+        width, height = _png_size(p)
+        assert 1000 <= width <= 1400, (p.name, width)  # 9 or 11 in at dpi 120
+        assert 300 < height < 2000, (p.name, height)
+
+
+@pytest.fixture(scope="module")
+def quarter_car_ds():
+    ds = jh.run_config(jh.parse_config(_quarter_car_raw(), base_dir=QUARTER_CAR.parent))
+    assert int(ds.status) == 0
+    return ds
+
+
+def test_plot_run_quarter_car(quarter_car_ds, tmp_path):
+    ds = quarter_car_ds
+    assert (ds.tire_in_contact == 0).any(), "the test bump should lift the wheel off"
+    paths = plotting.plot_run(ds, tmp_path / "plots")
+    _check_pngs(paths, tmp_path / "plots", ["body_heave", "body_acceleration",
+                                           "axle_vertical_acceleration", "tire_forces",
+                                           "power_dissipated"])  # fmt: skip
+    fig = plotting.make_figures(ds)["tire_forces"]
+    (ax,) = [a for a in fig.axes if a.get_visible()]
+    assert ax.patches, "lift-off is not shaded"
+    assert "lift-off" in " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    assert ax.get_xlabel() == "time [s]" and "[kN]" in ax.get_ylabel()
+
+
+def test_plot_run_after_netcdf_round_trip(quarter_car_ds, tmp_path):
+    path = tmp_path / "qc.nc"
+    jh.write_dataset(quarter_car_ds, path)
+    with xr.open_dataset(path) as ds:
+        paths = plotting.plot_run(ds.load(), tmp_path / "plots")
+    assert len(paths) == 5 and all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_plot_run_batched(tmp_path):
+    raw = _quarter_car_raw(c_s=[800.0, 1500.0, 3000.0])
+    ds = jh.run_config(jh.parse_config(raw, base_dir=QUARTER_CAR.parent))
+    assert ds.sizes["design"] == 3
+    paths = plotting.plot_run(ds, tmp_path)
+    assert len(paths) == 5
+    for p in paths:
+        assert p.stat().st_size > 10_000
+    ax = plotting.plot_body_acceleration(ds)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["c_s=800", "c_s=1500", "c_s=3000"]
+    # more designs than max_designs: a subset, evenly spaced, is drawn
+    ax = plotting.plot_power(ds, max_designs=2)
+    assert len(ax.get_lines()) == 2 and "2 of 3 designs" in ax.get_title()
+
+
+def _fake_spatial(drive="torque", n=201):
+    """A Dataset with the spatial truck's layout (no simulation): names and shapes only."""
+    names = ["X", "Z", "phi", "psi", "Z1", "Z2", "phi1", "phi2"]
+    units = ["m", "m", "rad", "rad", "m", "m", "rad", "rad"]
+    tires = ["FL", "FR", "RL", "RR"]
+    t = np.linspace(0.0, 2.0, n)
+    wave = np.sin(2 * np.pi * t)[:, None] * np.linspace(0.01, 0.08, len(names))
+    force = 2e5 + 2.5e5 * np.sin(2 * np.pi * t)[:, None] * np.ones(len(tires))
+    force = np.maximum(force, 0.0)
+    tv = ("time", "tire")
+    ds = xr.Dataset(
+        {
+            "q": (("time", "coordinate"), wave), "qd": (("time", "coordinate"), wave),
+            "qdd": (("time", "coordinate"), wave), "tire_force": (tv, force),
+            "tire_in_contact": (tv, (force > 0).astype(np.int8)),
+            "road_height": (tv, np.where(np.arange(4) % 2 == 0, 0.01 * np.sin(9 * t)[:, None], 0)),
+            "suspension_compression": (("time", "suspension"), 0.01 * wave[:, :4]),
+            "power_dissipated": ("time", 1e3 * wave[:, 0] ** 2),
+            "body_acc": ("time", wave[:, 1]), "status": ((), 0), "reason": ((), ""),
+            "num_steps": ((), 10),
+        },
+        coords={"time": t, "coordinate": names, "coordinate_unit": ("coordinate", units),
+                "coordinate_rate_unit": ("coordinate", [f"{u}/s" for u in units]),
+                "coordinate_acc_unit": ("coordinate", [f"{u}/s^2" for u in units]),
+                "tire": tires, "suspension": tires},
+        attrs={"model_name": "spatial-dump-truck", "drive": drive},
+    )  # fmt: skip
+    return ds
+
+
+def test_figure_set_follows_the_coordinates(tmp_path):
+    full = [
+        "body_heave", "body_angles", "body_acceleration", "longitudinal_acceleration",
+        "body_angular_acceleration", "axle_angular_acceleration", "axle_vertical_acceleration",
+        "tire_forces", "power_dissipated",
+    ]  # fmt: skip
+    _check_pngs(plotting.plot_run(_fake_spatial("torque"), tmp_path / "a"), tmp_path / "a", full)
+    speed = [n for n in full if n != "longitudinal_acceleration"]
+    assert plotting.available_figures(_fake_spatial("speed")) == speed
+    fig = plotting.make_figures(_fake_spatial("speed"))["tire_forces"]
+    assert len([a for a in fig.axes if a.get_visible()]) == 4
+
+
+def test_plot_coordinates_returns_the_axes(quarter_car_ds):
+    ax = plotting.plot_coordinates(quarter_car_ds, ["z_s", "z_u"], kind="qd")
+    assert len(ax.get_lines()) == 2 and "[m/s]" in ax.get_ylabel()
+    with pytest.raises(ValueError, match="not in the dataset"):
+        plotting.plot_coordinates(quarter_car_ds, ["phi"])
