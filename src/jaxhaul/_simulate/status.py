@@ -37,4 +37,4 @@ def reason(code: int) -> str:
 
 def reasons(codes) -> np.ndarray:
     """Vectorised `reason` over an array of codes."""
-    return np.array([reason(c) for c in np.ravel(codes)], dtype=object).reshape(np.shape(codes))
+    return np.array([reason(int(c)) for c in np.ravel(codes)], dtype=object).reshape(np.shape(codes))

@@ -1,0 +1,69 @@
+"""Static equilibrium against hand calculation, on flat road and on the 7 % grade."""
+
+import numpy as np
+import pytest
+
+import jaxhaul as jh
+
+G = jh.GRAVITY
+
+
+def _planar_hand(t: jh.PlanarDumpTruck, grade: float, exact: bool = False):
+    """Axle loads by moments about the axles; sag from the spring and tire rates."""
+    g = G * np.cos(np.arctan(grade))
+    L = float(t.a + t.b)
+    body_front, body_rear = float(t.m_B) * float(t.b) / L * g, float(t.m_B) * float(t.a) / L * g
+    R1, R2 = body_front + float(t.m1) * g, body_rear + float(t.m2) * g
+    Z1, Z2 = -R1 / float(t.c_w1), -R2 / float(t.c_w2)
+    front = Z1 - body_front / float(t.c_s1)  # body corner heights
+    rear = Z2 - body_rear / float(t.c_s2)
+    lever = (front - rear) / L  # phi, or sin(phi) for exact kinematics
+    phi = np.arcsin(lever) if exact else lever
+    Z = front - float(t.a) * lever
+    return np.array([Z, phi, Z1, Z2]), np.array([R1, R2])
+
+
+@pytest.mark.parametrize("grade", [0.0, 0.07])
+@pytest.mark.parametrize("kinematics", ["small-angle", "exact"])
+def test_planar_truck_sag_and_axle_loads(grade, kinematics):
+    truck = jh.PlanarDumpTruck(kinematics=kinematics)
+    road = jh.make_road(jh.FlatProfile(), grade=grade)
+    scenario = jh.Scenario(speed=8.0, duration=0.1)
+    x0, ok = jh.initial_state(truck, road, scenario)
+    assert bool(ok)
+    q_hand, R_hand = _planar_hand(truck, grade, exact=kinematics == "exact")
+    system = jh.ride_system(truck, road, scenario)
+    q_full = system.full_coordinates(0.0, x0[:4])
+    forces = system.system.tire_forces(0.0, q_full, system.full_velocities(x0[4:]))
+    np.testing.assert_allclose(x0[:4], q_hand, rtol=1e-10)
+    np.testing.assert_allclose(forces, R_hand, rtol=1e-10)
+    if grade:
+        np.testing.assert_allclose(forces.sum(), 92.0e3 * G / np.sqrt(1 + grade**2), rtol=1e-12)
+
+
+def test_spatial_truck_equilibrium_is_the_planar_one_per_corner():
+    spatial = jh.SpatialDumpTruck()
+    road = jh.make_road(jh.FlatProfile(), grade=0.07)
+    x0, ok = jh.initial_state(spatial, road, jh.Scenario(speed=5.0))
+    planar = jh.PlanarDumpTruck()  # per-axle rates twice the spatial per-corner defaults
+    q_hand, R_hand = _planar_hand(planar, 0.07)
+    Z, phi, psi, Z1, Z2, phi1, phi2 = np.asarray(x0[:7])
+    np.testing.assert_allclose([Z, phi, Z1, Z2], q_hand, rtol=1e-10)
+    np.testing.assert_allclose([psi, phi1, phi2], 0.0, atol=1e-14)
+
+
+def test_free_x_on_grade_is_held_for_the_start_and_released_at_speed():
+    truck = jh.PlanarDumpTruck()
+    road = jh.make_road(jh.FlatProfile(), grade=0.07)
+    scenario = jh.Scenario(speed=3.0, x0=5.0, drive="torque", drive_torque=0.0, duration=1.0)
+    x0, ok = jh.initial_state(truck, road, scenario)
+    q_hand, _ = _planar_hand(truck, 0.07)
+    np.testing.assert_allclose(x0[:5], [5.0, *q_hand], rtol=1e-10)
+    np.testing.assert_allclose(x0[5:], [3.0, 0, 0, 0, 0], atol=0)
+    solution = jh.simulate_ride(truck, road, scenario)
+    # no drive: the truck decelerates under grade and rolling resistance
+    Xdd = float(solution.qdd[0, 0])
+    M, alpha = float(truck.m_B + truck.m1 + truck.m2), np.arctan(0.07)
+    smooth_sign = 3.0 / np.sqrt(3.0**2 + 0.01**2)  # rolling resistance's regularised sign
+    resist = M * G * (np.sin(alpha) + 0.02 * np.cos(alpha) * smooth_sign)
+    np.testing.assert_allclose(Xdd, -resist / float(truck.longitudinal_mass()), rtol=1e-10)
