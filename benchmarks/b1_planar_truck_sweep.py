@@ -512,33 +512,40 @@ def build_jax():
     N_EVAL = 200
 
     def field_loop(eval_one):
+        # Each design has its own time, as inside vmap(diffeqsolve) (a shared t would let XLA
+        # evaluate the road once for the whole batch).
         def body(_, carry):
             t, xs = carry
             dx = eval_one(t, xs)
             return t + 1e-4, xs + 1e-9 * dx  # keeps every evaluation live
 
         def run(xs):
-            return jax.lax.fori_loop(0, N_EVAL, body, (jnp.asarray(0.0), xs))[1]
+            t0 = jnp.linspace(0.0, T1, xs.shape[0])
+            return jax.lax.fori_loop(0, N_EVAL, body, (t0, xs))[1]
 
         return run
 
     @eqx.filter_jit
-    def jaxhaul_fields(trucks):
-        return eqx.filter_vmap(lambda tr: jh.normal_form(system_of(tr)))(trucks)
+    def jaxhaul_choleskys(trucks):
+        # The mass matrix factor is formed once per design (as in the sweep); the system itself is
+        # rebuilt inside the evaluation so that the road stays a compile-time constant, as in
+        # `jaxhaul_one` (a vmapped NormalForm would carry a batched copy of the road).
+        return eqx.filter_vmap(lambda tr: jh.normal_form(system_of(tr)).cholesky)(trucks)
 
-    def jaxhaul_rhs_bench(fields, xs):
-        return eqx.filter_jit(
-            field_loop(lambda t, xs_: eqx.filter_vmap(lambda f, x: f(t, x))(fields, xs_))
-        )
+    def jaxhaul_rhs_bench(trucks, choleskys):
+        def eval_all(t, xs_):
+            return eqx.filter_vmap(
+                lambda tr, L, tt, x: jh.NormalForm(system_of(tr), L)(tt, x)
+            )(trucks, choleskys, t, xs_)
+
+        return eqx.filter_jit(field_loop(eval_all))
 
     def hand_rhs_bench(args):
-        return jax.jit(
-            field_loop(lambda t, xs_: jax.vmap(lambda x, a: hand_rhs(t, x, a))(xs_, args))
-        )
+        return jax.jit(field_loop(lambda t, xs_: jax.vmap(hand_rhs)(t, xs_, args)))
 
     return dict(
         make_trucks=make_trucks, jaxhaul_sweep=jaxhaul_sweep, jaxhaul_tight=jaxhaul_tight,
-        hand_sweep=hand_sweep, hand_tight=hand_tight, jaxhaul_fields=jaxhaul_fields,
+        hand_sweep=hand_sweep, hand_tight=hand_tight, jaxhaul_choleskys=jaxhaul_choleskys,
         jaxhaul_rhs_bench=jaxhaul_rhs_bench, hand_rhs_bench=hand_rhs_bench, n_eval=N_EVAL,
         block=jax.block_until_ready, jnp=jnp, jax=jax,
     )  # fmt: skip
@@ -706,8 +713,7 @@ def main(argv=None):
 
     # --- right-hand-side cost alone: one evaluation for all designs ------------------------------
     xs = jnp.asarray(y0s_np) + 1e-3
-    fields = J["jaxhaul_fields"](trucks)
-    rhs_jh = J["jaxhaul_rhs_bench"](fields, xs)
+    rhs_jh = J["jaxhaul_rhs_bench"](trucks, J["jaxhaul_choleskys"](trucks))
     rhs_hw = J["hand_rhs_bench"](hargs)
     block(rhs_jh(xs))
     block(rhs_hw(xs))
@@ -773,7 +779,7 @@ def main(argv=None):
         )
     lines.append("")
     lines.append(
-        f"Right-hand side alone (one evaluation of x' for all {B} designs, jit(vmap), "
+        f"Right-hand side alone (one evaluation of x' for all {B} designs, each at its own t, jit(vmap), "
         f"{n_eval} evaluations in a `fori_loop`): jaxhaul {rhs_us['jaxhaul']:.3f} us, "
         f"hand-written {rhs_us['hand-written']:.3f} us per design-evaluation "
         f"({rhs_us['jaxhaul'] / rhs_us['hand-written']:.2f}x)."

@@ -6,10 +6,10 @@ statements, the Euler-Lagrange equations d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/�
 M, f of M q̈ = f are compared with jaxhaul's autodiff at random states, times and designs.
 
 Tolerance: the force balance sums terms of magnitude ~1e6 N (stiffness 1e6-1e7 N/m times
-deflections ~0.1 m, gravity on 80 t) that nearly cancel at no particular state, so float64
-rounding (eps ~ 2e-16) of both evaluations leaves relative errors of ~1e-14 to 1e-12 in the norm;
-1e-10 is far below any modelling error (a wrong sign, a dropped road-rate term or a missing
-cos(alpha) changes the result by >1e-4 relative).
+deflections ~0.1 m, gravity on 80 t) in a different order here and in jaxhaul, so float64
+rounding (eps ~ 2e-16 of each term) leaves differences of ~1e-15 to 1e-13 of the norm; 1e-10
+keeps a wide margin and is still far below any modelling error (a wrong damping sign, a dropped
+road-rate term or a missing cos(alpha) changes the result by more than 1e-6 relative).
 """
 
 import functools

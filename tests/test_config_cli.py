@@ -1,0 +1,122 @@
+"""Config validation (errors name the field and the fix) and the CLI's result files."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import jaxhaul as jh
+from jaxhaul._cli import main
+
+QUARTER = {
+    "vehicle": {"preset": "passenger-car-corner"},
+    "road": {"type": "bump", "height": 0.05, "length": 1.0, "position": 2.0},
+    "scenario": {"speed": 10.0, "duration": 0.5, "save_every": 0.01},
+}
+
+
+def _with(base, table, **values):
+    config = json.loads(json.dumps(base))
+    config.setdefault(table, {}).update(values)
+    return config
+
+
+@pytest.mark.parametrize(
+    "table, values, message",
+    [
+        ("vehicle", {"params": {"m_s": -3.0}}, r"\[vehicle.params\] m_s must be > 0"),
+        ("vehicle", {"params": {"k_ss": 1.0}}, r"unknown key 'k_ss' \(did you mean 'k_s'\?\)"),
+        ("vehicle", {"params": {"c_s": "soft"}}, r"c_s must be a number"),
+        ("vehicle", {"model": "tractor"}, r"preset 'passenger-car-corner' is a 'quarter-car'"),
+        ("vehicle", {"tire_contact": "sticky"}, r"tire_contact must be one of"),
+        ("vehicle", {"params": {"alpha": 0.07}}, r"set \[road\] grade"),
+        ("vehicle", {"params": {"m_s": [300.0, 350.0], "k_s": [1.0]}}, r"equal lengths"),
+        ("road", {"type": "potholes"}, r"\[road\] type must be one of"),
+        ("road", {"length": -1.0}, r"\[road\] length must be > 0"),
+        ("road", {"track": "middle"}, r"\[road\] track must be one of"),
+        ("scenario", {"save_every": 2.0}, r"save_every .* must not exceed duration"),
+        ("scenario", {"drive": "torque"}, r"needs a vehicle with a longitudinal coordinate X"),
+        ("scenario", {"spead": 3.0}, r"unknown key 'spead' \(did you mean 'speed'\?\)"),
+        ("solver", {"method": "rk99"}, r"\[solver\] method must be one of"),
+    ],
+)
+def test_config_errors_name_the_field(table, values, message):
+    with pytest.raises(jh.ConfigError, match=message):
+        jh.parse_config(_with(QUARTER, table, **values))
+
+
+def test_unknown_preset_and_missing_vehicle():
+    with pytest.raises(jh.ConfigError, match="known presets: passenger-car-corner"):
+        jh.parse_config({"vehicle": {"preset": "nope"}})
+    with pytest.raises(jh.ConfigError, match=r"\[vehicle\] table is required"):
+        jh.parse_config({"road": {"type": "flat"}})
+
+
+def test_preset_values_and_overrides():
+    config = jh.parse_config(_with(QUARTER, "vehicle", params={"k_s": 2.5e4}))
+    assert float(config.vehicle.k_s) == 2.5e4 and float(config.vehicle.m_s) == 300.0
+    assert config.n_designs is None
+
+
+def _write(tmp_path, config: dict) -> str:
+    lines = []
+
+    def emit(prefix, table):
+        scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+        if prefix:
+            lines.append(f"[{prefix}]")
+        for k, v in scalars.items():
+            lines.append(f"{k} = {json.dumps(v)}")
+        for k, v in table.items():
+            if isinstance(v, dict):
+                emit(f"{prefix}.{k}" if prefix else k, v)
+
+    emit("", config)
+    path = tmp_path / "config.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+def test_cli_simulate_writes_the_contract_dataset(tmp_path):
+    config = _with(QUARTER, "road", height=0.15)  # big enough to lift the wheel off
+    out = tmp_path / "run.nc"
+    assert main(["simulate", _write(tmp_path, config), "--out", str(out)]) == 0
+    ds = xr.open_dataset(out)
+    assert set(ds.q.dims) == {"time", "coordinate"} and list(ds.coordinate.values) == ["z_s", "z_u"]
+    assert list(ds.tire.values) == ["tire"] and ds.tire_force.dims == ("time", "tire")
+    for name in ("q", "qd", "qdd", "tire_force"):
+        assert "units" in ds[name].attrs
+    np.testing.assert_allclose(ds.time.values[[0, -1]], [0.0, 0.5], rtol=0, atol=1e-15)
+    assert int(ds.status) == 0 and float(ds.tire_force.min()) == 0.0
+    direct = jh.simulate_ride(jh.QuarterCar(), jh.make_road(jh.CosineBump(0.15, 1.0, 2.0)),
+                              jh.Scenario(speed=10.0, duration=0.5, save_every=0.01))  # fmt: skip
+    np.testing.assert_allclose(ds.q.values, direct.q, rtol=1e-12)
+
+
+def test_cli_batch_from_listed_parameters(tmp_path):
+    config = _with(QUARTER, "vehicle", params={"c_s": [1000.0, 1500.0, 2500.0]})
+    out = tmp_path / "batch.nc"
+    assert main(["simulate", _write(tmp_path, config), "--out", str(out)]) == 0
+    ds = xr.open_dataset(out)
+    assert ds.q.dims == ("design", "time", "coordinate") and ds.sizes["design"] == 3
+    np.testing.assert_array_equal(ds.c_s.values, [1000.0, 1500.0, 2500.0])
+    assert list(ds.status.values) == [0, 0, 0]
+    rms = np.sqrt((ds.body_acc**2).mean("time")).values
+    assert len(set(np.round(rms, 6))) == 3  # the designs really differ
+
+
+def test_cli_config_error_exit_code_and_message(tmp_path, capsys):
+    path = _write(tmp_path, _with(QUARTER, "scenario", duration=-1.0))
+    assert main(["simulate", path, "--out", str(tmp_path / "x.nc")]) == 2
+    assert "config error: [scenario] duration must be > 0" in capsys.readouterr().err
+
+
+def test_console_script_lists_models_and_presets():
+    result = subprocess.run([sys.executable, "-m", "jaxhaul._cli", "list"], capture_output=True,
+                            text=True, timeout=120)  # fmt: skip
+    assert result.returncode == 0
+    for name in ("quarter-car", "planar-dump-truck", "spatial-dump-truck", "seed000-spatial-truck"):
+        assert name in result.stdout

@@ -1,0 +1,93 @@
+"""Road profiles: shapes, slopes, ISO 8608 class values and variance, tables; jit/vmap/grad."""
+
+import jax
+import jax.numpy as jnp
+import jax.random as jr
+import numpy as np
+import pytest
+
+import jaxhaul as jh
+
+# ISO 8608:2016 Table 1 geometric means of Gd(n0), n0 = 0.1 cycles/m, in 1e-6 m^3 (typed from
+# the standard, not computed, so a factor-of-100 or class-limit slip would fail here).
+ISO_TABLE = {"A": 16, "B": 64, "C": 256, "D": 1024, "E": 4096, "F": 16384, "G": 65536,
+             "H": 262144}  # fmt: skip
+
+
+def test_iso8608_class_values():
+    for road_class, gd in ISO_TABLE.items():
+        np.testing.assert_allclose(jh.ISO8608_GD_N0[road_class], gd * 1e-6, rtol=1e-15)
+        np.testing.assert_allclose(jh.iso8608_psd(jnp.array(0.2), road_class), gd * 1e-6 / 4,
+                                   rtol=1e-14)  # fmt: skip
+
+
+def test_iso8608_profile_variance_matches_psd_integral():
+    profile = jh.iso8608_profile("C", key=jr.PRNGKey(0), n_components=512)
+    discrete = float(jnp.sum(profile.amplitudes**2) / 2)
+    # 2e-3: midpoint rule on 512 log-spaced bins of n^-2
+    np.testing.assert_allclose(discrete, jh.iso8608_variance("C"), rtol=2e-3)
+    x = jnp.linspace(0.0, 20_000.0, 400_001)
+    sample = float(jnp.var(jax.vmap(profile.height)(x)))
+    # 5 %: a finite 20 km record of the lowest waves (90 m long) leaves ~2 % sampling scatter
+    np.testing.assert_allclose(sample, discrete, rtol=0.05)
+
+
+def test_iso8608_seed_reproducible_and_class_scales_heights():
+    a = jh.iso8608_profile("B", key=jr.PRNGKey(3))
+    b = jh.iso8608_profile("B", key=jr.PRNGKey(3))
+    d = jh.iso8608_profile("D", key=jr.PRNGKey(3))
+    np.testing.assert_array_equal(a.phases, b.phases)
+    np.testing.assert_allclose(d.height(12.3), 4.0 * a.height(12.3), rtol=1e-12)  # sqrt(16)
+    with pytest.raises(ValueError, match="class must be one of A-H"):
+        jh.iso8608_profile("Z", key=jr.PRNGKey(0))
+
+
+def test_cosine_bump_shape_and_slope():
+    bump = jh.CosineBump(0.2, 2.0, 30.0)
+    np.testing.assert_allclose(bump.height(31.0), 0.2, rtol=1e-15)
+    assert float(bump.height(29.9)) == 0.0 and float(bump.height(32.1)) == 0.0
+    x = 30.5
+    np.testing.assert_allclose(jh.slope(bump, x), 0.1 * np.pi * np.sin(np.pi * 0.5), rtol=1e-13)
+
+
+def test_harmonic_slope_and_grade_angle():
+    h = jh.Harmonic(0.02, 7.0)
+    x = 1.234
+    np.testing.assert_allclose(jh.slope(h, x), 0.02 * 2 * np.pi / 7 * np.cos(2 * np.pi * x / 7),
+                               rtol=1e-13)  # fmt: skip
+    road = jh.make_road(h, grade=0.07)
+    np.testing.assert_allclose(road.angle, np.arctan(0.07), rtol=1e-15)
+
+
+def test_tracks_left_right_and_centre():
+    road = jh.make_road(jh.Harmonic(0.02, 7.0), track="left")
+    x = 2.0
+    left = float(jh.Harmonic(0.02, 7.0).height(x))
+    assert float(road.height(x, 1)) == left and float(road.height(x, -1)) == 0.0
+    np.testing.assert_allclose(road.height(x, 0), left / 2, rtol=1e-15)
+    with pytest.raises(ValueError, match="track must be"):
+        jh.make_road(jh.FlatProfile(), track="middle")
+
+
+def test_table_profile_from_csv(tmp_path):
+    path = tmp_path / "road.csv"
+    path.write_text("x_m,h_m\n0,0\n1,0.01\n2,0.03\n")
+    profile = jh.read_profile_table(path)
+    np.testing.assert_allclose(profile.height(1.5), 0.02, rtol=1e-14)
+    np.testing.assert_allclose(jh.slope(profile, 1.5), 0.02, rtol=1e-12)
+    (tmp_path / "bad.csv").write_text("0,0\n2,1\n1,0\n")
+    with pytest.raises(ValueError, match="strictly increasing"):
+        jh.read_profile_table(tmp_path / "bad.csv")
+    with pytest.raises(ValueError, match="not found"):
+        jh.read_profile_table(tmp_path / "missing.csv")
+
+
+def test_roads_are_jit_vmap_and_grad_safe():
+    profile = jh.SumProfile((jh.CosineBump(0.2, 2.0, 3.0), jh.Harmonic(0.01, 2.3),
+                             jh.iso8608_profile("A", key=jr.PRNGKey(1))))  # fmt: skip
+    road = jh.make_road(profile)
+    xs = jnp.linspace(0.0, 6.0, 13)
+    heights = jax.jit(jax.vmap(lambda x: road.height(x, 1)))(xs)
+    np.testing.assert_allclose(heights, [road.height(x, 1) for x in xs], rtol=1e-12)
+    d_height = jax.grad(lambda hb: jh.CosineBump(hb, 2.0, 3.0).height(4.0))(0.2)
+    np.testing.assert_allclose(d_height, 1.0, rtol=1e-15)
