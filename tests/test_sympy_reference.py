@@ -212,8 +212,9 @@ def jaxhaul_eom(system, tt, q, qd):
 
 
 def assert_rel(actual, expected, rtol, what):
-    # Norm-relative: no component of these M, f, q̈ is identically zero where the norm is, so no
-    # absolute floor is needed.
+    # Norm-relative with no absolute floor: M, f and q̈ always have a norm of the size of their
+    # largest terms (inertia, gravity), so entries that are identically zero (off-diagonal M)
+    # need no floor of their own.
     err, ref = np.linalg.norm(actual - expected), np.linalg.norm(expected)
     assert err <= rtol * ref, f"{what}: |a - b| / |b| = {err / ref:.3e}\n a={actual}\n b={expected}"
 
