@@ -120,3 +120,19 @@ def test_console_script_lists_models_and_presets():
     assert result.returncode == 0
     for name in ("quarter-car", "planar-dump-truck", "spatial-dump-truck", "seed000-spatial-truck"):
         assert name in result.stdout
+
+
+def test_sum_road_parts_on_their_own_tracks():
+    config = _with(QUARTER, "road", type="sum", grade=0.07, parts=[
+        {"type": "harmonic", "amplitude": 0.01, "wavelength": 4.0},
+        {"type": "bump", "height": 0.2, "length": 1.0, "position": 3.0, "track": "left"},
+    ])  # fmt: skip
+    config["road"] = {k: config["road"][k] for k in ("type", "grade", "parts")}
+    road = jh.parse_config(config).road
+    wave = float(jh.Harmonic(0.01, 4.0).height(3.5))
+    np.testing.assert_allclose(road.height(3.5, 1), wave + 0.2, rtol=1e-14)
+    np.testing.assert_allclose(road.height(3.5, -1), wave, rtol=1e-14)
+    np.testing.assert_allclose(road.angle, np.arctan(0.07), rtol=1e-15)
+    config["road"]["parts"][1]["track"] = "top"
+    with pytest.raises(jh.ConfigError, match=r"\[road.parts\[1\]\] track must be one of"):
+        jh.parse_config(config)

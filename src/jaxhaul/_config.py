@@ -198,25 +198,39 @@ def build_profile(table: dict, base_dir: Path, where: str = "road"):
             return read_profile_table(base_dir / table["file"])
         except ValueError as e:
             raise ConfigError(f"[{where}] file: {e}") from e
-    if kind == "sum":
-        _check_keys(table, common + ("parts",), where)
-        parts = table.get("parts")
-        if not parts or not isinstance(parts, list):
-            raise ConfigError(f"[{where}] type = \"sum\" needs [[{where}.parts]] tables")
-        return SumProfile(tuple(
-            build_profile(p, base_dir, f"{where}.parts[{i}]") for i, p in enumerate(parts)
-        ))  # fmt: skip
     raise ConfigError(
-        f"[{where}] type must be one of flat, bump, harmonic, iso8608, table, sum; got {kind!r}"
+        f"[{where}] type must be one of flat, bump, harmonic, iso8608, table (or sum at the top); "
+        f"got {kind!r}"
     )
 
 
 def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
-    """A Road from a [road] table."""
-    profile = build_profile(table, base_dir)
+    """A Road from a [road] table.
+
+    With type = "sum", each [[road.parts]] table may set its own `track` ("both", "left",
+    "right"; default: the [road] table's), so a random surface on both tracks and an obstacle
+    under one side's wheels can be combined.
+    """
     grade = _number(table, "grade", "road", 0.0)
     track = _choice(table, "track", "road", ("both", "left", "right"), "both")
-    return make_road(profile, grade=grade, track=track)
+    if table.get("type") != "sum":
+        return make_road(build_profile(table, base_dir), grade=grade, track=track)
+    _check_keys(table, ("type", "grade", "track", "parts"), "road")
+    parts = table.get("parts")
+    if not parts or not isinstance(parts, list):
+        raise ConfigError("[road] type = \"sum\" needs [[road.parts]] tables")
+    sides = {"left": [], "right": []}
+    for i, part in enumerate(parts):
+        where = f"road.parts[{i}]"
+        if part.get("type") == "sum":
+            raise ConfigError(f"[{where}] a part cannot itself be a sum; list its parts instead")
+        part_track = _choice(part, "track", where, ("both", "left", "right"), track)
+        profile = build_profile({k: v for k, v in part.items() if k != "track"}, base_dir, where)
+        for side in sides:
+            if part_track in ("both", side):
+                sides[side].append(profile)
+    left, right = (SumProfile(tuple(p)) if p else FlatProfile() for p in sides.values())
+    return Road(left, right, grade)
 
 
 def build_scenario(table: dict, vehicle=None) -> Scenario:
