@@ -602,6 +602,27 @@ def fmt_e(x):
     return "-" if x is None else f"{x:.1e}"
 
 
+def limit_xla_threads():
+    """Size XLA's CPU thread pool to one thread, then give the process its cores back.
+
+    XLA:CPU sizes its intra-op pool from the CPU affinity when the client starts and runs
+    independent kernels of one program concurrently on it. vmap(diffeqsolve) is a long
+    sequence of microsecond kernels; on a shared 2-core machine handing them between threads
+    made the jaxhaul sweep up to 5x slower and bimodal from run to run (the hand-written RHS
+    1.4x), so by default JAX gets one thread. numba, started later, still gets every core.
+    """
+    if not hasattr(os, "sched_setaffinity"):
+        return "XLA default (could not pin)"
+    cpus = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {min(cpus)})
+    import jax
+    import jax.numpy as jnp
+
+    jnp.zeros(1).block_until_ready()  # starts the CPU client (and its pool) while pinned
+    os.sched_setaffinity(0, cpus)
+    return "1 thread (affinity pinned while the XLA client starts)"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs", type=int, default=1024, help="designs in the sweep (32 x 32 grid)")
@@ -611,8 +632,11 @@ def main(argv=None):
     ap.add_argument("--check-designs", type=int, default=8, help="designs checked vs reference")
     ap.add_argument("--skip-jaxhaul-tight", action="store_true",
                     help="skip the tight (Dopri8 1e-12) jaxhaul run (saves its compile)")
+    ap.add_argument("--jax-threads", choices=("1", "all"), default="1",
+                    help="size of XLA's CPU thread pool: 1 (default; see README) or all cores")
     args = ap.parse_args(argv)
     t_script = time.perf_counter()
+    jax_pool = limit_xla_threads() if args.jax_threads == "1" else "XLA default (all cores)"
 
     B = args.designs
     c_scale, mu_scale = design_grid(B)
@@ -737,6 +761,7 @@ def main(argv=None):
             compile_s=(im["first"] - med) if im["kind"] in ("jax", "numba") else None,
             run_times_s=im["times"],
             run_median_s=med,
+            run_min_s=min(im["times"]),
             sweep_s=per_design * B,
             per_design_ms=per_design * 1e3,
             mean_accepted_steps=float(np.mean(o["steps"])) if "steps" in o else None,
@@ -800,7 +825,9 @@ def main(argv=None):
         "save times by its 4th-order continuous extension (scipy's RK45 dense output). "
         "compile = first call - median run. scipy steps: mean RHS evaluations (nfev). "
         "vmap(diffeqsolve) runs max(steps) iterations for the whole batch. "
-        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs."
+        f"XLA CPU pool: {jax_pool}. "
+        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+        f"load average at the end {os.getloadavg()[0]:.1f}."
     )
     table = "\n".join(lines)
     print(table)
@@ -815,6 +842,8 @@ def main(argv=None):
         benchmark="B1",
         designs=B,
         repeats=args.repeats,
+        xla_cpu_pool=jax_pool,
+        load_average_end=os.getloadavg(),
         scipy_indices=scipy_idx.tolist(),
         check_indices=check_idx.tolist(),
         settings=dict(rtol=RTOL, atol=ATOL, ref_rtol=REF_RTOL, ref_atol=REF_ATOL, dt0=DT0,

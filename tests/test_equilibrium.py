@@ -1,5 +1,6 @@
 """Static equilibrium against hand calculation, on flat road and on the 7 % grade."""
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -67,3 +68,30 @@ def test_free_x_on_grade_is_held_for_the_start_and_released_at_speed():
     smooth_sign = 3.0 / np.sqrt(3.0**2 + 0.01**2)  # rolling resistance's regularised sign
     resist = M * G * (np.sin(alpha) + 0.02 * np.cos(alpha) * smooth_sign)
     np.testing.assert_allclose(Xdd, -resist / float(truck.longitudinal_mass()), rtol=1e-10)
+
+
+@pytest.mark.parametrize("cls", [jh.PlanarDumpTruck, jh.SpatialDumpTruck])
+def test_centre_of_mass_height_transfers_load_to_the_rear_axle_on_a_grade(cls):
+    """Moments about the body centre of mass: ΔR = m_B g sin(alpha) h_cg / L, from the Lagrangian."""
+    h_cg, grade = 1.8, 0.07
+    truck = cls(h_cg=h_cg)
+    road = jh.make_road(jh.FlatProfile(), grade=grade)
+    scenario = jh.Scenario(speed=5.0, duration=0.1)
+    solution = jh.simulate_ride(truck, road, scenario)
+    forces = np.asarray(solution.tire_force[0])
+    if cls is jh.SpatialDumpTruck:
+        forces = np.array([forces[:2].sum(), forces[2:].sum()])
+    planar = jh.PlanarDumpTruck()
+    _, R_level = _planar_hand(planar, grade)  # the same truck with h_cg = 0
+    transfer = float(planar.m_B) * G * np.sin(np.arctan(grade)) * h_cg / 4.5
+    np.testing.assert_allclose(forces, R_level + np.array([-transfer, transfer]), rtol=1e-10)
+
+
+def test_exact_kinematics_with_centre_of_mass_height_has_a_varying_mass_matrix():
+    truck = jh.PlanarDumpTruck(h_cg=1.8, kinematics="exact")
+    system = jh.RideSystem(truck, jh.make_road(jh.FlatProfile()))
+    assert not system.has_constant_mass_matrix()
+    q = jnp.array([0.0, 0.0, 0.3, 0.0, 0.0])
+    M = np.asarray(jh.mass_matrix(system, 0.0, q))
+    np.testing.assert_allclose(M[0, 2], -float(truck.m_B) * 1.8 * np.cos(0.3), rtol=1e-14)
+    np.testing.assert_allclose(M[2, 2], 4.0e5 + 8.0e4 * 1.8**2 * np.cos(0.3) ** 2, rtol=1e-14)

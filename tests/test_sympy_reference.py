@@ -33,7 +33,7 @@ QUARTER = dict(m_s=300.0, m_u=40.0, k_s=2.0e4, k_t=2.0e5, c_s=1.5e3, c_t=400.0)
 PLANAR = dict(
     m_B=8.0e4, J_YB=4.0e5, m1=4.0e3, m2=8.0e3, a=2.0, b=2.5, c_s1=1.2e6, c_s2=2.4e6,
     mu_s1=6.0e4, mu_s2=1.2e5, c_w1=4.0e6, c_w2=8.0e6, mu_w1=1.0e4, mu_w2=2.0e4, r=1.35,
-    J1=4.0e3, J2=8.0e3, f_k1=0.02, f_k2=0.02, drag_area=8.0,
+    J1=4.0e3, J2=8.0e3, f_k1=0.02, f_k2=0.02, drag_area=8.0, h_cg=2.0,
 )  # fmt: skip
 SPATIAL = {
     **{k: (0.5 * v if k[:3] in ("c_s", "mu_", "c_w") else v) for k, v in PLANAR.items()},
@@ -98,13 +98,15 @@ def _truck(s, q, kinematics, spatial):
         Dsum += (mus * d(susp, t) ** 2 + muw * d(tire, t) ** 2) / 2
         rolling += fk * sp.Max(cw * tire + muw * d(tire, t), 0)  # f_k R, R = normal force
     alpha = sp.atan(s["grade"])
-    m = s["m_B"] + s["m1"] + s["m2"]
-    Pi += G * (sp.cos(alpha) * (s["m_B"] * Z + s["m1"] * Z1 + s["m2"] * Z2) + sp.sin(alpha) * m * X)
-    M_X = m + (s["J1"] + s["J2"]) / s["r"] ** 2
-    inertia = [M_X, s["m_B"], s["J_YB"], s["m1"], s["m2"]]
+    body_x = X - s["h_cg"] * trig(phi)  # body centre of mass h_cg above the road-level point X
+    along = (s["m1"] + s["m2"]) * X + s["m_B"] * body_x
+    Pi += G * (sp.cos(alpha) * (s["m_B"] * Z + s["m1"] * Z1 + s["m2"] * Z2) + sp.sin(alpha) * along)
+    rolling_mass = s["m1"] + s["m2"] + (s["J1"] + s["J2"]) / s["r"] ** 2
+    inertia = [rolling_mass, s["m_B"], s["J_YB"], s["m1"], s["m2"]]
     if spatial:
-        inertia = [M_X, s["m_B"], s["J_YB"], s["J_XB"], s["m1"], s["m2"], s["J_X1"], s["J_X2"]]
-    T = sum(I * d(qi, t) ** 2 for I, qi in zip(inertia, q)) / 2
+        inertia = [rolling_mass, s["m_B"], s["J_YB"], s["J_XB"], s["m1"], s["m2"], s["J_X1"],
+                   s["J_X2"]]  # fmt: skip
+    T = sum(I * d(qi, t) ** 2 for I, qi in zip(inertia, q)) / 2 + s["m_B"] * d(body_x, t) ** 2 / 2
     Xd = d(X, t)
     Q_X = (
         s["tau"] / s["r"]

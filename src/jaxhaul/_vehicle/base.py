@@ -38,7 +38,11 @@ class AbstractRideVehicle(eqx.Module):
 
     @abc.abstractmethod
     def kinetic_energy(self, q: Coordinates, qd: Velocities) -> Scalar:
-        """T [J], quadratic in `qd` with a constant mass matrix."""
+        """T [J], quadratic in `qd`."""
+
+    @abc.abstractmethod
+    def has_constant_mass_matrix(self) -> bool:
+        """Structural: True when T = ½ q̇ᵀ M q̇ with M independent of q (see RideSystem)."""
 
     @abc.abstractmethod
     def gravity_potential(self, q: Coordinates, angle: Scalar) -> Scalar:

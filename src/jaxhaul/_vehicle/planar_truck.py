@@ -14,6 +14,12 @@ def _f(x):
     return jnp.asarray(x, dtype=float)
 
 
+def pitch_rate_of_body_x(truck, phi, phid):
+    """d/dt of the body centre of mass's x offset −h_cg sin(phi) (or −h_cg phi) [m/s]."""
+    slope = 1.0 if truck.kinematics == "small-angle" else jnp.cos(phi)
+    return -truck.h_cg * slope * phid
+
+
 class PlanarDumpTruck(AbstractTruck):
     """Body (heave, pitch) on front and rear axles (heave), moving along X.
 
@@ -32,6 +38,10 @@ class PlanarDumpTruck(AbstractTruck):
     - `c_w1`, `c_w2` [N/m], `mu_w1`, `mu_w2` [N s/m]: tire stiffness and damping per axle.
     - `r` [m]: wheel rolling radius; `J1`, `J2` [kg m^2]: wheel spin inertia per axle.
     - `f_k1`, `f_k2` [-]: rolling-resistance coefficients; `drag_area` [m^2]: C_d A (0: seed).
+    - `h_cg` [m]: body centre-of-mass height over the road-level point X (0: seed). The body
+      centre of mass is at x = X − h_cg sin(phi) (small-angle: X − h_cg phi), so grade, drive and
+      inertia forces, applied at road level through X, pitch the body: load transfer comes out of
+      the Lagrangian. With exact kinematics M then depends on phi.
     """
 
     m_B: Float[Array, ""] = eqx.field(converter=_f, default=8.0e4)
@@ -54,6 +64,7 @@ class PlanarDumpTruck(AbstractTruck):
     f_k1: Float[Array, ""] = eqx.field(converter=_f, default=0.02)
     f_k2: Float[Array, ""] = eqx.field(converter=_f, default=0.02)
     drag_area: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    h_cg: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
     kinematics: str = eqx.field(static=True, default="small-angle")
 
@@ -70,28 +81,32 @@ class PlanarDumpTruck(AbstractTruck):
             raise ValueError(f"kinematics must be one of {KINEMATICS}; got {self.kinematics!r}")
 
     def longitudinal_mass(self):
-        """M_X = m_B + m1 + m2 + (J1 + J2)/r^2 [kg] (wheels roll without slip)."""
+        """M_X = m_B + m1 + m2 + (J1 + J2)/r^2 [kg] (wheels roll without slip; M[X, X])."""
         return self.m_B + self.m1 + self.m2 + (self.J1 + self.J2) / self.r**2
+
+    def has_constant_mass_matrix(self):
+        return self.kinematics == "small-angle"
+
+    def _pitch_lever(self, phi):
+        return phi if self.kinematics == "small-angle" else jnp.sin(phi)
 
     def kinetic_energy(self, q, qd):
         Xd, Zd, phid, Z1d, Z2d = qd
+        body_xd = Xd + pitch_rate_of_body_x(self, q[2], phid)
+        rolling = self.m1 + self.m2 + (self.J1 + self.J2) / self.r**2
         return 0.5 * (
-            self.longitudinal_mass() * Xd**2
-            + self.m_B * Zd**2
+            self.m_B * (body_xd**2 + Zd**2)
+            + rolling * Xd**2
             + self.J_YB * phid**2
             + self.m1 * Z1d**2
             + self.m2 * Z2d**2
         )
 
     def gravity_potential(self, q, angle):
-        X, Z, _, Z1, Z2 = q
+        X, Z, phi, Z1, Z2 = q
         vertical = self.m_B * Z + self.m1 * Z1 + self.m2 * Z2
-        return GRAVITY * (
-            jnp.cos(angle) * vertical + jnp.sin(angle) * (self.m_B + self.m1 + self.m2) * X
-        )
-
-    def _pitch_lever(self, phi):
-        return phi if self.kinematics == "small-angle" else jnp.sin(phi)
+        along = (self.m_B + self.m1 + self.m2) * X - self.m_B * self.h_cg * self._pitch_lever(phi)
+        return GRAVITY * (jnp.cos(angle) * vertical + jnp.sin(angle) * along)
 
     def suspension_compression(self, q):
         _, Z, phi, Z1, Z2 = q

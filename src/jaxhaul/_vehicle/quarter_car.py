@@ -52,6 +52,9 @@ class QuarterCar(AbstractRideVehicle):
     def kinetic_energy(self, q, qd):
         return 0.5 * (self.m_s * qd[0] ** 2 + self.m_u * qd[1] ** 2)
 
+    def has_constant_mass_matrix(self):
+        return True
+
     def gravity_potential(self, q, angle):
         return GRAVITY * jnp.cos(angle) * (self.m_s * q[0] + self.m_u * q[1])
 

@@ -48,7 +48,7 @@ class RideSystem(AbstractLagrangianSystem):
         return self.vehicle.coordinate_names
 
     def has_constant_mass_matrix(self) -> bool:
-        return True
+        return self.vehicle.has_constant_mass_matrix()
 
     def _travel(self, t, q):
         name = self.vehicle.longitudinal

@@ -9,6 +9,7 @@ from jaxtyping import Array, Float
 
 from .._force.tire import check_contact
 from .base import GRAVITY, KINEMATICS, AbstractTruck
+from .planar_truck import pitch_rate_of_body_x
 
 
 def _f(x):
@@ -33,7 +34,9 @@ class SpatialDumpTruck(AbstractTruck):
 
     - those of `PlanarDumpTruck`, with suspension and tire values per corner;
     - `J_XB` [kg m^2]: body roll inertia; `J_X1`, `J_X2` [kg m^2]: axle roll inertias;
-    - `d` [m]: track width.
+    - `d` [m]: track width;
+    - `h_cg` [m]: body centre-of-mass height over the road-level point X, as in
+      `PlanarDumpTruck` (pitch load transfer; roll is not coupled to it).
     """
 
     m_B: Float[Array, ""] = eqx.field(converter=_f, default=8.0e4)
@@ -60,6 +63,7 @@ class SpatialDumpTruck(AbstractTruck):
     f_k1: Float[Array, ""] = eqx.field(converter=_f, default=0.02)
     f_k2: Float[Array, ""] = eqx.field(converter=_f, default=0.02)
     drag_area: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    h_cg: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
     kinematics: str = eqx.field(static=True, default="small-angle")
 
@@ -81,18 +85,22 @@ class SpatialDumpTruck(AbstractTruck):
         """M_X = m_B + m1 + m2 + (J1 + J2)/r^2 [kg] (whole-axle masses, per-axle spin inertia)."""
         return self.m_B + self.m1 + self.m2 + (self.J1 + self.J2) / self.r**2
 
+    def has_constant_mass_matrix(self):
+        return self.kinematics == "small-angle"
+
     def kinetic_energy(self, q, qd):
+        body_xd = qd[0] + pitch_rate_of_body_x(self, q[2], qd[2])
+        rolling = self.m1 + self.m2 + (self.J1 + self.J2) / self.r**2
         inertia = jnp.stack([
-            self.longitudinal_mass(), self.m_B, self.J_YB, self.J_XB,
-            self.m1, self.m2, self.J_X1, self.J_X2,
+            self.m_B, self.J_YB, self.J_XB, self.m1, self.m2, self.J_X1, self.J_X2,
         ])  # fmt: skip
-        return 0.5 * jnp.sum(inertia * qd**2)
+        return 0.5 * (self.m_B * body_xd**2 + rolling * qd[0] ** 2 + jnp.sum(inertia * qd[1:] ** 2))
 
     def gravity_potential(self, q, angle):
         vertical = self.m_B * q[1] + self.m1 * q[4] + self.m2 * q[5]
-        return GRAVITY * (
-            jnp.cos(angle) * vertical + jnp.sin(angle) * (self.m_B + self.m1 + self.m2) * q[0]
-        )
+        lever = q[2] if self.kinematics == "small-angle" else jnp.sin(q[2])
+        along = (self.m_B + self.m1 + self.m2) * q[0] - self.m_B * self.h_cg * lever
+        return GRAVITY * (jnp.cos(angle) * vertical + jnp.sin(angle) * along)
 
     def _body_corners(self, q):
         _, Z, phi, psi = q[:4]
