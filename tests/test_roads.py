@@ -91,3 +91,16 @@ def test_roads_are_jit_vmap_and_grad_safe():
     np.testing.assert_allclose(heights, [road.height(x, 1) for x in xs], rtol=1e-12)
     d_height = jax.grad(lambda hb: jh.CosineBump(hb, 2.0, 3.0).height(4.0))(0.2)
     np.testing.assert_allclose(d_height, 1.0, rtol=1e-15)
+
+
+def test_table_profile_from_xlsx(tmp_path):
+    import openpyxl
+
+    book = openpyxl.Workbook()
+    sheet = book.active
+    sheet.append(["x [m]", "h [m]"])
+    for row in ([0.0, 0.0], [2.0, 0.04], [4.0, 0.0]):
+        sheet.append(row)
+    book.save(tmp_path / "road.xlsx")
+    profile = jh.read_profile_table(tmp_path / "road.xlsx")
+    np.testing.assert_allclose(profile.height(3.0), 0.02, rtol=1e-14)
