@@ -35,6 +35,9 @@ class RideSystem(AbstractLagrangianSystem):
     - `road`: the road and grade.
     - `x0` [m], `speed` [m/s]: contact travel of a vehicle without X.
     - `drive_torque` [N m]: total drive torque at the wheels, acting on a free X.
+    - `contact_input`, `contact_input_rate` [m, m/s]: extra road height under each tire,
+      u + u' t, on top of the road (zero by default): the road input of linear analyses, whose
+      derivatives with respect to u and u' at t = 0 give the input matrices.
     """
 
     vehicle: AbstractRideVehicle
@@ -42,6 +45,8 @@ class RideSystem(AbstractLagrangianSystem):
     x0: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     speed: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     drive_torque: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    contact_input: Float[Array, " n_tire"] | None = None
+    contact_input_rate: Float[Array, " n_tire"] | None = None
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
@@ -61,6 +66,10 @@ class RideSystem(AbstractLagrangianSystem):
         x = self._travel(t, q) + self.vehicle.contact_offsets()
         h = jnp.stack([self.road.height(x[i], side) for i, side in
                        enumerate(self.vehicle.tire_sides)])  # fmt: skip
+        if self.contact_input is not None:
+            h = h + self.contact_input
+        if self.contact_input_rate is not None:
+            h = h + self.contact_input_rate * t
         return h - self.vehicle.wheel_heights(q)
 
     def tire_forces(self, t: ScalarLike, q: Coordinates, qd: Velocities) -> TireVector:
