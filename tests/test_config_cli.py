@@ -28,6 +28,9 @@ def _with(base, table, **values):
     "table, values, message",
     [
         ("vehicle", {"params": {"m_s": -3.0}}, r"\[vehicle.params\] m_s must be > 0"),
+        ("vehicle", {"params": {"m_s": 0.0}}, r"\[vehicle.params\] m_s must be > 0"),
+        ("vehicle", {"params": {"k_s": -1.0}}, r"\[vehicle.params\] k_s must be >= 0"),
+        ("vehicle", {"params": 3}, r"\[vehicle.params\] must be a table"),
         ("vehicle", {"params": {"k_ss": 1.0}}, r"unknown key 'k_ss' \(did you mean 'k_s'\?\)"),
         ("vehicle", {"params": {"c_s": "soft"}}, r"c_s must be a number"),
         ("vehicle", {"model": "tractor"}, r"preset 'passenger-car-corner' is a 'quarter-car'"),
@@ -37,6 +40,7 @@ def _with(base, table, **values):
         ("road", {"type": "potholes"}, r"\[road\] type must be one of"),
         ("road", {"length": -1.0}, r"\[road\] length must be > 0"),
         ("road", {"track": "middle"}, r"\[road\] track must be one of"),
+        ("road", {"grade": 7.0}, r"\[road\] grade .* over 100 %: did you mean 0.07\?"),
         ("scenario", {"save_every": 2.0}, r"save_every .* must not exceed duration"),
         ("scenario", {"drive": "torque"}, r"needs a vehicle with a longitudinal coordinate X"),
         ("scenario", {"spead": 3.0}, r"unknown key 'spead' \(did you mean 'speed'\?\)"),
@@ -118,7 +122,8 @@ def test_console_script_lists_models_and_presets():
     result = subprocess.run([sys.executable, "-m", "jaxhaul._cli", "list"], capture_output=True,
                             text=True, timeout=120)  # fmt: skip
     assert result.returncode == 0
-    for name in ("quarter-car", "planar-dump-truck", "spatial-dump-truck", "seed000-spatial-truck"):
+    for name in ("quarter-car", "planar-dump-truck", "spatial-dump-truck", "seed000-spatial-truck",
+                 "iso8608", "harmonic"):
         assert name in result.stdout
 
 

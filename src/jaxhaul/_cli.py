@@ -1,6 +1,7 @@
 """The `jaxhaul` command line: parse, validate, delegate."""
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -17,6 +18,11 @@ def _cmd_list(args) -> int:
         print(f"    tires:       {', '.join(v.tire_names)}")
         params = ", ".join(f"{k}={val:g}" for k, val in parameter_defaults(cls).items())
         print(f"    parameters:  {params}")
+    from ._config import ROAD_TYPES
+
+    print("\nRoad types ([road] type; grade = rise over run, track = both | left | right):")
+    for name, text in ROAD_TYPES.items():
+        print(f"  {name:10s} {text}")
     print("\nPresets:")
     for name in preset_names():
         preset = load_preset(name)
@@ -74,6 +80,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except Exception as e:  # an unexpected failure: one line, the traceback on request
+        if os.environ.get("JAXHAUL_DEBUG"):
+            raise
+        print(f"error: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}\n"
+              "(set JAXHAUL_DEBUG=1 for the traceback)", file=sys.stderr)  # fmt: skip
+        return 1
 
 
 if __name__ == "__main__":

@@ -39,6 +39,8 @@ class RunConfig:
 
 
 def _check_keys(table: dict, allowed, where: str) -> None:
+    if not isinstance(table, dict):
+        raise ConfigError(f"[{where}] must be a table (key = value lines); got {table!r}")
     for key in table:
         if key not in allowed:
             hint = difflib.get_close_matches(key, list(allowed), n=1)
@@ -117,7 +119,10 @@ def vehicle_parameters(table: dict) -> tuple[str, dict]:
         raise ConfigError("[vehicle] needs model = \"...\" or preset = \"...\"")
     if model not in MODELS:
         raise ConfigError(f"[vehicle] model must be one of {list(MODELS)}; got {model!r}")
-    params.update(table.get("params", {}))
+    overrides = table.get("params", {})
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"[vehicle.params] must be a table of parameter = value; got {overrides!r}")
+    params.update(overrides)
     return model, params
 
 
@@ -156,6 +161,16 @@ def build_vehicle(table: dict):
         {k: jnp.asarray(v) for k, v in batched.items()}
     )
     return model, vehicle, {k: batched[k] for k in lengths}, n
+
+
+ROAD_TYPES = {
+    "flat": "no irregularity",
+    "bump": "cosine bump: height, length, position (its start) [m]",
+    "harmonic": "amplitude sin(2 pi x / wavelength + phase): amplitude, wavelength [m], phase",
+    "iso8608": "ISO 8608 random profile: class A-H, seed, scale, components",
+    "table": "measured profile: file (CSV or XLSX, columns x, h [m])",
+    "sum": "[[road.parts]] of the types above, each on its own track",
+}
 
 
 def build_profile(table: dict, base_dir: Path, where: str = "road"):
@@ -212,6 +227,11 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
     under one side's wheels can be combined.
     """
     grade = _number(table, "grade", "road", 0.0)
+    if abs(grade) > 1.0:
+        raise ConfigError(
+            f"[road] grade is rise over run (0.07 for 7 %); {grade!r} is over 100 %: "
+            f"did you mean {grade / 100:g}?"
+        )
     track = _choice(table, "track", "road", ("both", "left", "right"), "both")
     if table.get("type") != "sum":
         return make_road(build_profile(table, base_dir), grade=grade, track=track)
@@ -222,6 +242,7 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
     sides = {"left": [], "right": []}
     for i, part in enumerate(parts):
         where = f"road.parts[{i}]"
+        _check_keys(part, tuple(part) if isinstance(part, dict) else (), where)
         if part.get("type") == "sum":
             raise ConfigError(f"[{where}] a part cannot itself be a sum; list its parts instead")
         part_track = _choice(part, "track", where, ("both", "left", "right"), track)
