@@ -636,14 +636,15 @@ def main(argv=None):
                     help="size of XLA's CPU thread pool: 1 (default; see README) or all cores")
     args = ap.parse_args(argv)
     t_script = time.perf_counter()
+    load_start = os.getloadavg()
     jax_pool = limit_xla_threads() if args.jax_threads == "1" else "XLA default (all cores)"
+    xla_flags = os.environ.get("XLA_FLAGS", "")
 
     B = args.designs
     c_scale, mu_scale = design_grid(B)
     cs, mus = design_arrays(c_scale, mu_scale)
     scipy_idx = spread(B, args.scipy_designs)
     check_idx = scipy_idx[spread(len(scipy_idx), args.check_designs)]
-    g = None  # set from jaxhaul below (the same constant everywhere)
 
     print(f"B1: {B} designs, {args.repeats} repeats; scipy subset {len(scipy_idx)}, "
           f"reference subset {len(check_idx)}", file=sys.stderr)  # fmt: skip
@@ -652,7 +653,7 @@ def main(argv=None):
     jnp, jax, block = J["jnp"], J["jax"], J["block"]
     import jaxhaul as jh
 
-    g = float(jh.GRAVITY)
+    g = float(jh.GRAVITY)  # the same constant in every implementation
 
     def hand_args(idx=None, gravity=g):
         sel = slice(None) if idx is None else idx
@@ -672,6 +673,7 @@ def main(argv=None):
     if not args.skip_jaxhaul_tight:
         trucks_check = J["make_trucks"](c_scale[check_idx], mu_scale[check_idx])
         _, jt = timed(lambda: J["jaxhaul_tight"](trucks_check), block)
+        assert np.all(np.asarray(jt["ok"])), "tight jaxhaul solve failed"
         checks["jaxhaul equations (Dopri8 1e-12) vs hand-written reference"] = rel_errors(
             to_numpy(jt), ref
         )
@@ -825,9 +827,10 @@ def main(argv=None):
         "save times by its 4th-order continuous extension (scipy's RK45 dense output). "
         "compile = first call - median run. scipy steps: mean RHS evaluations (nfev). "
         "vmap(diffeqsolve) runs max(steps) iterations for the whole batch. "
-        f"XLA CPU pool: {jax_pool}. "
+        f"XLA CPU pool: {jax_pool}; XLA_FLAGS: {xla_flags or '(none)'}. "
         f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-        f"load average at the end {os.getloadavg()[0]:.1f}."
+        f"1-min load average {load_start[0]:.1f} at the start, {os.getloadavg()[0]:.1f} at the end "
+        "(other jobs share these cores: compare ratios within one run)."
     )
     table = "\n".join(lines)
     print(table)
@@ -843,6 +846,8 @@ def main(argv=None):
         designs=B,
         repeats=args.repeats,
         xla_cpu_pool=jax_pool,
+        xla_flags=xla_flags,
+        load_average_start=load_start,
         load_average_end=os.getloadavg(),
         scipy_indices=scipy_idx.tolist(),
         check_indices=check_idx.tolist(),

@@ -132,7 +132,7 @@ def test_mass_matrix_not_positive_definite_is_a_clear_error():
         jh.vector_field(0.0, jnp.array([0.1, 0.0]), osc)
     cars = jax.vmap(lambda m: jh.QuarterCar(m_s=m))(jnp.array([300.0, -5.0]))
     with pytest.raises(Exception, match="not positive definite"):
-        eqx.filter_vmap(lambda c: jh.normal_form(jh.RideSystem(c, flat_road())).cholesky)(cars)
+        eqx.filter_vmap(lambda c: jh.normal_form(jh.RideSystem(c, flat_road())).inverse_mass)(cars)
 
 
 def test_wrong_state_shape_is_a_clear_error():

@@ -83,47 +83,58 @@ def generalized_force_balance(
     return f
 
 
+def inverse_mass_matrix(
+    system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates
+) -> MassMatrix:
+    """M⁻¹ by Cholesky solves against the identity, with the SPD check of M."""
+    L = mass_cholesky(system, t, q)
+    return jsl.cho_solve((L, True), jnp.eye(L.shape[0], dtype=L.dtype))
+
+
 def accelerations(
     system: AbstractLagrangianSystem,
     t: ScalarLike,
     q: Coordinates,
     qd: Velocities,
-    cholesky: MassMatrix | None = None,
+    inverse_mass: MassMatrix | None = None,
 ) -> Coordinates:
-    """q̈ from the Euler-Lagrange equations, solved with a Cholesky factor of the SPD mass matrix.
+    """q̈ from the Euler-Lagrange equations M q̈ = f.
 
     **Arguments:**
 
-    - `cholesky`: a precomputed lower factor of M (for systems with a constant mass matrix).
+    - `inverse_mass`: M⁻¹ formed once (`inverse_mass_matrix`) for a system whose mass matrix is
+      constant: q̈ = M⁻¹ f is then one small matrix-vector product per evaluation, several times
+      cheaper than batched triangular solves on CPU (benchmarks/README.md). Without it, M(t, q)
+      is formed and solved by Cholesky at every call.
     """
     t = jnp.asarray(t, dtype=q.dtype)
-    if cholesky is None:
-        cholesky = mass_cholesky(system, t, q)
     rhs = generalized_force_balance(system, t, q, qd)
-    return jsl.cho_solve((cholesky, True), rhs)
+    if inverse_mass is not None:
+        return inverse_mass @ rhs
+    return jsl.cho_solve((mass_cholesky(system, t, q), True), rhs)
 
 
 class NormalForm(eqx.Module):
     """The first-order normal form x' = F(t, x), x = (q, q̇), of a Lagrangian system.
 
-    Built by `normal_form(system)`; a constant mass matrix is factored once here.
+    Built by `normal_form(system)`; a constant mass matrix is inverted once here.
     """
 
     system: AbstractLagrangianSystem
-    cholesky: MassMatrix | None
+    inverse_mass: MassMatrix | None
 
     def __call__(self, t: ScalarLike, x: State, args=None) -> State:
         n = self.system.n_dof
         q, qd = x[:n], x[n:]
-        qdd = accelerations(self.system, t, q, qd, self.cholesky)
+        qdd = accelerations(self.system, t, q, qd, self.inverse_mass)
         return jnp.concatenate([qd, qdd])
 
 
-def normal_form(system: AbstractLagrangianSystem, t0: Scalar = 0.0) -> NormalForm:
-    """x' = F(t, x) for `system`, with M factored once when it is constant."""
+def normal_form(system: AbstractLagrangianSystem, t0: ScalarLike = 0.0) -> NormalForm:
+    """x' = F(t, x) for `system`, with M inverted once when it is constant."""
     if system.has_constant_mass_matrix():
         q0 = jnp.zeros(system.n_dof)
-        return NormalForm(system, mass_cholesky(system, jnp.asarray(t0, q0.dtype), q0))
+        return NormalForm(system, inverse_mass_matrix(system, jnp.asarray(t0, q0.dtype), q0))
     return NormalForm(system, None)
 
 

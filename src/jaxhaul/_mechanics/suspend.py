@@ -51,19 +51,24 @@ class SuspendedSystem(AbstractLagrangianSystem):
         held = [names.index(n) for n in self.suspended]
         return jnp.array(free, dtype=int), jnp.array(held, dtype=int)
 
+    def _insert(self, free_values, held_values):
+        # concatenation with static positions: cheaper than a scatter, and fuses (benchmarks)
+        parts, k = [], 0
+        for name in self.system.coordinate_names:
+            if name in self.suspended:
+                parts.append(held_values[self.suspended.index(name)][None])
+            else:
+                parts.append(free_values[k][None])
+                k += 1
+        return jnp.concatenate(parts)
+
     def full_coordinates(self, t: ScalarLike, q: Coordinates) -> Float[Array, " n_full"]:
         """The full system's q from the reduced one."""
-        free, held = self._indices()
-        full = jnp.zeros(self.system.n_dof, dtype=q.dtype)
-        full = full.at[free].set(q)
-        return full.at[held].set(self.position + self.velocity * t)
+        return self._insert(q, (self.position + self.velocity * t).astype(q.dtype))
 
     def full_velocities(self, qd: Velocities) -> Float[Array, " n_full"]:
         """The full system's q̇ from the reduced one."""
-        free, held = self._indices()
-        full = jnp.zeros(self.system.n_dof, dtype=qd.dtype)
-        full = full.at[free].set(qd)
-        return full.at[held].set(self.velocity.astype(qd.dtype))
+        return self._insert(qd, self.velocity.astype(qd.dtype))
 
     def kinetic_energy(self, t, q, qd):
         return self.system.kinetic_energy(

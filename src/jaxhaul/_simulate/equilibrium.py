@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import optimistix as optx
 
 from .._custom_types import Coordinates, ScalarLike
-from .._mechanics.euler_lagrange import accelerations, mass_cholesky
+from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix
 from .._mechanics.system import AbstractLagrangianSystem
 
 
@@ -36,10 +36,10 @@ def static_equilibrium(
     t = jnp.asarray(t, dtype=float)
     q0 = jnp.zeros(system.n_dof) if q_guess is None else jnp.asarray(q_guess, dtype=float)
     zero = jnp.zeros(system.n_dof)
-    cholesky = mass_cholesky(system, t, q0) if system.has_constant_mass_matrix() else None
+    inverse_mass = inverse_mass_matrix(system, t, q0) if system.has_constant_mass_matrix() else None
 
     def residual(q, _):
-        return accelerations(system, t, q, zero, cholesky)
+        return accelerations(system, t, q, zero, inverse_mass)
 
     solver = optx.Newton(rtol=rtol, atol=atol, cauchy_termination=True)
     solution = optx.root_find(residual, solver, q0, max_steps=max_steps, throw=throw)

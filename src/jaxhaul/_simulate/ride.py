@@ -29,14 +29,14 @@ def ride_system(
     name = vehicle.longitudinal
     if name is None:
         return RideSystem(vehicle, road, x0=scenario.x0, speed=scenario.speed)
-    full = RideSystem(vehicle, road, drive_torque=scenario.drive_torque)
     if scenario.drive == "speed":
+        full = RideSystem(vehicle, road, longitudinal_free=False)
         return SuspendedSystem(full, (name,), scenario.x0[None], scenario.speed[None])
-    return full
+    return RideSystem(vehicle, road, drive_torque=scenario.drive_torque)
 
 
 def _held_longitudinal(vehicle, road, scenario):
-    full = RideSystem(vehicle, road, drive_torque=scenario.drive_torque)
+    full = RideSystem(vehicle, road, longitudinal_free=False)
     return SuspendedSystem(full, (vehicle.longitudinal,), scenario.x0[None], jnp.zeros(1))
 
 

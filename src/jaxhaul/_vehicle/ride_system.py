@@ -35,6 +35,8 @@ class RideSystem(AbstractLagrangianSystem):
     - `road`: the road and grade.
     - `x0` [m], `speed` [m/s]: contact travel of a vehicle without X.
     - `drive_torque` [N m]: total drive torque at the wheels, acting on a free X.
+    - `longitudinal_free`: False when X is prescribed (suspended): its drive, rolling and
+      drag forces are then not formed (they would be discarded).
     - `contact_input`, `contact_input_rate` [m, m/s]: extra road height under each tire,
       u + u' t, on top of the road (zero by default): the road input of linear analyses, whose
       derivatives with respect to u and u' at t = 0 give the input matrices.
@@ -45,6 +47,7 @@ class RideSystem(AbstractLagrangianSystem):
     x0: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     speed: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     drive_torque: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    longitudinal_free: bool = eqx.field(static=True, default=True)
     contact_input: Float[Array, " n_tire"] | None = None
     contact_input_rate: Float[Array, " n_tire"] | None = None
 
@@ -104,14 +107,15 @@ class RideSystem(AbstractLagrangianSystem):
     def generalized_forces(self, t, q, qd):
         v = self.vehicle
         Q = jnp.zeros_like(q)
-        if v.tire_contact == "unilateral" or isinstance(v, AbstractTruck):
+        longitudinal = isinstance(v, AbstractTruck) and self.longitudinal_free
+        if v.tire_contact == "unilateral" or longitudinal:
             delta, ddt, J = deflection_jacobians(self.tire_compression, t, q)
             rate = ddt + J @ qd
             force = tire_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
             if v.tire_contact == "unilateral":
                 # the spring part c max(δ, 0) is in Π; the rest is the clamped damper
                 Q = Q + virtual_work(J, force - v.tire_rates() * jnp.maximum(delta, 0.0))
-            if isinstance(v, AbstractTruck):
+            if longitudinal:
                 Q = Q + self._longitudinal_forces(qd, force)
         return Q
 

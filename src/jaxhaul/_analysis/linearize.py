@@ -1,0 +1,149 @@
+"""Linearization about a static equilibrium, by autodiff of the Euler-Lagrange force balance.
+
+For small deviations q from the equilibrium q_eq and a small extra road height u under each tire,
+
+    M q̈ + C q̇ + K q = K_u u + C_u u̇,
+
+with M = ∂²T/∂q̇², K = −∂f/∂q, C = −∂f/∂q̇, K_u = ∂f/∂u, C_u = ∂f/∂u̇, where f is the right-hand side
+of M q̈ = f (`jaxhaul.generalized_force_balance`) and u, u̇ enter through `RideSystem`'s
+`contact_input` and `contact_input_rate`. Nobody writes M, C or K by hand.
+"""
+
+import dataclasses
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from .._custom_types import Coordinates, ScalarLike
+from .._mechanics.euler_lagrange import generalized_force_balance, mass_matrix
+from .._mechanics.suspend import SuspendedSystem
+from .._mechanics.system import AbstractLagrangianSystem
+from .._road.base import Road
+from .._simulate.equilibrium import static_equilibrium
+from .._simulate.ride import ride_system
+from .._simulate.settings import Scenario
+from .._vehicle.base import AbstractRideVehicle
+from .._vehicle.ride_system import RideSystem
+
+
+class Linearization(eqx.Module):
+    """M q̈ + C q̇ + K q = K_u u + C_u u̇ about the equilibrium `q_eq` (deviations q, inputs u).
+
+    **Attributes:**
+
+    - `M` [kg, kg m, kg m²], `C` [N s/m, ...], `K` [N/m, ...]: (n_dof, n_dof).
+    - `K_u` [N/m], `C_u` [N s/m]: (n_dof, n_input) road-input matrices, one column per tire
+      (n_input = 0 for a system without road contacts).
+    - `q_eq`: the equilibrium coordinates linearized about [m, rad].
+    - `coordinate_names`, `input_names`: labels of the rows and of the input columns.
+    """
+
+    M: Float[Array, "n_dof n_dof"]
+    C: Float[Array, "n_dof n_dof"]
+    K: Float[Array, "n_dof n_dof"]
+    K_u: Float[Array, "n_dof n_input"]
+    C_u: Float[Array, "n_dof n_input"]
+    q_eq: Float[Array, " n_dof"]
+    coordinate_names: tuple[str, ...] = eqx.field(static=True)
+    input_names: tuple[str, ...] = eqx.field(static=True)
+
+    def __check_init__(self):
+        n = len(self.coordinate_names)
+        m = len(self.input_names)
+        for name, shape in (("M", (n, n)), ("C", (n, n)), ("K", (n, n)), ("K_u", (n, m)),
+                            ("C_u", (n, m)), ("q_eq", (n,))):  # fmt: skip
+            if jnp.shape(getattr(self, name)) != shape:
+                raise ValueError(
+                    f"Linearization.{name} must have shape {shape} for coordinates "
+                    f"{self.coordinate_names} and inputs {self.input_names}; "
+                    f"got {jnp.shape(getattr(self, name))}"
+                )
+
+
+def ride_core(system: AbstractLagrangianSystem) -> RideSystem | None:
+    """The `RideSystem` inside `system` (itself, or the one a `SuspendedSystem` reduces)."""
+    if isinstance(system, RideSystem):
+        return system
+    if isinstance(system, SuspendedSystem) and isinstance(system.system, RideSystem):
+        return system.system
+    return None
+
+
+def with_contact_inputs(system: AbstractLagrangianSystem, u, ud) -> AbstractLagrangianSystem:
+    """`system` with the extra road height u + u̇ t under each tire [m, m/s]."""
+    if isinstance(system, RideSystem):
+        return dataclasses.replace(system, contact_input=u, contact_input_rate=ud)
+    if isinstance(system, SuspendedSystem) and isinstance(system.system, RideSystem):
+        return dataclasses.replace(system, system=with_contact_inputs(system.system, u, ud))
+    raise TypeError(f"{type(system).__name__} has no road contacts to take an input")
+
+
+def linearize(
+    system: AbstractLagrangianSystem, q_eq: Coordinates, t: ScalarLike = 0.0
+) -> Linearization:
+    """Linearize `system` about the static equilibrium `q_eq` at time `t` [s], by autodiff.
+
+    For a ride system (a `RideSystem`, or one reduced by `SuspendedSystem`) the input columns
+    are the tires: u is an extra road height under each tire; otherwise there are none. With
+    `contact_input_rate` u̇ the extra height at time t is u + u̇ t, so C_u = ∂f/∂u̇ − t K_u.
+    jit-, vmap- and grad-safe.
+
+    **Arguments:**
+
+    - `system`: a Lagrangian system (coordinates already reduced: suspended coordinates are
+      not linearized; a free coordinate with no stiffness gives a rigid, zero-frequency mode).
+    - `q_eq`: the equilibrium (q̈ = 0 at q̇ = 0), e.g. from `jaxhaul.static_equilibrium`.
+    - `t` [s]: the time of the linearization.
+    """
+    t = jnp.asarray(t, dtype=float)
+    q_eq = jnp.asarray(q_eq, dtype=float)
+    n = system.n_dof
+    core = ride_core(system)
+    names = () if core is None else core.vehicle.tire_names
+    zero_q, zero_u = jnp.zeros(n), jnp.zeros(len(names))
+
+    def force(q, qd, u, ud):
+        s = system if core is None else with_contact_inputs(system, u, ud)
+        return generalized_force_balance(s, t, q, qd)
+
+    dq, dqd, du, dud = jax.jacfwd(force, argnums=(0, 1, 2, 3))(q_eq, zero_q, zero_u, zero_u)
+    M = mass_matrix(system, t, q_eq)
+    return Linearization(
+        M, -dqd, -dq, du, dud - t * du, q_eq, tuple(system.coordinate_names), tuple(names)
+    )
+
+
+def linear_ride_system(
+    vehicle: AbstractRideVehicle, road: Road, scenario: Scenario
+) -> AbstractLagrangianSystem:
+    """The bilateral-tire system with rigid modes removed, for linear ride analysis.
+
+    The tires are made bilateral: a unilateral tire is linear while in contact, and the
+    linearization is about an equilibrium with every tire in contact. X leaves the coordinates:
+    driven at the scenario speed for drive "speed" (as `jaxhaul.ride_system`), held at x0 for
+    drive "torque" (as the simulation's start; its rigid mode is left out either way).
+    """
+    vehicle = dataclasses.replace(vehicle, tire_contact="bilateral")
+    name = vehicle.longitudinal
+    if name is None or scenario.drive == "speed":
+        return ride_system(vehicle, road, scenario)
+    full = RideSystem(vehicle, road, drive_torque=scenario.drive_torque)
+    return SuspendedSystem(full, (name,), scenario.x0[None], jnp.zeros(1))
+
+
+@eqx.filter_jit
+def linearize_ride(
+    vehicle: AbstractRideVehicle, road: Road, scenario: Scenario = Scenario()
+) -> Linearization:
+    """Linearize `vehicle` on `road` about its static equilibrium at t = 0 (bilateral tires).
+
+    The equilibrium is the simulation's start (on the road as given, at x0); the coordinates
+    are the ride coordinates without X (see `linear_ride_system`). jit-, vmap- and grad-safe
+    (a failed equilibrium solve raises through `equinox.error_if`). For the checks and the
+    loads of the equilibrium, see `ride_equilibrium`.
+    """
+    system = linear_ride_system(vehicle, road, scenario)
+    q_eq = static_equilibrium(system).q
+    return linearize(system, q_eq)
