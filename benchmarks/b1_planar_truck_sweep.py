@@ -3,7 +3,8 @@
 
 Run from the repository root:
 
-    .venv/bin/python benchmarks/b1_planar_truck_sweep.py [--designs 1024] [--repeats 3] [--out benchmarks/out]
+    .venv/bin/python benchmarks/b1_planar_truck_sweep.py \
+        [--designs 1024] [--repeats 3] [--out benchmarks/out]
 
 Implementations, all in this one process, timings interleaved repeat by repeat:
 
@@ -390,7 +391,9 @@ def build_jax():
     assert jax.config.jax_enable_x64, "jaxhaul enables float64 on import"
     ts = jnp.asarray(TS_NP)
     road = jh.make_road(
-        jh.SumProfile(tuple(jh.Harmonic(amp, lam) for amp, lam in HARMONICS) + (jh.CosineBump(*BUMP),))
+        jh.SumProfile(
+            tuple(jh.Harmonic(amp, lam) for amp, lam in HARMONICS) + (jh.CosineBump(*BUMP),)
+        )
     )
     p = PARAMS
 
@@ -454,7 +457,8 @@ def build_jax():
 
     # --- hand-written vectorised right-hand side -----------------------------------------------
     lever = jnp.array([p["a"], -p["b"]])  # contact / corner offsets ahead of the body CoM
-    body_map = jnp.array([[1.0, 1.0], [p["a"], -p["b"]]])  # axle forces -> (heave force, pitch moment)
+    # axle forces -> (heave force, pitch moment)
+    body_map = jnp.array([[1.0, 1.0], [p["a"], -p["b"]]])
     body_inertia = jnp.array([p["m_B"], p["J_YB"]])
     wheel_mass = jnp.array([p["m1"], p["m2"]])
     cw = jnp.array([p["c_w1"], p["c_w2"]])
@@ -472,7 +476,8 @@ def build_jax():
         u = (x - start) / length
         inside = (u >= 0) & (u <= 1)
         h = h + jnp.where(inside, 0.5 * height * (1 - jnp.cos(2 * jnp.pi * u)), 0.0)
-        dh = dh + jnp.where(inside, 0.5 * height * 2 * jnp.pi / length * jnp.sin(2 * jnp.pi * u), 0.0)
+        slope = 0.5 * height * 2 * jnp.pi / length * jnp.sin(2 * jnp.pi * u)
+        dh = dh + jnp.where(inside, slope, 0.0)
         return h, dh
 
     def hand_rhs(t, x, args):
@@ -526,17 +531,18 @@ def build_jax():
         return run
 
     @eqx.filter_jit
-    def jaxhaul_choleskys(trucks):
-        # The mass matrix factor is formed once per design (as in the sweep); the system itself is
-        # rebuilt inside the evaluation so that the road stays a compile-time constant, as in
-        # `jaxhaul_one` (a vmapped NormalForm would carry a batched copy of the road).
-        return eqx.filter_vmap(lambda tr: jh.normal_form(system_of(tr)).cholesky)(trucks)
+    def jaxhaul_fields(trucks):
+        return eqx.filter_vmap(lambda tr: jh.normal_form(system_of(tr)))(trucks)
 
-    def jaxhaul_rhs_bench(trucks, choleskys):
+    def jaxhaul_rhs_bench(trucks, fields):
+        # What normal_form precomputes (the mass matrix) is formed once per design, as in the
+        # sweep; the system is rebuilt inside the evaluation so that the road stays a
+        # compile-time constant as in `jaxhaul_one` (the vmapped field carries a batched road).
+        def eval_one(tr, field, t, x):
+            return eqx.tree_at(lambda f: f.system, field, system_of(tr))(t, x)
+
         def eval_all(t, xs_):
-            return eqx.filter_vmap(
-                lambda tr, L, tt, x: jh.NormalForm(system_of(tr), L)(tt, x)
-            )(trucks, choleskys, t, xs_)
+            return eqx.filter_vmap(eval_one)(trucks, fields, t, xs_)
 
         return eqx.filter_jit(field_loop(eval_all))
 
@@ -545,7 +551,7 @@ def build_jax():
 
     return dict(
         make_trucks=make_trucks, jaxhaul_sweep=jaxhaul_sweep, jaxhaul_tight=jaxhaul_tight,
-        hand_sweep=hand_sweep, hand_tight=hand_tight, jaxhaul_choleskys=jaxhaul_choleskys,
+        hand_sweep=hand_sweep, hand_tight=hand_tight, jaxhaul_fields=jaxhaul_fields,
         jaxhaul_rhs_bench=jaxhaul_rhs_bench, hand_rhs_bench=hand_rhs_bench, n_eval=N_EVAL,
         block=jax.block_until_ready, jnp=jnp, jax=jax,
     )  # fmt: skip
@@ -739,7 +745,7 @@ def main(argv=None):
 
     # --- right-hand-side cost alone: one evaluation for all designs ------------------------------
     xs = jnp.asarray(y0s_np) + 1e-3
-    rhs_jh = J["jaxhaul_rhs_bench"](trucks, J["jaxhaul_choleskys"](trucks))
+    rhs_jh = J["jaxhaul_rhs_bench"](trucks, J["jaxhaul_fields"](trucks))
     rhs_hw = J["hand_rhs_bench"](hargs)
     block(rhs_jh(xs))
     block(rhs_hw(xs))
@@ -784,14 +790,17 @@ def main(argv=None):
     lines = []
     lines.append(f"## B1 planar truck ride sweep: {B} designs, medians of {args.repeats} repeats")
     lines.append("")
-    lines.append("| implementation | compile [s] | sweep run [s] | per design [ms] | vs hand-written JAX "
-                 "| accepted steps mean (max) | rejected mean | err acc RMS | err final state "
-                 "| err max front dδ | agrees 1e-4 |")  # fmt: skip
+    lines.append(
+        "| implementation | compile [s] | sweep run [s] | per design [ms] | vs hand-written JAX "
+        "| accepted steps mean (max) | rejected mean | err acc RMS | err final state "
+        "| err max front dδ | agrees 1e-4 |"
+    )
     lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, r in results.items():
         label = name
         if impls[name]["kind"] == "scipy":
-            label += f" ({r['designs_timed']} designs timed, sweep extrapolated x{B / r['designs_timed']:.0f})"
+            n_timed = r["designs_timed"]
+            label += f" ({n_timed} designs timed, sweep extrapolated x{B / n_timed:.0f})"
         if r["mean_accepted_steps"] is not None:
             steps = f"{r['mean_accepted_steps']:.0f} ({r['max_accepted_steps']})"
             rej = f"{r['mean_rejected_steps']:.0f}"
@@ -799,15 +808,17 @@ def main(argv=None):
             steps = f"nfev {r['mean_nfev']:.0f}"
             rej = "-"
         e = r["errors_vs_reference"]
+        agrees = "yes" if r["passes"] else "NO"
         lines.append(
-            f"| {label} | {fmt_s(r['compile_s'])} | {r['sweep_s']:.2f} | {fmt_ms(r['per_design_ms'])} "
-            f"| {r['ratio_vs_hand_jax']:.2f}x | {steps} | {rej} | {fmt_e(e['acc_rms'])} "
-            f"| {fmt_e(e['final_state'])} | {fmt_e(e['front_dc_max'])} | {'yes' if r['passes'] else 'NO'} |"
+            f"| {label} | {fmt_s(r['compile_s'])} | {r['sweep_s']:.2f} "
+            f"| {fmt_ms(r['per_design_ms'])} | {r['ratio_vs_hand_jax']:.2f}x | {steps} | {rej} "
+            f"| {fmt_e(e['acc_rms'])} | {fmt_e(e['final_state'])} | {fmt_e(e['front_dc_max'])} "
+            f"| {agrees} |"
         )
     lines.append("")
     lines.append(
-        f"Right-hand side alone (one evaluation of x' for all {B} designs, each at its own t, jit(vmap), "
-        f"{n_eval} evaluations in a `fori_loop`): jaxhaul {rhs_us['jaxhaul']:.3f} us, "
+        f"Right-hand side alone (one evaluation of x' for all {B} designs, each at its own t, "
+        f"jit(vmap), {n_eval} evaluations in a `fori_loop`): jaxhaul {rhs_us['jaxhaul']:.3f} us, "
         f"hand-written {rhs_us['hand-written']:.3f} us per design-evaluation "
         f"({rhs_us['jaxhaul'] / rhs_us['hand-written']:.2f}x)."
     )

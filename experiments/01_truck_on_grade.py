@@ -7,9 +7,13 @@ track), writes for each
 - OUT/<name>.nc: the result Dataset (netCDF),
 - OUT/<name>/*.png: the seed-000 figure set (jaxhaul.plotting.plot_run),
 
-and OUT/summary.md: a per-run table (body vertical acceleration, suspension travel, energy
-dissipated, solver steps, wall times, status) and a per-corner table (tire force range, lift-off
-time, suspension travel from static equilibrium).
+- OUT/<name>/frf_*.png: amplitude-frequency characteristics (body, pitch, roll accelerations,
+  suspension travel, dynamic tire load per unit road height; with and without the wheelbase delay),
+
+and OUT/summary.md: a per-run table (body acceleration, ISO 2631-1 Wk RMS and VDV, suspension
+travel, energy dissipated, lift-off, solver steps, wall times, status), a per-corner table (tire
+force range, lift-off time, suspension travel from static equilibrium), the modes tables and the
+figures embedded.
 
 Usage: python experiments/01_truck_on_grade.py --out out   (about a minute on a 2-core CPU)
 """
@@ -28,23 +32,38 @@ RUNS = ("spatial_truck_grade", "planar_truck_grade")
 
 
 def run_metrics(ds) -> dict:
-    """Per-run scalars (SI units) of a single-design result Dataset."""
-    t = ds.time.values
-    dt = float(t[1] - t[0])
-    acc = ds.body_acc.values
-    s = ds.suspension_compression.values
-    travel = s - s[0]  # from the static equilibrium at t = 0
+    """Per-run scalars (SI units) of a single-design result Dataset (its `ride_metrics`)."""
     return {
-        "body_acc_peak": float(np.abs(acc).max()),
-        "body_acc_rms": float(np.sqrt(np.mean(acc**2))),
-        "compression_max": float(travel.max()),
-        "extension_max": float((-travel).max()),
-        "energy": float(np.trapezoid(ds.power_dissipated.values, t)),
+        "body_acc_peak": float(ds.body_acc_peak),
+        "body_acc_rms": float(ds.body_acc_rms),
+        "wk_rms": float(ds.iso2631_wk_rms),
+        "wk_vdv": float(ds.iso2631_wk_vdv),
+        "compression_max": float(ds.suspension_compression_max),
+        "extension_max": float(ds.suspension_extension_max),
+        "energy": float(ds.energy_dissipated),
+        "liftoff_time": float(ds.liftoff_time),
         "steps": int(ds.num_steps),
         "status": int(ds.status),
         "reason": str(ds.reason.values),
-        "dt": dt,
     }
+
+
+def linear_analysis(config, out_dir: Path) -> dict:
+    """Modes table and amplitude-frequency characteristics (FRF plots) about the equilibrium."""
+    modes = jh.ride_modes(config.vehicle, config.road, config.scenario)
+    f = np.geomspace(0.2, 30.0, 400)
+    spatial = "psi" in config.vehicle.coordinate_names
+    responses = {
+        "both tracks, wheelbase delay": jh.frequency_response(
+            config.vehicle, config.road, config.scenario, f, track="both"),
+        "both tracks, no delay": jh.frequency_response(
+            config.vehicle, config.road, config.scenario, f, track="both", wheelbase_delay=False),
+    }  # fmt: skip
+    if spatial:
+        responses["left track only, delay"] = jh.frequency_response(
+            config.vehicle, config.road, config.scenario, f, track="left")
+    paths = jaxhaul.plotting.plot_frf_set(responses, out_dir)
+    return {"report": modes.report(), "notes": modes.equilibrium.notes, "frf": paths}
 
 
 def corner_metrics(ds) -> list[dict]:
@@ -78,17 +97,20 @@ def summary_markdown(results: dict) -> str:
         "first call includes JIT compilation; the second is the same run compiled.",
         "",
         "| run | model | duration [s] | body acc peak [m/s²] | body acc RMS [m/s²] "
-        "| max compression [mm] | max extension [mm] | energy dissipated [kJ] | solver steps "
-        "| wall time, first [s] | wall time, compiled [s] | status |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| ISO 2631 Wk RMS [m/s²] | VDV [m/s^1.75] "
+        "| max compression [mm] | max extension [mm] | energy dissipated [kJ] | lift-off [s] "
+        "| solver steps | wall time, first [s] | wall time, compiled [s] | status |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for name, r in results.items():
         m = r["run"]
         status = "ok" if m["status"] == 0 else f"failed ({m['status']}: {m['reason']})"
         lines.append(
             f"| {name} | {r['model']} | {r['duration']:g} | {m['body_acc_peak']:.3f} "
-            f"| {m['body_acc_rms']:.3f} | {1e3 * m['compression_max']:.1f} "
-            f"| {1e3 * m['extension_max']:.1f} | {m['energy'] / 1e3:.1f} | {m['steps']} "
+            f"| {m['body_acc_rms']:.3f} | {m['wk_rms']:.3f} | {m['wk_vdv']:.3f} "
+            f"| {1e3 * m['compression_max']:.1f} "
+            f"| {1e3 * m['extension_max']:.1f} | {m['energy'] / 1e3:.1f} "
+            f"| {m['liftoff_time']:.2f} | {m['steps']} "
             f"| {r['wall_first']:.1f} | {r['wall_compiled']:.1f} | {status} |"
         )
     lines += [
@@ -109,6 +131,18 @@ def summary_markdown(results: dict) -> str:
                 f"| {name} | {c['tire']} | {c['force_min'] / 1e3:.1f} | {c['force_max'] / 1e3:.1f} "
                 f"| {c['liftoff']:.2f} | {comp} | {ext} |"
             )
+    for name, r in results.items():
+        report = r["linear"]["report"]
+        lines += ["", f"## {name}: modes about the static equilibrium (bilateral tires, X driven)",
+                  "", "| mode | frequency [Hz] | damping ratio | label |", "|---:|---:|---:|---|"]
+        for k, (fr, z, label) in enumerate(zip(report["frequencies_hz"], report["damping_ratios"],
+                                                report["labels"]), start=1):  # fmt: skip
+            lines.append(f"| {k} | {fr:.3f} | {z:.3f} | {label} |")
+        loads = ", ".join(f"{t} {v / 1e3:.1f} kN" for t, v in report["static_tire_forces"].items())
+        lines += ["", f"Static tire forces: {loads}."]
+        lines += [f"Note: {n}" for n in r["linear"]["notes"]]
+        lines += ["", "Figures (time histories, then amplitude-frequency characteristics):", ""]
+        lines += [f"![{p.stem}]({name}/{p.name})" for p in r["figures"]]
     return "\n".join(lines) + "\n"
 
 
@@ -138,12 +172,16 @@ def main(argv=None) -> int:
         nc = out / f"{name}.nc"
         jh.write_dataset(ds, nc)
         paths = jaxhaul.plotting.plot_run(ds, out / name)
+        linear = linear_analysis(config, out / name)
+        paths += linear["frf"]
         print(f"[{name}]   wrote {nc} and {len(paths)} figures to {out / name}/", flush=True)
         results[name] = {
             "model": config.model,
             "duration": config.scenario.duration,
             "run": run_metrics(ds),
             "corners": corner_metrics(ds),
+            "linear": linear,
+            "figures": paths,
             "wall_first": wall_first,
             "wall_compiled": wall_compiled,
         }

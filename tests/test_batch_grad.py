@@ -53,7 +53,7 @@ def test_failed_design_is_flagged_and_does_not_disturb_the_others():
     np.testing.assert_array_equal(np.asarray(batch.q)[[0, 2]], np.asarray(alone.q))
 
 
-def _rms_body_acc(c_s, contact="unilateral", bump=0.05):
+def _rms_body_acc(c_s, contact="unilateral", bump=0.02):
     car = jh.QuarterCar(c_s=c_s, tire_contact=contact)
     road = jh.make_road(jh.CosineBump(bump, 1.0, 2.0))
     scenario = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
@@ -62,6 +62,7 @@ def _rms_body_acc(c_s, contact="unilateral", bump=0.05):
 
 
 def test_gradient_through_simulation_matches_central_differences():
+    # a 2 cm bump: the tire stays in contact, so the metric is smooth in c_s
     grad = jax.grad(_rms_body_acc)(1500.0)
     fd = finite_difference_grad(lambda c: float(_rms_body_acc(c)), 1500.0, 1.0)
     # 1e-4: central-difference truncation (h²) and solver noise (1e-10 / h) are both below it

@@ -1,4 +1,4 @@
-"""ISO 2631-1 weightings against the standard's table; weighted RMS, VDV and the time-domain filter."""
+"""ISO 2631-1 weightings against the standard's table; weighted RMS, VDV, the time-domain filter."""
 
 import math
 
@@ -9,13 +9,13 @@ import pytest
 import scipy.signal
 
 from jaxhaul._analysis.iso2631 import (
+    WD,
+    WK,
     time_integral,
     vibration_dose_value,
-    WD,
     weighted_rms,
     weighted_signal,
     weighting_factor,
-    WK,
 )
 
 # ISO 2631-1:1997, Table 3 ("Principal frequency weightings in one-third octaves"): weighting
@@ -88,7 +88,8 @@ def test_weighted_rms_and_vdv_of_a_sine(weighting, frequency):
 
 def test_weighted_rms_gradient_and_zero_signal():
     t = jnp.arange(N) * DT
-    grad = jax.grad(lambda A: weighted_rms(A * jnp.sin(2 * jnp.pi * 5.0 * t), DT, periodic=True))(2.0)
+    sine = jnp.sin(2 * jnp.pi * 5.0 * t)
+    grad = jax.grad(lambda A: weighted_rms(A * sine, DT, periodic=True))(2.0)
     # d a_w / dA = |W(5 Hz)| / sqrt(2), exact (a_w is linear in A); rounding only
     np.testing.assert_allclose(grad, float(weighting_factor(5.0)) / math.sqrt(2), rtol=1e-12)
     # a signal at rest (a flat road) gives 0 and a finite gradient, not the NaN of sqrt'(0)
@@ -115,10 +116,13 @@ def _analog_weighting(w):
 def test_transient_weighting_matches_a_time_domain_analog_filter(weighting):
     # A transient at rest at the start: the zero-padded FFT must give the causal analog filter's
     # response from rest (phase included, which the table does not check), here from scipy's
-    # state-space lsim of the transfer function written out independently.
+    # state-space lsim of the transfer function written out independently. The late one-sided
+    # pulse still rings at the end of the record: without the padding that ringing would wrap
+    # around into the quiet start.
     dt = 1e-3
     t = np.arange(3001) * dt
     a = np.exp(-(((t - 1.0) / 0.25) ** 2)) * np.sin(2 * np.pi * 4.0 * t)
+    a = a + np.exp(-(((t - 2.5) / 0.1) ** 2))
     _, reference, _ = scipy.signal.lsim(_analog_weighting(weighting), a, t)
     aw = np.asarray(weighted_signal(jnp.asarray(a), dt, weighting))
     # lsim interpolates the input linearly between samples, the FFT band-limitedly: they differ
@@ -134,6 +138,7 @@ def test_quadrature_rules():
         exact = np.array([1.3 + 1.3**2 / 2, 1.3**4 / 2 - 1.3**3 / 3])
         # Simpson's rules are exact for cubics, the trapezoid rule for lines: rounding only
         np.testing.assert_allclose(time_integral(cubic, dt), exact, rtol=1e-13)
-        np.testing.assert_allclose(time_integral(cubic[:, 0], dt, "trapezoid"), exact[0], rtol=1e-13)
+        trapezoid = time_integral(cubic[:, 0], dt, "trapezoid")
+        np.testing.assert_allclose(trapezoid, exact[0], rtol=1e-13)
     with pytest.raises(ValueError, match="rule must be"):
         time_integral(jnp.ones(5), 0.1, "midpoint")

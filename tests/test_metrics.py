@@ -56,13 +56,15 @@ def test_metrics_on_a_synthetic_record():
     np.testing.assert_allclose(any_liftoff_time(force, dt), 0.4, rtol=1e-14)
     s = jnp.array([[0.1], [0.13], [0.05], [0.1]])  # static 0.1: +0.03 compression, 0.05 extension
     compression, extension, travel = suspension_travel(s)
-    np.testing.assert_allclose([compression[0], extension[0], travel[0]], [0.03, 0.05, 0.05], rtol=1e-12)
+    extremes = [compression[0], extension[0], travel[0]]
+    np.testing.assert_allclose(extremes, [0.03, 0.05, 0.05], rtol=1e-12)
     t = jnp.arange(400) * 0.01  # 4 s, whole periods of 2 Hz: mean and std of a sine are exact
     f = 1000.0 + 300.0 * jnp.sin(2 * jnp.pi * 2.0 * t)
     np.testing.assert_allclose(dynamic_load_coefficient(f[:, None], jnp.array([1000.0])),
                                [0.3 / math.sqrt(2)], rtol=1e-12)  # fmt: skip
     np.testing.assert_allclose(rms(f - 1000.0), 300.0 / math.sqrt(2), rtol=1e-12)
-    np.testing.assert_allclose(peak(jnp.array([[1.0, 0.5], [-3.0, 0.2], [2.0, -0.7]])), [3.0, 0.7], rtol=0)
+    values = jnp.array([[1.0, 0.5], [-3.0, 0.2], [2.0, -0.7]])
+    np.testing.assert_allclose(peak(values), [3.0, 0.7], rtol=0)
 
 
 def test_ride_metrics_has_the_contract_variables_as_scalars():
@@ -73,21 +75,22 @@ def test_ride_metrics_has_the_contract_variables_as_scalars():
     assert int(metrics["liftoff_count"]) == 0 and float(metrics["liftoff_time"]) == 0.0
     assert float(metrics["tire_force_min"]) > 0.0
     # a ride run starts at rest: Wk can only lower this record's RMS a little (|Wk| ≤ 1.06)
-    assert 0.5 * float(metrics["body_acc_rms"]) < float(metrics["iso2631_wk_rms"]) < 1.1 * float(
-        metrics["body_acc_rms"]
-    )
+    rms_, wk_rms = float(metrics["body_acc_rms"]), float(metrics["iso2631_wk_rms"])
+    assert 0.5 * rms_ < wk_rms < 1.1 * rms_
 
 
 def test_gradients_of_every_float_metric_match_central_differences():
     c_s, h = 1500.0, 1.0
     grads = _jacobian(c_s, SMALL_BUMP, SCENARIO)
-    plus, minus = _float_metrics(c_s + h, SMALL_BUMP, SCENARIO), _float_metrics(c_s - h, SMALL_BUMP, SCENARIO)
+    plus = _float_metrics(c_s + h, SMALL_BUMP, SCENARIO)
+    minus = _float_metrics(c_s - h, SMALL_BUMP, SCENARIO)
     for name, grad in grads.items():
         fd = (float(plus[name]) - float(minus[name])) / (2 * h)
-        # 1e-4: central-difference truncation ~ (h/c_s)² = 4e-7 and solver noise ~ rtol 1e-10 / (2h/c_s)
-        # = 1e-7 are far below it; the peaks and extremes keep their argmax sample over ±h (no
-        # lift-off on this bump), so they are smooth there too. Metrics that are exactly
-        # constant (tire damper energy with c_t = 0, lift-off times) need the atol.
+        # rtol 1e-4: central-difference truncation ~ (h/c_s)² = 4e-7 and solver noise
+        # ~ 1e-10 / (2h/c_s) = 1e-7 lie well below it (worst measured: 8e-6, the energy). The
+        # peaks and extremes keep their argmax sample over ±h (no lift-off on this bump), so
+        # they are smooth there too. atol for the metrics that are constant in c_s (tire
+        # damper energy with c_t = 0: rounding-level values; lift-off times: 0).
         np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-12, err_msg=name)
     assert float(grads["energy_dissipated"]) != 0.0 and float(grads["iso2631_wk_rms"]) != 0.0
 
@@ -109,23 +112,29 @@ def test_vmap_over_a_batch_equals_per_design_metrics():
     c_s = jnp.array([800.0, 1500.0, 3000.0])
     cars = eqx.filter_vmap(lambda c: jh.QuarterCar(c_s=c))(c_s)
     batch = jh.simulate_ride_batch(cars, SMALL_BUMP, SCENARIO, SETTINGS)
-    batched = jax.vmap(lambda s: ride_metrics(s, jh.QuarterCar()))(batch)
+    batched = jax.jit(jax.vmap(lambda s: ride_metrics(s, jh.QuarterCar())))(batch)
+    single = jax.jit(lambda s: ride_metrics(s, jh.QuarterCar()))
     assert all(v.shape == (3,) for v in batched.values())
     for i, c in enumerate(c_s):
-        one = ride_metrics(jax.tree_util.tree_map(lambda x: x[i], batch), jh.QuarterCar())
+        one = single(jax.tree_util.tree_map(lambda x: x[i], batch))
         alone = _metrics(jh.QuarterCar(c_s=c), SMALL_BUMP, SCENARIO)
         for name in batched:
             # the same samples: vmap of the metrics changes only the op order (1e-12)
-            np.testing.assert_allclose(batched[name][i], one[name], rtol=1e-12, atol=1e-12, err_msg=name)
+            np.testing.assert_allclose(
+                batched[name][i], one[name], rtol=1e-12, atol=1e-12, err_msg=name
+            )
             # a separate solve: vmap flips a few step decisions, so batch and single runs agree to
             # the solver tolerance accumulated over ~1000 steps (as in test_batch_grad), not bitwise
-            np.testing.assert_allclose(batched[name][i], alone[name], rtol=1e-6, atol=1e-9, err_msg=name)
+            np.testing.assert_allclose(
+                batched[name][i], alone[name], rtol=1e-6, atol=1e-9, err_msg=name
+            )
 
 
 def _reference_dissipation(car, height, length, position, speed, duration):
     """Hand-derived bilateral quarter car with the dissipated energies as extra states (scipy)."""
     g = jh.GRAVITY
-    ms, mu, ks, kt, cs, ct = (float(getattr(car, n)) for n in ("m_s", "m_u", "k_s", "k_t", "c_s", "c_t"))
+    names = ("m_s", "m_u", "k_s", "k_t", "c_s", "c_t")
+    ms, mu, ks, kt, cs, ct = (float(getattr(car, n)) for n in names)
 
     def road(t):
         u = (speed * t - position) / length
@@ -139,7 +148,8 @@ def _reference_dissipation(car, height, length, position, speed, duration):
         h, hd = road(t)
         f_s = ks * (zu - zs) + cs * (vu - vs)
         f_t = kt * (h - zu) + ct * (hd - vu)
-        return [vs, vu, f_s / ms - g, (f_t - f_s) / mu - g, cs * (vu - vs) ** 2, ct * (hd - vu) ** 2]
+        powers = [cs * (vu - vs) ** 2, ct * (hd - vu) ** 2]
+        return [vs, vu, f_s / ms - g, (f_t - f_s) / mu - g, *powers]
 
     zu0 = -(ms + mu) * g / kt
     y = np.array([zu0 - ms * g / ks, zu0, 0.0, 0.0, 0.0, 0.0])  # static equilibrium
@@ -152,7 +162,8 @@ def _reference_dissipation(car, height, length, position, speed, duration):
 def test_energy_dissipated_matches_an_independent_integration_and_converges():
     car = jh.QuarterCar(tire_contact="bilateral", c_t=200.0)
     scenario = jh.Scenario(speed=10.0, duration=0.4, save_every=0.001)  # ends mid-oscillation
-    solution = jh.simulate_ride(car, jh.make_road(jh.CosineBump(0.05, 1.0, 2.0)), scenario, SETTINGS)
+    road = jh.make_road(jh.CosineBump(0.05, 1.0, 2.0))
+    solution = jh.simulate_ride(car, road, scenario, SETTINGS)
     metrics = ride_metrics(solution, car)
     e_susp, e_tire = _reference_dissipation(car, 0.05, 1.0, 2.0, 10.0, 0.4)
     # Simpson over 1 ms samples: O(dt⁴) error, 6e-8 measured; the reference is good to ~1e-12
@@ -162,7 +173,8 @@ def test_energy_dissipated_matches_an_independent_integration_and_converges():
     power = jnp.concatenate([solution.suspension_power, solution.tire_damper_power], axis=1)
 
     def error(rule, step):
-        return abs(float(jnp.sum(dissipated_energy(power[::step], 0.001 * step, rule))) / (e_susp + e_tire) - 1)
+        energy = jnp.sum(dissipated_energy(power[::step], 0.001 * step, rule))
+        return abs(float(energy) / (e_susp + e_tire) - 1)
 
     # observed orders (dt = 2 ms -> 1 ms): trapezoid 2.0, Simpson 4.1; ±0.5 as for solver orders
     assert abs(math.log2(error("trapezoid", 2) / error("trapezoid", 1)) - 2) < 0.5
@@ -170,11 +182,17 @@ def test_energy_dissipated_matches_an_independent_integration_and_converges():
     assert error("simpson", 1) < 0.01 * error("trapezoid", 1)
 
 
-def test_non_uniform_save_times_are_refused():
-    solution = jh.simulate_ride(jh.QuarterCar(), SMALL_BUMP, SCENARIO, SETTINGS)
-    bent = eqx.tree_at(lambda s: s.ts, solution, solution.ts.at[5].add(1e-3))
-    with pytest.raises(Exception, match="uniformly spaced save times"):
-        ride_metrics(bent, jh.QuarterCar())
-    with pytest.raises(ValueError, match="at least 3 saved times"):
-        ride_metrics(jax.tree_util.tree_map(lambda x: x[:2] if x.ndim else x, solution), jh.QuarterCar())
+def _synthetic_solution(ts):
+    n = ts.shape[0]
+    z1, z2 = jnp.zeros((n, 1)), jnp.zeros((n, 2))
+    return jh.RideSolution(ts, z2, z2, z2, z1 + 1.0, z1, z1, z1, z1, z1,
+                           status=jnp.array(0), num_steps=jnp.array(0))  # fmt: skip
 
+
+def test_non_uniform_save_times_are_refused():
+    ts = jnp.linspace(0.0, 1.0, 11)
+    assert float(ride_metrics(_synthetic_solution(ts), jh.QuarterCar())["body_acc_rms"]) == 0.0
+    with pytest.raises(Exception, match="uniformly spaced save times"):
+        ride_metrics(_synthetic_solution(ts.at[5].add(1e-3)), jh.QuarterCar())
+    with pytest.raises(ValueError, match="at least 3 saved times"):
+        ride_metrics(_synthetic_solution(ts[:2]), jh.QuarterCar())

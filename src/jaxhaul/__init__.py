@@ -8,6 +8,56 @@ import os as _os
 if _os.environ.get("JAXHAUL_X64", "1") != "0":
     _jax.config.update("jax_enable_x64", True)
 
+from ._analysis.frequency_response import (
+    frequency_response as frequency_response,
+    FrequencyResponse as FrequencyResponse,
+    harmonic_steady_state_amplitude as harmonic_steady_state_amplitude,
+    linear_response as linear_response,
+    road_inputs as road_inputs,
+)
+from ._analysis.iso2631 import (
+    vibration_dose_value as vibration_dose_value,
+    WD as ISO2631_WD,
+    weighted_rms as weighted_rms,
+    weighted_signal as weighted_signal,
+    Weighting as Weighting,
+    weighting_factor as weighting_factor,
+    weighting_response as weighting_response,
+    WK as ISO2631_WK,
+)
+from ._analysis.linearize import (
+    linear_ride_system as linear_ride_system,
+    linearize as linearize,
+    linearize_ride as linearize_ride,
+    Linearization as Linearization,
+)
+from ._analysis.loads import (
+    EquilibriumError as EquilibriumError,
+    ride_equilibrium as ride_equilibrium,
+    RideEquilibrium as RideEquilibrium,
+)
+from ._analysis.metrics import (
+    any_liftoff_time as any_liftoff_time,
+    dissipated_energy as dissipated_energy,
+    dynamic_load_coefficient as dynamic_load_coefficient,
+    liftoff_count as liftoff_count,
+    liftoff_time as liftoff_time,
+    mean_power as mean_power,
+    peak as peak,
+    ride_metrics as ride_metrics,
+    rms as rms,
+    suspension_travel as suspension_travel,
+)
+from ._analysis.modes import (
+    format_modes_table as format_modes_table,
+    Modes as Modes,
+    modes as modes,
+    modes_report as modes_report,
+    natural_frequencies_hz as natural_frequencies_hz,
+    ride_modes as ride_modes,
+    RideModes as RideModes,
+    undamped_modes as undamped_modes,
+)
 from ._force.tire import tire_force as tire_force
 from ._mechanics.euler_lagrange import (
     accelerations as accelerations,

@@ -1,6 +1,7 @@
 """The `jaxhaul` command line: parse, validate, delegate."""
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
@@ -54,6 +55,26 @@ def _cmd_simulate(args) -> int:
     return 0 if failed == 0 else 3
 
 
+def _cmd_modes(args) -> int:
+    from ._analysis.modes import format_modes_table, ride_modes
+    from ._config import ConfigError, load_config
+
+    config = load_config(args.config)
+    if config.n_designs is not None:
+        raise ConfigError(
+            "[vehicle.params] lists several designs; `jaxhaul modes` analyses one design "
+            "(give single values, or use `jaxhaul sweep`)"
+        )
+    result = ride_modes(config.vehicle, config.road, config.scenario)
+    if args.json:
+        print(json.dumps(result.report()))
+        for note in result.equilibrium.notes:
+            print(f"note: {note}", file=sys.stderr)
+    else:
+        print(format_modes_table(result.report(), result.equilibrium.notes))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="jaxhaul", description="Differentiable, batched vehicle dynamics in JAX."
@@ -65,11 +86,16 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", required=True, help="RESULT.nc (netCDF, xarray Dataset)")
     sim.add_argument("--plot", metavar="DIR", help="write time-history plots to DIR")
     sim.set_defaults(func=_cmd_simulate)
+    modes = sub.add_parser("modes", help="natural frequencies, damping and mode labels")
+    modes.add_argument("config", help="CONFIG.toml")
+    modes.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    modes.set_defaults(func=_cmd_modes)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    from ._analysis.loads import EquilibriumError
     from ._config import ConfigError
 
     try:
@@ -77,6 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         print(f"config error: {e}", file=sys.stderr)
         return 2
+    except EquilibriumError as e:
+        print(f"equilibrium error: {e}", file=sys.stderr)
+        return 4
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

@@ -126,7 +126,7 @@ def road_inputs(
         "frequency response: scenario.speed must be > 0 m/s for the wheelbase delay l_i / v",
     )
     delay = jnp.where(offsets == 0, 0.0, offsets / jnp.where(speed > 0, speed, 1.0))
-    return shares * jnp.exp(1j * w[:, None] * delay[None, :])
+    return shares[None, :] * jnp.exp(1j * w[:, None] * delay[None, :])
 
 
 def _output_matrices(system, q_eq):

@@ -6,7 +6,8 @@ Annex A, equations A.1 to A.4, parameters of Table A.1), with p = j 2π f and ω
     band limiting, high pass   H_h(p) = p² / (p² + √2 ω1 p + ω1²)
     band limiting, low pass    H_l(p) = ω2² / (p² + √2 ω2 p + ω2²)
     a-v transition             H_t(p) = (1 + p/ω3) / (1 + p/(Q4 ω4) + p²/ω4²)
-    upward step                H_s(p) = (1 + p/(Q5 ω5) + p²/ω5²) / (1 + p/(Q6 ω6) + p²/ω6²) · ω5²/ω6²
+    upward step                H_s(p) = (1 + p/(Q5 ω5) + p²/ω5²) / (1 + p/(Q6 ω6) + p²/ω6²)
+                                        · ω5²/ω6²
 
     W(p) = H_h H_l H_t H_s  (Wd has no upward step)
 
@@ -15,9 +16,11 @@ Annex A, equations A.1 to A.4, parameters of Table A.1), with p = j 2π f and ω
 
 How the weighting is applied, and why: the signal (uniform samples) is transformed with `rfft`,
 multiplied by the analog W(j 2π f_k) at every bin and transformed back. This is the standard's own
-definition (the analog filter) at every frequency up to Nyquist: a bilinear-transformed IIR
-filter run with `lax.scan` warps frequencies (at 100 Hz sampling the 12.5 Hz corner of Wk would
-move visibly), and a sequential scan is slower to differentiate. Being linear in the signal, the
+definition (the analog filter) at every frequency up to Nyquist. A bilinear-transformed IIR
+filter run with `lax.scan` would warp frequencies, f -> (fs/π) atan(π f/fs): at the 100 Hz
+sampling of a 0.01 s save grid the 12.5 Hz corner of Wk moves to 11.9 Hz and the 100 Hz band
+limit to 40 Hz (prewarping fixes one frequency only), and a long sequential scan is slower to
+differentiate and to vmap. Being linear in the signal, the
 weighting is exactly differentiable and vmaps. Its costs: the DFT treats the record as one period
 of a periodic, band-limited signal. `periodic=True` takes that literally (steady state: exact
 for a periodic signal sampled over whole periods, e.g. a harmonic road after its transients).
@@ -65,7 +68,9 @@ class Weighting:
 
 # ISO 2631-1:1997 Table A.1. Wk: vertical (z) whole-body vibration, seated, standing, recumbent
 # (comfort and health); Wd: horizontal (x, y) vibration.
-WK = Weighting("Wk", f1=0.4, f2=100.0, f3=12.5, f4=12.5, q4=0.63, f5=2.37, q5=0.91, f6=3.35, q6=0.91)
+WK = Weighting(
+    "Wk", f1=0.4, f2=100.0, f3=12.5, f4=12.5, q4=0.63, f5=2.37, q5=0.91, f6=3.35, q6=0.91
+)
 WD = Weighting("Wd", f1=0.4, f2=100.0, f3=2.0, f4=2.0, q4=0.63)
 WEIGHTINGS = {"Wk": WK, "Wd": WD}
 
@@ -74,7 +79,9 @@ def _weighting(weighting: "str | Weighting") -> Weighting:
     if isinstance(weighting, Weighting):
         return weighting
     if weighting not in WEIGHTINGS:
-        raise ValueError(f"weighting must be one of {sorted(WEIGHTINGS)} or a Weighting; got {weighting!r}")
+        raise ValueError(
+            f"weighting must be one of {sorted(WEIGHTINGS)} or a Weighting; got {weighting!r}"
+        )
     return WEIGHTINGS[weighting]
 
 
@@ -154,7 +161,7 @@ def weighted_signal(
 
 
 def time_integral(
-    values: Float[Array, "n_time *rest"], dt: ScalarLike, rule: str = "simpson"
+    values: Float[Array, " n_time *rest"], dt: ScalarLike, rule: str = "simpson"
 ) -> Float[Array, "*rest"]:
     """∫ y dt over uniform samples (axis 0) from the first to the last sample.
 
@@ -204,9 +211,9 @@ def weighted_rms(
 ) -> Scalar:
     """ISO 2631-1 (6.1) weighted RMS acceleration a_w = [(1/T) ∫ a_w(t)² dt]^½ [m/s²].
 
-    Periodic records: the mean over the n samples (T = n dt; by Parseval, the root of
-    Σ |W(f_k)|² |A_k|²). Transient records: Simpson's rule over T = (n − 1) dt. Arguments as for
-    `weighted_signal`.
+    Periodic records: the mean over the n samples, T = n dt (by Parseval, the same as summing
+    |W(f_k)|² times the power of each DFT bin). Transient records: Simpson's rule over
+    T = (n − 1) dt. Arguments as for `weighted_signal`.
     """
     aw = weighted_signal(acceleration, dt, weighting, periodic=periodic, n_fft=n_fft)
     n = aw.shape[0]

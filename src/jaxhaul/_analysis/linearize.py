@@ -4,9 +4,9 @@ For small deviations q from the equilibrium q_eq and a small extra road height u
 
     M q̈ + C q̇ + K q = K_u u + C_u u̇,
 
-with M = ∂²T/∂q̇², K = −∂f/∂q, C = −∂f/∂q̇, K_u = ∂f/∂u, C_u = ∂f/∂u̇, where f is the right-hand side
-of M q̈ = f (`jaxhaul.generalized_force_balance`) and u, u̇ enter through `RideSystem`'s
-`contact_input` and `contact_input_rate`. Nobody writes M, C or K by hand.
+with M = ∂²T/∂q̇², K = −∂f/∂q, C = −∂f/∂q̇, K_u = ∂f/∂u, C_u = ∂f/∂u̇, where f is the
+right-hand side of M q̈ = f (`jaxhaul.generalized_force_balance`) and u, u̇ enter through
+`RideSystem`'s `contact_input` and `contact_input_rate`. Nobody writes M, C or K by hand.
 """
 
 import dataclasses
@@ -80,6 +80,7 @@ def with_contact_inputs(system: AbstractLagrangianSystem, u, ud) -> AbstractLagr
     raise TypeError(f"{type(system).__name__} has no road contacts to take an input")
 
 
+@eqx.filter_jit
 def linearize(
     system: AbstractLagrangianSystem, q_eq: Coordinates, t: ScalarLike = 0.0
 ) -> Linearization:

@@ -76,14 +76,14 @@ def _solve(vehicle, road, scenario):
     eq = static_equilibrium(system, q_guess=guess.q, throw=False)
     guess_ok = guess.result == optx.RESULTS.successful
     ok = guess_ok & (eq.result == optx.RESULTS.successful)
-    q, qd = eq.q, jnp.zeros_like(eq.q)
+    q, qd, q_guess = eq.q, jnp.zeros_like(eq.q), guess.q
     if isinstance(system, SuspendedSystem):
-        full = system.system
         q, qd = system.full_coordinates(0.0, q), system.full_velocities(qd)
-        q_guess = system.full_coordinates(0.0, guess.q)
-    else:
-        full, q_guess = system, guess.q
+        q_guess = system.full_coordinates(0.0, q_guess)
     ok = ok & jnp.all(jnp.isfinite(q))
+    # every force formed, X's too (drive, rolling resistance, drag), whatever `system` omits
+    full = RideSystem(vehicle, road, x0=scenario.x0, speed=scenario.speed,
+                      drive_torque=scenario.drive_torque)  # fmt: skip
     tires = full.tire_forces(0.0, q, qd)
     bilateral_full = dataclasses.replace(full, vehicle=bilateral)
     guess_tires = jnp.where(guess_ok, bilateral_full.tire_forces(0.0, q_guess, qd), jnp.nan)

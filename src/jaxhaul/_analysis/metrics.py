@@ -17,12 +17,12 @@ from .._vehicle.base import AbstractRideVehicle
 from .iso2631 import _safe_root, time_integral, vibration_dose_value, weighted_rms
 
 
-def rms(values: Float[Array, "n_time *rest"]) -> Float[Array, "*rest"]:
-    """Root mean square over the saved samples (axis 0); gradient 0, not NaN, at an all-zero signal."""
+def rms(values: Float[Array, " n_time *rest"]) -> Float[Array, "*rest"]:
+    """Root mean square over the saved samples (axis 0); gradient 0, not NaN, at a zero signal."""
     return _safe_root(jnp.mean(values**2, axis=0), 0.5)
 
 
-def peak(values: Float[Array, "n_time *rest"]) -> Float[Array, "*rest"]:
+def peak(values: Float[Array, " n_time *rest"]) -> Float[Array, "*rest"]:
     """max |x| over the saved samples (axis 0)."""
     return jnp.max(jnp.abs(values), axis=0)
 
@@ -54,7 +54,9 @@ def liftoff_count(tire_force: Float[Array, "n_time n_tire"]) -> Int[Array, " n_t
     return jnp.sum(starts, axis=0) + off[0].astype(starts.dtype)
 
 
-def liftoff_time(tire_force: Float[Array, "n_time n_tire"], dt: ScalarLike) -> Float[Array, " n_tire"]:
+def liftoff_time(
+    tire_force: Float[Array, "n_time n_tire"], dt: ScalarLike
+) -> Float[Array, " n_tire"]:
     """Time off the ground per tire [s]: the trapezoid rule on the indicator of F ≤ 0.
 
     An interval with one end off counts half, so each contact change is placed mid-interval:
@@ -64,13 +66,16 @@ def liftoff_time(tire_force: Float[Array, "n_time n_tire"], dt: ScalarLike) -> F
 
 
 def any_liftoff_time(tire_force: Float[Array, "n_time n_tire"], dt: ScalarLike) -> Scalar:
-    """Time during which at least one tire is off the ground [s] (trapezoid rule, as `liftoff_time`)."""
+    """Time during which at least one tire is off the ground [s] (trapezoid, as `liftoff_time`)."""
     return time_integral(jnp.any(_off_ground(tire_force), axis=1).astype(float), dt, "trapezoid")
+
+
+PerSuspension = Float[Array, " n_suspension"]
 
 
 def suspension_travel(
     suspension_compression: Float[Array, "n_time n_suspension"],
-) -> tuple[Float[Array, " n_suspension"], Float[Array, " n_suspension"], Float[Array, " n_suspension"]]:
+) -> tuple[PerSuspension, PerSuspension, PerSuspension]:
     """(max compression, max extension, max |travel|) per suspension [m], relative to static.
 
     Travel is s(t) − s(t_0): the first sample is the static equilibrium. Compression and extension
@@ -88,7 +93,10 @@ def dissipated_energy(
     """Energy dissipated in each damper over the record, ∫ P dt [J].
 
     Simpson's rule by default (uniform samples; the save grid, not the solver's steps, sets the
-    error: O(dt⁴) where P is smooth, O(dt²) over a contact kink); `rule="trapezoid"` for O(dt²).
+    error): O(dt⁴) where P is smooth, lower across contact changes, and only once the save
+    interval resolves P (about ten samples per period of its fastest content, twice the wheel
+    hop frequency; coarser, `rule="trapezoid"` can be the better one). `rule="trapezoid"`:
+    O(dt²), or better for a record that starts and ends at rest.
     """
     return time_integral(power, dt, rule)
 
@@ -106,6 +114,17 @@ def _uniform_step(ts):
     dt = ts[1] - ts[0]
     spread = jnp.max(jnp.abs(jnp.diff(ts) - dt))
     return eqx.error_if(dt, spread > 1e-6 * dt, "ride metrics need uniformly spaced save times")
+
+
+METRIC_UNITS = {
+    "body_acc_rms": "m/s^2", "body_acc_peak": "m/s^2", "iso2631_wk_rms": "m/s^2",
+    "iso2631_wk_vdv": "m/s^1.75", "tire_force_min": "N", "tire_force_max": "N",
+    "tire_force_ratio_min": "1", "dynamic_load_coefficient": "1", "liftoff_count": "1",
+    "liftoff_time": "s", "liftoff_time_total": "s", "suspension_travel_max": "m",
+    "suspension_compression_max": "m", "suspension_extension_max": "m", "energy_dissipated": "J",
+    "energy_dissipated_suspension": "J", "energy_dissipated_tire": "J",
+    "power_dissipated_mean": "W",
+}  # fmt: skip
 
 
 def ride_metrics(

@@ -31,6 +31,17 @@ def tire_force(delta, delta_rate, stiffness, damping, contact: str):
     return jnp.where(delta > 0, jnp.maximum(linear, 0.0), 0.0)
 
 
+def tire_damper_force(delta, delta_rate, stiffness, damping, contact: str):
+    """The non-elastic part of `tire_force` [N]: F − c δ (F − c max(δ, 0) when unilateral).
+
+    Written as max(μ δ', −c δ) in contact rather than as a difference, so it is exactly 0 for a
+    tire without damping (no rounding residue in dissipated power).
+    """
+    if contact == "bilateral":
+        return damping * delta_rate
+    return jnp.where(delta > 0, jnp.maximum(damping * delta_rate, -stiffness * delta), 0.0)
+
+
 def tire_elastic_energy(delta, stiffness, contact: str):
     """Potential of the tire spring [J]: ½ c δ², or ½ c max(δ, 0)² for a unilateral tire."""
     if contact == "unilateral":

@@ -6,7 +6,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._custom_types import Coordinates, Scalar, ScalarLike, TireVector, Velocities
-from .._force.tire import tire_elastic_energy, tire_force
+from .._force.tire import tire_damper_force, tire_elastic_energy, tire_force
 from .._mechanics.system import AbstractLagrangianSystem
 from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
 from .._road.base import Road
@@ -113,8 +113,9 @@ class RideSystem(AbstractLagrangianSystem):
             rate = ddt + J @ qd
             force = tire_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
             if v.tire_contact == "unilateral":
-                # the spring part c max(δ, 0) is in Π; the rest is the clamped damper
-                Q = Q + virtual_work(J, force - v.tire_rates() * jnp.maximum(delta, 0.0))
+                # the spring part c max(δ, 0) is in Π; the clamped damper acts by virtual work
+                damper = tire_damper_force(delta, rate, v.tire_rates(), v.tire_damping(), "unilateral")
+                Q = Q + virtual_work(J, damper)
             if longitudinal:
                 Q = Q + self._longitudinal_forces(qd, force)
         return Q
@@ -133,8 +134,5 @@ class RideSystem(AbstractLagrangianSystem):
         v = self.vehicle
         _, s_rate = jax.jvp(v.suspension_compression, (q,), (qd,))
         delta, rate = deflection_rate(self.tire_compression, t, q, qd)
-        force = tire_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
-        elastic = v.tire_rates() * (
-            jnp.maximum(delta, 0.0) if v.tire_contact == "unilateral" else delta
-        )
-        return v.suspension_damping() * s_rate**2, (force - elastic) * rate
+        damper = tire_damper_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
+        return v.suspension_damping() * s_rate**2, damper * rate

@@ -1,0 +1,21 @@
+"""Figures for people: the seed-000 time-history set and frequency responses (matplotlib).
+
+The only part of jaxhaul that imports matplotlib; object-oriented API only (no pyplot): functions
+take or return Axes and Figures and never call show().
+"""
+
+from ._frequency import plot_frequency_responses as plot_frequency_responses
+from ._frequency import plot_frf_set as plot_frf_set
+from ._time_histories import (
+    available_figures as available_figures,
+    make_figures as make_figures,
+    plot_accelerations as plot_accelerations,
+    plot_body_acceleration as plot_body_acceleration,
+    plot_body_angles as plot_body_angles,
+    plot_body_heave as plot_body_heave,
+    plot_coordinates as plot_coordinates,
+    plot_longitudinal_acceleration as plot_longitudinal_acceleration,
+    plot_power as plot_power,
+    plot_run as plot_run,
+    plot_tire_forces as plot_tire_forces,
+)
