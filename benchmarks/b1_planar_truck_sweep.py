@@ -28,6 +28,7 @@ gravity convention; the reference is computed both with and without gravity to s
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -60,6 +61,7 @@ REF_MAX_STEPS = 1_000_000
 DT0 = None  # diffrax initial step: None = Hairer's selection, the same for every JAX variant
 DTMAX = None  # no step-size cap, for every JAX variant
 FACTORS = np.geomspace(0.5, 2.0, 32)  # design grid axis (spec)
+NO_YNN_REDUCE = "--xla_cpu_experimental_ynn_fusion_type=-reduce"
 
 TS_NP = np.linspace(T0, T1, N_SAVE)
 
@@ -425,13 +427,18 @@ def build_jax():
             tire_contact="bilateral",
         )  # fmt: skip
 
-    def system_of(truck):
+    # RideSystem(..., longitudinal_free=False) skips the drive/rolling/drag force on X, which a
+    # SuspendedSystem discards anyway (jh.ride_system builds it so); older versions lack the field.
+    has_longitudinal_free = "longitudinal_free" in {f.name for f in dataclasses.fields(jh.RideSystem)}
+
+    def system_of(truck, longitudinal_free=True):
+        kw = {} if longitudinal_free else dict(longitudinal_free=False)
         return jh.SuspendedSystem(
-            jh.RideSystem(truck, road), ("X",), jnp.array([0.0]), jnp.array([SPEED])
+            jh.RideSystem(truck, road, **kw), ("X",), jnp.array([0.0]), jnp.array([SPEED])
         )
 
-    def jaxhaul_one(truck, solver, rtol, atol, max_steps):
-        system = system_of(truck)
+    def jaxhaul_one(truck, solver, rtol, atol, max_steps, longitudinal_free=True):
+        system = system_of(truck, longitudinal_free)
         n = system.n_dof
         q_eq = jh.static_equilibrium(system).q
         x0 = jnp.concatenate([q_eq, jnp.zeros_like(q_eq)])
@@ -449,6 +456,13 @@ def build_jax():
     jaxhaul_sweep = eqx.filter_jit(
         eqx.filter_vmap(lambda truck: jaxhaul_one(truck, dfx.Tsit5(), RTOL, ATOL, MAX_STEPS))
     )
+    jaxhaul_sweep_prescribed = None
+    if has_longitudinal_free:
+        jaxhaul_sweep_prescribed = eqx.filter_jit(
+            eqx.filter_vmap(
+                lambda truck: jaxhaul_one(truck, dfx.Tsit5(), RTOL, ATOL, MAX_STEPS, False)
+            )
+        )
     jaxhaul_tight = eqx.filter_jit(
         eqx.filter_vmap(
             lambda truck: jaxhaul_one(truck, dfx.Dopri8(), REF_RTOL, REF_ATOL, REF_MAX_STEPS)
@@ -551,6 +565,7 @@ def build_jax():
 
     return dict(
         make_trucks=make_trucks, jaxhaul_sweep=jaxhaul_sweep, jaxhaul_tight=jaxhaul_tight,
+        jaxhaul_sweep_prescribed=jaxhaul_sweep_prescribed,
         hand_sweep=hand_sweep, hand_tight=hand_tight, jaxhaul_fields=jaxhaul_fields,
         jaxhaul_rhs_bench=jaxhaul_rhs_bench, hand_rhs_bench=hand_rhs_bench, n_eval=N_EVAL,
         block=jax.block_until_ready, jnp=jnp, jax=jax,
@@ -640,9 +655,13 @@ def main(argv=None):
                     help="skip the tight (Dopri8 1e-12) jaxhaul run (saves its compile)")
     ap.add_argument("--jax-threads", choices=("1", "all"), default="1",
                     help="size of XLA's CPU thread pool: 1 (default; see README) or all cores")
+    ap.add_argument("--xla-no-ynn-reduce", action="store_true",
+                    help=f"add {NO_YNN_REDUCE} to XLA_FLAGS (see README)")
     args = ap.parse_args(argv)
     t_script = time.perf_counter()
     load_start = os.getloadavg()
+    if args.xla_no_ynn_reduce:  # before jax is imported
+        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + NO_YNN_REDUCE).strip()
     jax_pool = limit_xla_threads() if args.jax_threads == "1" else "XLA default (all cores)"
     xla_flags = os.environ.get("XLA_FLAGS", "")
 
@@ -705,6 +724,9 @@ def main(argv=None):
 
     impls["jaxhaul (autodiff T, Pi, D)"] = dict(
         run=lambda: J["jaxhaul_sweep"](trucks), block=block, designs=B, kind="jax")
+    if J["jaxhaul_sweep_prescribed"] is not None:
+        impls["jaxhaul, RideSystem(longitudinal_free=False)"] = dict(
+            run=lambda: J["jaxhaul_sweep_prescribed"](trucks), block=block, designs=B, kind="jax")
     impls["hand-written JAX RHS"] = dict(
         run=lambda: J["hand_sweep"](hargs), block=block, designs=B, kind="jax")
     impls["numba DP5, 2 threads"] = dict(run=numba_with(2), block=None, designs=B, kind="numba")

@@ -141,3 +141,27 @@ def test_sum_road_parts_on_their_own_tracks():
     config["road"]["parts"][1]["track"] = "top"
     with pytest.raises(jh.ConfigError, match=r"\[road.parts\[1\]\] track must be one of"):
         jh.parse_config(config)
+
+
+def test_cli_modes_json_is_the_contract_object(tmp_path, capsys):
+    config = {"vehicle": {"model": "planar-dump-truck"}, "road": {"type": "flat", "grade": 0.07},
+              "scenario": {"speed": 6.0}}  # fmt: skip
+    assert main(["modes", _write(tmp_path, config), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report) == {"frequencies_hz", "damping_ratios", "labels", "equilibrium",
+                           "static_tire_forces"}  # fmt: skip
+    assert report["frequencies_hz"] == sorted(report["frequencies_hz"])
+    assert len(report["frequencies_hz"]) == len(report["damping_ratios"]) == 4  # X left out
+    assert list(report["equilibrium"]) == ["X", "Z", "phi", "Z1", "Z2"]
+    assert list(report["static_tire_forces"]) == ["front", "rear"]
+    g = jh.GRAVITY * np.cos(np.arctan(0.07))
+    np.testing.assert_allclose(report["static_tire_forces"]["front"], g * (8e4 * 2.5 / 4.5 + 4e3),
+                               rtol=1e-10)  # fmt: skip
+    assert main(["modes", _write(tmp_path, config)]) == 0
+    assert "frequency [Hz]" in capsys.readouterr().out
+
+
+def test_cli_modes_refuses_a_batch(tmp_path, capsys):
+    config = _with(QUARTER, "vehicle", params={"c_s": [1000.0, 2000.0]})
+    assert main(["modes", _write(tmp_path, config)]) == 2
+    assert "analyses one design" in capsys.readouterr().err
