@@ -10,7 +10,8 @@ Implementations, all in this one process, timings interleaved repeat by repeat:
 
 - jaxhaul: `eqx.filter_jit(eqx.filter_vmap(one_design))` over a batch of `jh.PlanarDumpTruck`s
   built by `eqx.filter_vmap` over a constructor; equations of motion formed by autodiff from
-  T, Pi, D (`jh.normal_form`), diffrax Tsit5 + PIDController.
+  T, Pi, D (`jh.normal_form`), diffrax Tsit5 + PIDController. A second jaxhaul row builds the
+  RideSystem with `longitudinal_free=False` (as `jh.ride_system` does for a prescribed X).
 - hand-written JAX: a vectorised right-hand side (slices of q and q', one concatenate), same
   diffrax settings, `jax.jit(jax.vmap(...))`.
 - numba: `@njit(parallel=True)` Dormand-Prince 5(4) with `prange` over designs, run on 2 threads
@@ -429,15 +430,16 @@ def build_jax():
 
     # RideSystem(..., longitudinal_free=False) skips the drive/rolling/drag force on X, which a
     # SuspendedSystem discards anyway (jh.ride_system builds it so); older versions lack the field.
-    has_longitudinal_free = "longitudinal_free" in {f.name for f in dataclasses.fields(jh.RideSystem)}
+    ride_fields = {f.name for f in dataclasses.fields(jh.RideSystem)}
+    has_longitudinal_free = "longitudinal_free" in ride_fields
 
-    def system_of(truck, longitudinal_free=True):
+    def system_of(truck, longitudinal_free=False):
         kw = {} if longitudinal_free else dict(longitudinal_free=False)
         return jh.SuspendedSystem(
             jh.RideSystem(truck, road, **kw), ("X",), jnp.array([0.0]), jnp.array([SPEED])
         )
 
-    def jaxhaul_one(truck, solver, rtol, atol, max_steps, longitudinal_free=True):
+    def jaxhaul_one(truck, solver, rtol, atol, max_steps, longitudinal_free=False):
         system = system_of(truck, longitudinal_free)
         n = system.n_dof
         q_eq = jh.static_equilibrium(system).q
@@ -460,7 +462,7 @@ def build_jax():
     if has_longitudinal_free:
         jaxhaul_sweep_prescribed = eqx.filter_jit(
             eqx.filter_vmap(
-                lambda truck: jaxhaul_one(truck, dfx.Tsit5(), RTOL, ATOL, MAX_STEPS, False)
+                lambda truck: jaxhaul_one(truck, dfx.Tsit5(), RTOL, ATOL, MAX_STEPS, True)
             )
         )
     jaxhaul_tight = eqx.filter_jit(
@@ -636,8 +638,9 @@ def limit_xla_threads():
         return "XLA default (could not pin)"
     cpus = os.sched_getaffinity(0)
     os.sched_setaffinity(0, {min(cpus)})
-    import jax
     import jax.numpy as jnp
+
+    import jaxhaul  # noqa: F401  (sets its XLA flags before the client starts)
 
     jnp.zeros(1).block_until_ready()  # starts the CPU client (and its pool) while pinned
     os.sched_setaffinity(0, cpus)
@@ -655,13 +658,13 @@ def main(argv=None):
                     help="skip the tight (Dopri8 1e-12) jaxhaul run (saves its compile)")
     ap.add_argument("--jax-threads", choices=("1", "all"), default="1",
                     help="size of XLA's CPU thread pool: 1 (default; see README) or all cores")
-    ap.add_argument("--xla-no-ynn-reduce", action="store_true",
-                    help=f"add {NO_YNN_REDUCE} to XLA_FLAGS (see README)")
+    ap.add_argument("--xla-defaults", action="store_true",
+                    help=f"keep XLA's defaults: jaxhaul otherwise adds {NO_YNN_REDUCE} (README)")
     args = ap.parse_args(argv)
     t_script = time.perf_counter()
     load_start = os.getloadavg()
-    if args.xla_no_ynn_reduce:  # before jax is imported
-        os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + NO_YNN_REDUCE).strip()
+    if args.xla_defaults:  # before jaxhaul is imported
+        os.environ["JAXHAUL_XLA_DEFAULTS"] = "1"
     jax_pool = limit_xla_threads() if args.jax_threads == "1" else "XLA default (all cores)"
     xla_flags = os.environ.get("XLA_FLAGS", "")
 
@@ -722,10 +725,10 @@ def main(argv=None):
 
         return run
 
-    impls["jaxhaul (autodiff T, Pi, D)"] = dict(
+    impls["jaxhaul (autodiff T, Pi, D; as jh.ride_system builds it)"] = dict(
         run=lambda: J["jaxhaul_sweep"](trucks), block=block, designs=B, kind="jax")
     if J["jaxhaul_sweep_prescribed"] is not None:
-        impls["jaxhaul, RideSystem(longitudinal_free=False)"] = dict(
+        impls["jaxhaul, generic SuspendedSystem(RideSystem(...)) (forms the discarded X force)"] = dict(
             run=lambda: J["jaxhaul_sweep_prescribed"](trucks), block=block, designs=B, kind="jax")
     impls["hand-written JAX RHS"] = dict(
         run=lambda: J["hand_sweep"](hargs), block=block, designs=B, kind="jax")

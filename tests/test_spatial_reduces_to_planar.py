@@ -26,8 +26,11 @@ def test_spatial_truck_with_roll_suspended_is_the_planar_truck(contact):
     planar_system = jh.ride_system(planar, road, jh.Scenario(speed=v, x0=x0))
     assert reduced.coordinate_names == planar_system.coordinate_names == ("Z", "phi", "Z1", "Z2")
 
-    q_eq = jh.static_equilibrium(planar_system).q
-    np.testing.assert_allclose(jh.static_equilibrium(reduced).q, q_eq, rtol=1e-12)
+    # start Newton with the tires closed (an open unilateral contact has no stiffness)
+    bilateral = jh.PlanarDumpTruck(tire_contact="bilateral", **per_axle)
+    guess = jh.static_equilibrium(jh.ride_system(bilateral, road, jh.Scenario(speed=v, x0=x0))).q
+    q_eq = jh.static_equilibrium(planar_system, q_guess=guess).q
+    np.testing.assert_allclose(jh.static_equilibrium(reduced, q_guess=guess).q, q_eq, rtol=1e-12)
     start = jnp.concatenate([q_eq, jnp.zeros(4)])
     ts = jnp.linspace(0.0, 2.0, 201)
     a = jh.integrate(reduced, ts, start, SETTINGS)

@@ -1,10 +1,27 @@
 """jaxhaul: differentiable, batched Lagrangian simulation of mining and road vehicles."""
 
-import jax as _jax
-
-# Engineering results are float64 by default (set JAXHAUL_X64=0 to opt out before import).
 import os as _os
 
+import jax as _jax
+import jaxlib as _jaxlib
+
+
+def _configure_xla() -> None:
+    # jaxlib 0.10 hands the small reductions inside forward-mode energy derivatives to YNNPACK
+    # fusions, which made the autodiff right-hand side 2.6x slower on B1 (benchmarks/README.md).
+    # The flag must be set before the backend starts, and is only known to this jaxlib series.
+    # JAXHAUL_XLA_DEFAULTS=1 keeps XLA's defaults.
+    if _os.environ.get("JAXHAUL_XLA_DEFAULTS") == "1" or not _jaxlib.__version__.startswith("0.10."):
+        return
+    flags = _os.environ.get("XLA_FLAGS", "")
+    if "xla_cpu_experimental_ynn_fusion_type" not in flags:
+        flag = "--xla_cpu_experimental_ynn_fusion_type=-reduce"
+        _os.environ["XLA_FLAGS"] = f"{flags} {flag}".strip()
+
+
+_configure_xla()
+
+# Engineering results are float64 by default (set JAXHAUL_X64=0 to opt out before import).
 if _os.environ.get("JAXHAUL_X64", "1") != "0":
     _jax.config.update("jax_enable_x64", True)
 

@@ -32,6 +32,10 @@ def static_equilibrium(
     coordinate, so one absolute tolerance fits trucks and quarter cars alike. Convergence needs
     both a small step (rtol on q, atol [m]) and a small residual (atol [m/s²]): rounding leaves
     about 1e-14 m/s², so 1e-10 has margin, and a start already at the root stops at once.
+
+    With unilateral contacts, start from a guess with every contact closed (for example the
+    solution with bilateral tires, as `initial_state` does): at an open contact the Jacobian
+    has no tire stiffness and Newton's step is singular.
     """
     t = jnp.asarray(t, dtype=float)
     q0 = jnp.zeros(system.n_dof) if q_guess is None else jnp.asarray(q_guess, dtype=float)
