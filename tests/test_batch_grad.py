@@ -99,3 +99,12 @@ def test_gradient_is_finite_and_correct_across_lift_off():
     fd = finite_difference_grad(lambda c: float(_rms_body_acc(c, bump=0.12)), 1500.0, 1.0)
     # 1e-3: the contact kink makes the metric only piecewise smooth in c_s; FD straddles it
     np.testing.assert_allclose(grad, fd, rtol=1e-3)
+
+
+def test_non_positive_mass_in_a_batch_is_flagged_not_raised():
+    road = jh.make_road(jh.CosineBump(0.05, 1.0, 3.0))
+    scenario = jh.Scenario(speed=10.0, duration=0.5, save_every=0.01)
+    cars = eqx.filter_vmap(lambda m: jh.QuarterCar(m_u=m))(jnp.array([40.0, -5.0]))
+    batch = jh.simulate_ride_batch(cars, road, scenario)
+    assert int(batch.status[0]) == 0 and int(batch.status[1]) == 22
+    assert "not positive definite" in jh.status_reason(22)

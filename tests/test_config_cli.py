@@ -165,3 +165,14 @@ def test_cli_modes_refuses_a_batch(tmp_path, capsys):
     config = _with(QUARTER, "vehicle", params={"c_s": [1000.0, 2000.0]})
     assert main(["modes", _write(tmp_path, config)]) == 2
     assert "analyses one design" in capsys.readouterr().err
+
+
+def test_cli_fills_the_persistent_compilation_cache(tmp_path):
+    cache = tmp_path / "cache"
+    env = dict(__import__("os").environ, JAXHAUL_CACHE_DIR=str(cache))
+    path = _write(tmp_path, QUARTER)
+    result = subprocess.run([sys.executable, "-m", "jaxhaul._cli", "simulate", path, "--out",
+                             str(tmp_path / "r.nc")], env=env, capture_output=True, text=True,
+                            timeout=300)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert any(p.name.startswith("jit_simulate_ride") for p in cache.iterdir())

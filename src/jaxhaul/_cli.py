@@ -93,8 +93,35 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _enable_compilation_cache() -> None:
+    """JAX's persistent compilation cache, so a second run of a config does not compile again.
+
+    Location: $JAXHAUL_CACHE_DIR, default ~/.cache/jaxhaul/jax; JAXHAUL_CACHE_DIR="" turns it off.
+    """
+    import jax
+
+    cache = os.environ.get("JAXHAUL_CACHE_DIR", os.path.join("~", ".cache", "jaxhaul", "jax"))
+    if cache:
+        jax.config.update("jax_compilation_cache_dir", os.path.expanduser(cache))
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+        try:  # importing jaxhaul already compiled small ops, which fixed "no cache": re-decide
+            from jax._src import compilation_cache
+
+            compilation_cache.reset_cache()
+        except (ImportError, AttributeError):  # a JAX without it: the cache may stay off
+            pass
+    # Programs with host callbacks never enter the cache, and equinox's runtime checks (diffrax's
+    # SaveAt checks) are callbacks. CLI runs use throw=False and report failures as data, so
+    # those checks may return NaN instead (flagged non-finite), unless EQX_ON_ERROR is set.
+    if "EQX_ON_ERROR" not in os.environ:
+        import equinox._errors
+
+        equinox._errors.EQX_ON_ERROR = "nan"
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    _enable_compilation_cache()
     from ._analysis.loads import EquilibriumError
     from ._config import ConfigError
 

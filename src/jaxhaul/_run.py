@@ -4,6 +4,7 @@ import json
 
 import xarray as xr
 
+import equinox as eqx
 import jax
 import numpy as np
 
@@ -38,7 +39,7 @@ def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Datas
                     dissipated_energy(sol.tire_damper_power, dt))  # fmt: skip
         return ride_metrics(sol, vehicle), energies
 
-    fn = jax.vmap(per_run) if batched else per_run
+    fn = eqx.filter_jit(jax.vmap(per_run) if batched else per_run)
     metrics, (e_susp, e_tire) = jax.tree_util.tree_map(np.asarray, fn(solution))
     lead = ("design",) if batched else ()
     for name, value in metrics.items():

@@ -47,9 +47,17 @@ def mass_matrix(system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates)
     return jax.jacfwd(lambda v: _momentum(system, t, q, v))(zero)
 
 
-def mass_cholesky(system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates) -> MassMatrix:
-    """Lower Cholesky factor of M, with an error (surviving jit and vmap) when M is not SPD."""
+def mass_cholesky(
+    system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates, *, check: bool = True
+) -> MassMatrix:
+    """Lower Cholesky factor of M, with an error (surviving jit and vmap) when M is not SPD.
+
+    With `check=False` a non-SPD M gives NaN instead (no host callback, so the compiled
+    program can go into JAX's persistent cache); callers then report it as data.
+    """
     M = mass_matrix(system, t, q)
+    if not check:
+        return jnp.linalg.cholesky(M)
     asymmetry = jnp.max(jnp.abs(M - M.T)) > 1e-9 * jnp.max(jnp.abs(M))
     M = eqx.error_if(
         M, asymmetry, "mass matrix d2T/dqd2 is not symmetric: check kinetic_energy"
@@ -84,10 +92,10 @@ def generalized_force_balance(
 
 
 def inverse_mass_matrix(
-    system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates
+    system: AbstractLagrangianSystem, t: ScalarLike, q: Coordinates, *, check: bool = True
 ) -> MassMatrix:
-    """M⁻¹ by Cholesky solves against the identity, with the SPD check of M."""
-    L = mass_cholesky(system, t, q)
+    """M⁻¹ by Cholesky solves against the identity, with the SPD check of M (`mass_cholesky`)."""
+    L = mass_cholesky(system, t, q, check=check)
     return jsl.cho_solve((L, True), jnp.eye(L.shape[0], dtype=L.dtype))
 
 
@@ -130,11 +138,15 @@ class NormalForm(eqx.Module):
         return jnp.concatenate([qd, qdd])
 
 
-def normal_form(system: AbstractLagrangianSystem, t0: ScalarLike = 0.0) -> NormalForm:
-    """x' = F(t, x) for `system`, with M inverted once when it is constant."""
+def normal_form(
+    system: AbstractLagrangianSystem, t0: ScalarLike = 0.0, *, check: bool = True
+) -> NormalForm:
+    """x' = F(t, x) for `system`, with M inverted once when it is constant (`check`: see
+    `mass_cholesky`)."""
     if system.has_constant_mass_matrix():
         q0 = jnp.zeros(system.n_dof)
-        return NormalForm(system, inverse_mass_matrix(system, jnp.asarray(t0, q0.dtype), q0))
+        t0 = jnp.asarray(t0, q0.dtype)
+        return NormalForm(system, inverse_mass_matrix(system, t0, q0, check=check))
     return NormalForm(system, None)
 
 

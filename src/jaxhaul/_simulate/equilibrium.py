@@ -40,7 +40,8 @@ def static_equilibrium(
     t = jnp.asarray(t, dtype=float)
     q0 = jnp.zeros(system.n_dof) if q_guess is None else jnp.asarray(q_guess, dtype=float)
     zero = jnp.zeros(system.n_dof)
-    inverse_mass = inverse_mass_matrix(system, t, q0) if system.has_constant_mass_matrix() else None
+    constant = system.has_constant_mass_matrix()
+    inverse_mass = inverse_mass_matrix(system, t, q0, check=throw) if constant else None
 
     def residual(q, _):
         return accelerations(system, t, q, zero, inverse_mass)

@@ -49,7 +49,7 @@ def integrate(
     n = system.n_dof
     if jnp.shape(x0) != (2 * n,):
         raise ValueError(f"x0 must have shape ({2 * n},) = (q, qd); got {jnp.shape(x0)}")
-    field = normal_form(system, ts[0])
+    field = normal_form(system, ts[0], check=throw)
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]

@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
-from .._mechanics.euler_lagrange import normal_form
+from .._mechanics.euler_lagrange import mass_cholesky, normal_form
 from .._mechanics.suspend import SuspendedSystem
 from .._mechanics.system import AbstractLagrangianSystem
 from .._road.base import Road
@@ -19,7 +19,7 @@ from .._vehicle.ride_system import RideSystem
 from .equilibrium import static_equilibrium
 from .integrate import integrate
 from .settings import Scenario, SolverSettings
-from .status import NO_EQUILIBRIUM, NON_FINITE, OK
+from .status import MASS_NOT_SPD, NO_EQUILIBRIUM, NON_FINITE, OK
 
 
 def ride_system(
@@ -90,10 +90,10 @@ class RideSolution(eqx.Module):
     num_steps: Int[Array, ""]
 
 
-def _outputs(system, full: RideSystem, t, x):
+def _outputs(system, field, full: RideSystem, t, x):
     n = system.n_dof
     q, qd = x[:n], x[n:]
-    qdd = normal_form(system)(t, x)[n:]
+    qdd = field(t, x)[n:]
     if isinstance(system, SuspendedSystem):
         q, qd = system.full_coordinates(t, q), system.full_velocities(qd)
         qdd = system.full_velocities(qdd).at[system._indices()[1]].set(0.0)
@@ -123,14 +123,17 @@ def simulate_ride(
     ts = scenario.save_times()
     traj = integrate(system, ts, x0, settings, throw=throw)
     xs = jnp.concatenate([traj.q, traj.qd], axis=1)
-    outs = jax.vmap(lambda t, x: _outputs(system, full, t, x))(ts, xs)
+    field = normal_form(system, ts[0], check=throw)
+    outs = jax.vmap(lambda t, x: _outputs(system, field, full, t, x))(ts, xs)
     finite = jnp.all(jnp.isfinite(outs[0])) & jnp.all(jnp.isfinite(outs[3]))
+    spd = jnp.all(jnp.isfinite(mass_cholesky(system, ts[0], x0[: system.n_dof], check=False)))
     status = jnp.where(
         eq_ok,
         jnp.where(traj.result == dfx.RESULTS.successful,
                   jnp.where(finite, OK, NON_FINITE), traj.result._value),
         NO_EQUILIBRIUM,
     )  # fmt: skip
+    status = jnp.where(spd, status, MASS_NOT_SPD)
     return RideSolution(ts, *outs, status=status, num_steps=traj.num_steps)
 
 

@@ -6,12 +6,14 @@ import numpy as np
 OK = 0
 NO_EQUILIBRIUM = 20
 NON_FINITE = 21
+MASS_NOT_SPD = 22
 INVALID_PARAMETERS = 30
 
 _OWN = {
     OK: "",
     NO_EQUILIBRIUM: "no static equilibrium found at the start (Newton did not converge)",
     NON_FINITE: "non-finite (NaN or inf) values in the solution",
+    MASS_NOT_SPD: "mass matrix not positive definite (masses and inertias must be > 0)",
     INVALID_PARAMETERS: "invalid parameters",
 }
 

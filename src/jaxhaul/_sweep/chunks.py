@@ -1,0 +1,92 @@
+"""One chunk of designs: a fixed-size batch through one compiled function, failures as data.
+
+Every chunk has the same shape (`chunk_size` rows), so `solve_rows` compiles once per sweep and
+is reused for every chunk (and by later sweeps of the same model, parameters and shapes). Rows
+that must not be solved (invalid designs, and the padding of a last, short chunk) are replaced by
+a copy of the chunk's first valid design (the base design if it has none): a copy never extends
+the chunk's batched solver loop, and designs in a vmapped batch do not interact, so the valid
+designs come out bit-identical to a sweep without the others.
+"""
+
+import dataclasses
+
+import equinox as eqx
+import jax
+import numpy as np
+
+from .._analysis.metrics import ride_metrics
+from .._road.base import Road
+from .._simulate.ride import simulate_ride
+from .._simulate.settings import Scenario, SolverSettings
+from .._simulate.status import INVALID_PARAMETERS, NON_FINITE, OK, reason
+from .._vehicle.base import AbstractRideVehicle
+from .schema import METRIC_NAMES
+
+TRACES = {"solve_rows": 0}  # times `solve_rows` was traced (compiled): one per distinct shape
+
+
+@eqx.filter_jit
+def solve_rows(
+    base: AbstractRideVehicle,
+    names: tuple[str, ...],
+    rows,
+    road: Road,
+    scenario: Scenario,
+    settings: SolverSettings,
+    histories: tuple[str, ...],
+):
+    """(status, num_steps, metrics, histories) for each row of `rows` (n, len(names))."""
+    TRACES["solve_rows"] += 1
+
+    def one(row):
+        vehicle = dataclasses.replace(base, **{n: row[i] for i, n in enumerate(names)})
+        sol = simulate_ride(vehicle, road, scenario, settings, throw=False)
+        saved = {h: getattr(sol, h) for h in histories}
+        return sol.status, sol.num_steps, ride_metrics(sol, vehicle), saved
+
+    return jax.vmap(one)(rows)
+
+
+def fill_rows(values: np.ndarray, valid: np.ndarray, base_row: np.ndarray, size: int) -> np.ndarray:
+    """`size` rows: the valid rows of `values`, every other row a copy of a valid design."""
+    first = np.flatnonzero(valid)
+    placeholder = values[first[0]] if first.size else base_row
+    rows = np.broadcast_to(placeholder, (size, values.shape[1])).copy()
+    rows[: len(values)][valid] = values[valid]
+    return rows
+
+
+def solve_chunk(
+    base: AbstractRideVehicle,
+    names: tuple[str, ...],
+    values: np.ndarray,
+    invalid: np.ndarray,
+    size: int,
+    road: Road,
+    scenario: Scenario,
+    settings: SolverSettings,
+    histories: tuple[str, ...],
+) -> dict[str, np.ndarray]:
+    """Results of the designs `values` (n <= size rows): status, reason, num_steps, metrics and
+    histories, one row per design. `invalid`: per design '' or the reason it is not solved."""
+    n = len(values)
+    valid = invalid == ""
+    base_row = np.array([float(getattr(base, name)) for name in names])
+    rows = fill_rows(values, valid, base_row, size)
+    out = solve_rows(base, names, rows, road, scenario, settings, histories)
+    status, steps, metrics, saved = jax.tree_util.tree_map(lambda x: np.asarray(x)[:n], out)
+    status = np.where(valid, status, INVALID_PARAMETERS).astype(np.int32)
+    metrics = {k: np.asarray(metrics[k], dtype=np.float64) for k in METRIC_NAMES}
+    finite = np.all([np.isfinite(m) for m in metrics.values()], axis=0)
+    status = np.where((status == OK) & ~finite, NON_FINITE, status).astype(np.int32)
+    failed = status != OK
+    result = {
+        "status": status,
+        "reason": np.array([invalid[i] or reason(int(s)) for i, s in enumerate(status)], dtype=object),
+        "num_steps": np.where(valid, steps, 0).astype(np.int64),
+    }
+    for k, m in metrics.items():
+        result[k] = np.where(failed, np.nan, m)
+    for k, h in saved.items():  # a failed solve keeps its (partial) histories, for diagnosis
+        result[k] = np.where(valid[:, None, None], h, np.nan)
+    return result

@@ -1,0 +1,88 @@
+"""`jaxhaul sweep CONFIG.toml --out RESULT.nc [--quiet] [--chunk-size N] [--restart]`.
+
+`add_sweep_parser(subparsers)` adds the command to the `jaxhaul` parser; `main(argv)` runs the
+same command on its own (`python -m jaxhaul._sweep.cli CONFIG.toml --out RESULT.nc`).
+Exit status: 0 when the sweep completed (failed designs are data, counted in the summary),
+2 for a config error (including a config change against an existing --out), 130 if interrupted
+(run the same command again to resume).
+"""
+
+import argparse
+import os
+import sys
+from collections import Counter
+
+from .._simulate.status import INVALID_PARAMETERS
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("config", help="CONFIG.toml with a [sweep] table")
+    parser.add_argument("--out", required=True, help="RESULT.nc (netCDF; resumed if it exists)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    parser.add_argument("--chunk-size", type=int, default=None, metavar="N",
+                        help="designs per compiled batch (default: sized to memory)")  # fmt: skip
+    parser.add_argument("--restart", action="store_true",
+                        help="overwrite --out if it holds another sweep, instead of refusing")  # fmt: skip
+
+
+def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
+    """Add `sweep` to the `jaxhaul` subcommands (`subparsers` from `add_subparsers`)."""
+    parser = subparsers.add_parser("sweep", help="a design family from a [sweep] table")
+    add_arguments(parser)
+    parser.set_defaults(func=cmd_sweep)
+    return parser
+
+
+def cmd_sweep(args) -> int:
+    """Run the sweep of `args.config` into `args.out`, resuming it if the file exists."""
+    from .config import load_sweep
+    from .run import run_sweep
+
+    config = load_sweep(args.config)
+    ds = run_sweep(config, args.out, chunk_size=args.chunk_size, progress=not args.quiet,
+                   restart=args.restart)  # fmt: skip
+    with ds:
+        status = ds["status"].values
+        reasons = ds["reason"].values
+    if not args.quiet:
+        failed = Counter(_kind(int(s), str(r)) for s, r in zip(status, reasons) if s != 0)
+        print(f"wrote {args.out}: {config.run.model}, {len(status)} designs "
+              f"({config.spec.plan}), {sum(failed.values())} failed")  # fmt: skip
+        for why, count in failed.most_common():
+            print(f"  {count} x {why}", file=sys.stderr)
+    return 0
+
+
+def _kind(status: int, reason: str) -> str:
+    if status == INVALID_PARAMETERS:
+        return "invalid parameters (the reason of each design names them)"
+    return f"status {status}: {reason}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The `jaxhaul sweep` command on its own: parse, run, map errors to exit statuses."""
+    parser = argparse.ArgumentParser(prog="jaxhaul sweep", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    from .._cli import _enable_compilation_cache
+    from .._config import ConfigError
+
+    _enable_compilation_cache()
+    try:
+        return cmd_sweep(args)
+    except ConfigError as e:
+        print(f"config error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"interrupted; run the same command to resume from {args.out}", file=sys.stderr)
+        return 130
+    except Exception as e:
+        if os.environ.get("JAXHAUL_DEBUG"):
+            raise
+        print(f"error: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}\n"
+              "(set JAXHAUL_DEBUG=1 for the traceback)", file=sys.stderr)  # fmt: skip
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,213 @@
+"""Run a sweep: designs in fixed-size chunks through one compiled function, resumable on file.
+
+`run_sweep(config)` runs a [sweep] config; `sweep_designs(config, designs)` runs an explicit
+design table on a base config. Both write to `out_path` after every chunk (netCDF, atomic) and
+resume from it: designs already in the file are not recomputed, and a file written by another
+config is refused unless `restart=True`.
+"""
+
+import json
+import os
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from tqdm import tqdm
+
+from .._config import ConfigError, RunConfig
+from .._models import MODELS
+from .chunks import solve_chunk
+from .config import base_parameters, HISTORY_VARIABLES, load_sweep, parse_param, SweepConfig
+from .identity import canonical_json, changed_sections, config_hash, design_hash, sweep_identity
+from .schema import Layout, make_layout
+from .storage import FileStore, MemoryStore, read_state
+from .validate import invalid_reasons
+
+# Memory for one chunk's saved outputs and solver buffers. A constant, not the machine's free
+# memory, so the default chunk size (and with it the result file) depends on the config only.
+CHUNK_MEMORY_BYTES = 256 * 2**20
+MAX_CHUNK_SIZE = 1024
+_WORK_FACTOR = 4  # solver stages, metric intermediates and vmap copies per saved float
+
+
+def default_chunk_size(n_time: int, n_dof: int, n_tire: int, n_suspension: int) -> int:
+    """Designs per chunk so that one chunk's arrays fit CHUNK_MEMORY_BYTES (1 to 1024)."""
+    floats = n_time * (3 * n_dof + 4 * n_tire + 2 * n_suspension + 1) + 64 * n_dof
+    per_design = 8 * floats * _WORK_FACTOR
+    return int(min(MAX_CHUNK_SIZE, max(1, CHUNK_MEMORY_BYTES // per_design)))
+
+
+def _histories(save_histories: bool | Sequence[str]) -> tuple[str, ...]:
+    if isinstance(save_histories, bool):
+        return ("q", "tire_force") if save_histories else ()
+    unknown = [h for h in save_histories if h not in HISTORY_VARIABLES]
+    if unknown:
+        raise ConfigError(f"save_histories: unknown {unknown}; choose from {HISTORY_VARIABLES}")
+    return tuple(dict.fromkeys(save_histories))
+
+
+def _design_table(config: RunConfig, designs: Mapping) -> dict[str, np.ndarray]:
+    base = base_parameters(config)
+    if not designs:
+        raise ConfigError("a sweep needs at least one swept parameter")
+    table = {}
+    for name, values in designs.items():
+        parse_param(name, {"range": [0.0, 1.0]}, "lhs", base)  # unknown names -> ConfigError
+        a = np.asarray(values, dtype=np.float64)
+        if a.ndim != 1 or a.size == 0:
+            raise ConfigError(f"designs[{name!r}] must be a 1-D array of values; got shape {a.shape}")
+        table[name] = np.ascontiguousarray(a)
+    if len({len(a) for a in table.values()}) > 1:
+        raise ConfigError(f"designs: every parameter needs one value per design; got lengths "
+                          f"{ {k: len(a) for k, a in table.items()} }")  # fmt: skip
+    return table
+
+
+def run_sweep(
+    config: SweepConfig | str | os.PathLike,
+    out_path: str | os.PathLike | None = None,
+    *,
+    chunk_size: int | None = None,
+    progress: bool = True,
+    restart: bool = False,
+) -> xr.Dataset:
+    """Run a [sweep] config (a SweepConfig or a TOML path); see `sweep_designs`."""
+    if not isinstance(config, SweepConfig):
+        config = load_sweep(config)
+    spec = config.spec
+    param_attrs = {
+        p.name: {"long_name": f"swept parameter {p.name}", "sweep_kind": p.kind,
+                 "sweep_bounds": f"[{p.lo!r}, {p.hi!r}]", "sweep_spacing": p.spacing}
+        for p in spec.params
+    }  # fmt: skip
+    attrs = {"plan": spec.plan}
+    if spec.samples is not None:
+        attrs |= {"samples": spec.samples, "seed": spec.seed}
+    return _sweep(config.run, config.designs, spec.as_dict(), spec.save_histories, param_attrs,
+                  attrs, out_path, chunk_size, progress, restart)  # fmt: skip
+
+
+def sweep_designs(
+    config: RunConfig,
+    designs: Mapping[str, Sequence[float] | np.ndarray],
+    *,
+    save_histories: bool | Sequence[str] = False,
+    out_path: str | os.PathLike | None = None,
+    chunk_size: int | None = None,
+    progress: bool = True,
+    restart: bool = False,
+) -> xr.Dataset:
+    """Simulate an explicit design table on a base config; one Dataset row per design.
+
+    **Arguments:**
+
+    - `config`: a single-design RunConfig (`jh.parse_config`, `jh.load_config`): the base
+      vehicle, road, scenario and solver.
+    - `designs`: parameter name -> one value per design (equal lengths).
+    - `save_histories`: True for `q` and `tire_force` per design, or a list of RideSolution
+      fields (dims design, time, ...).
+    - `out_path`: a netCDF file written after every chunk (atomic) and resumed from if it exists
+      (same config and designs); None keeps the results in memory.
+    - `chunk_size`: designs per compiled batch (default: sized to memory, at most 1024; a resumed
+      file keeps its own).
+    - `progress`: a tqdm bar on stderr (designs, designs/s, ETA).
+    - `restart`: overwrite an `out_path` written by another config instead of refusing.
+
+    **Returns:** an xarray Dataset with dim `design` and the swept parameters as coordinates:
+    `status` (0 ok), `reason`, `num_steps`, the `ride_metrics` (NaN where a design failed) and the
+    histories. From a file it is opened lazily (`.load()` reads it into memory).
+    """
+    attrs = {"plan": "table"}
+    param_attrs = {name: {"long_name": f"swept parameter {name}"} for name in designs}
+    histories = _histories(save_histories)
+    return _sweep(config, designs, {"plan": "table"}, histories, param_attrs, attrs, out_path,
+                  chunk_size, progress, restart)  # fmt: skip
+
+
+def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_size, progress,
+           restart) -> xr.Dataset:  # fmt: skip
+    if run.n_designs is not None:
+        raise ConfigError("a sweep's base config must hold one design ([vehicle.params] single "
+                          "values); the swept values go in the design table")  # fmt: skip
+    table = _design_table(run, designs)
+    base = base_parameters(run)
+    identity = sweep_identity(run, base, sweep, histories)
+    vehicle, scenario = run.vehicle, run.scenario
+    n_time = scenario.n_saves
+    auto = default_chunk_size(n_time, len(vehicle.coordinate_names), len(vehicle.tire_names),
+                              len(vehicle.suspension_names))  # fmt: skip
+    n = len(next(iter(table.values())))
+    if chunk_size is not None and (isinstance(chunk_size, bool) or chunk_size < 1):
+        raise ConfigError(f"chunk_size must be a positive integer; got {chunk_size!r}")
+    size = min(n, chunk_size or auto)
+    file_attrs = {
+        "producer": "jaxhaul sweep", "model": type(vehicle).__name__, "model_name": run.model,
+        "tire_contact": vehicle.tire_contact, "kinematics": vehicle.kinematics,
+        "n_designs": n, "chunk_size": size, "sweep_config": canonical_json(identity),
+        "config_hash": config_hash(identity), "design_hash": design_hash(table),
+    } | attrs  # fmt: skip
+    layout = make_layout(vehicle, np.asarray(scenario.save_times()), table, param_attrs,
+                         histories, file_attrs)  # fmt: skip
+    if out_path is None:
+        store = MemoryStore(layout)
+    else:
+        store, size = _open_file(Path(out_path), layout, identity, chunk_size, restart, progress)
+    _run_chunks(run, table, store, size, histories, progress)
+    return store.dataset()
+
+
+def _open_file(path: Path, layout: Layout, identity: dict, chunk_size, restart: bool, progress):
+    """(store, chunk size): a new file, or the existing one of the same sweep (resume)."""
+    if restart or not path.exists():
+        return FileStore.create(path, layout), layout.attrs["chunk_size"]
+    try:
+        attrs, status = read_state(path)
+    except OSError as e:
+        raise ConfigError(f"{path} exists and is not a readable netCDF file ({e}); remove it, "
+                          f"choose another --out, or pass --restart to overwrite it") from e  # fmt: skip
+    if "config_hash" not in attrs:
+        raise ConfigError(f"{path} exists and is not a jaxhaul sweep result; choose another "
+                          f"--out or pass --restart (restart=True) to overwrite it")  # fmt: skip
+    if attrs["config_hash"] != layout.attrs["config_hash"]:
+        changed = changed_sections(json.loads(attrs["sweep_config"]), identity)
+        raise ConfigError(
+            f"{path} holds a sweep of a different config (changed: {', '.join(changed)}); "
+            f"pass --restart (restart=True) to start over and overwrite it, or choose another --out"
+        )
+    if attrs["design_hash"] != layout.attrs["design_hash"]:
+        raise ConfigError(f"{path} holds a sweep over different design values; pass --restart "
+                          f"(restart=True) to start over, or choose another --out")  # fmt: skip
+    size = int(attrs["chunk_size"])
+    if chunk_size is not None and min(chunk_size, layout.n_designs) != size:
+        raise ConfigError(f"{path} was written with chunk size {size}; resume it with "
+                          f"--chunk-size {size} (or none), or --restart")  # fmt: skip
+    done = int(np.sum(status != -1))
+    if progress:
+        print(f"resuming {path}: {done}/{layout.n_designs} designs done", file=sys.stderr)
+    layout_ = Layout(layout.params, layout.param_attrs, layout.fields, layout.labels,
+                     layout.attrs | {"chunk_size": size})  # fmt: skip
+    return FileStore(path, layout_), size
+
+
+def _run_chunks(run: RunConfig, table, store, size: int, histories, progress: bool) -> None:
+    names = tuple(table)
+    values = np.stack([table[k] for k in names], axis=1)
+    n = len(values)
+    invalid = invalid_reasons(MODELS[run.model], table)
+    done = store.done()
+    starts = [s for s in range(0, n, size) if not done[s : s + size].all()]
+    bar = tqdm(total=n, initial=int(done.sum()), unit="design", desc="sweep", file=sys.stderr,
+               disable=not progress, smoothing=0.1, dynamic_ncols=True)  # fmt: skip
+    with bar:
+        for k, start in enumerate(starts):
+            if k == 0:
+                bar.set_postfix_str("compiling")
+            stop = min(start + size, n)
+            chunk = solve_chunk(run.vehicle, names, values[start:stop], invalid[start:stop], size,
+                                run.road, run.scenario, run.settings, histories)  # fmt: skip
+            store.write(start, chunk)
+            if k == 0:
+                bar.set_postfix_str("")
+            bar.update(stop - start)

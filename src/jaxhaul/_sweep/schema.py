@@ -1,0 +1,95 @@
+"""The variables of a sweep result, one row per design: the same layout in memory and on file.
+
+Per design (dim `design`): `status` (int32, 0 = ok, -1 = not run yet), `reason` (text, '' when
+ok), `num_steps`, every `ride_metrics` value (float64, NaN for a failed design; units in attrs),
+and the requested time histories with dims (design, time, coordinate | tire | suspension).
+The swept parameters are coordinates on `design`.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from .._analysis.metrics import METRIC_UNITS
+from .._vehicle.base import AbstractRideVehicle
+
+PENDING = -1
+PENDING_REASON = "not run yet"
+
+_HISTORY = {  # name: (label dim, units, long name)
+    "q": ("coordinate", "m or rad (coordinate_unit)", "generalized coordinates"),
+    "qd": ("coordinate", "m/s or rad/s", "generalized velocities"),
+    "qdd": ("coordinate", "m/s^2 or rad/s^2", "generalized accelerations"),
+    "tire_force": ("tire", "N", "tire normal force (> 0 pushing the wheel up)"),
+    "tire_compression": ("tire", "m", "tire compression (> 0 compressed)"),
+    "road_height": ("tire", "m", "road irregularity under each tire"),
+    "suspension_compression": ("suspension", "m", "suspension compression (> 0 compressed)"),
+    "suspension_power": ("suspension", "W", "power dissipated per damper"),
+    "tire_damper_power": ("tire", "W", "power dissipated in tire damping"),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Field:
+    """One result variable: dims (leading `design`), numpy dtype ("str" for text), fill, attrs."""
+
+    name: str
+    dims: tuple[str, ...]
+    dtype: str
+    fill: object
+    attrs: dict
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    """Everything needed to lay out a result: designs, variables, labels and global attributes."""
+
+    params: dict[str, np.ndarray]
+    param_attrs: dict[str, dict]
+    fields: tuple[Field, ...]
+    labels: dict[str, tuple[np.ndarray, dict]]
+    attrs: dict
+
+    @property
+    def n_designs(self) -> int:
+        return len(next(iter(self.params.values())))
+
+    def shape(self, field: Field) -> tuple[int, ...]:
+        sizes = {"design": self.n_designs} | {k: len(v) for k, (v, _) in self.labels.items()}
+        return tuple(sizes[d] for d in field.dims)
+
+
+METRIC_NAMES = tuple(METRIC_UNITS)
+
+
+def make_layout(
+    vehicle: AbstractRideVehicle,
+    ts: np.ndarray,
+    params: dict[str, np.ndarray],
+    param_attrs: dict[str, dict],
+    histories: tuple[str, ...],
+    attrs: dict,
+) -> Layout:
+    """The result layout of a sweep of `vehicle`'s model saving `histories` at times `ts`."""
+    fields = [
+        Field("status", ("design",), "int32", PENDING,
+              {"long_name": "0 = ok, else see reason (-1: not run yet)"}),
+        Field("reason", ("design",), "str", PENDING_REASON, {"long_name": "why a design failed"}),
+        Field("num_steps", ("design",), "int64", 0, {"long_name": "accepted solver steps"}),
+    ]  # fmt: skip
+    for name in METRIC_NAMES:
+        fields.append(Field(name, ("design",), "float64", np.nan, {"units": METRIC_UNITS[name]}))
+    labels = {}
+    names = {"coordinate": vehicle.coordinate_names, "tire": vehicle.tire_names,
+             "suspension": vehicle.suspension_names}  # fmt: skip
+    if histories:
+        labels["time"] = (np.asarray(ts, dtype=np.float64), {"units": "s"})
+    for name in histories:
+        dim, units, long_name = _HISTORY[name]
+        if dim not in labels:
+            labels[dim] = (np.array(names[dim], dtype=object), {})
+        attrs_ = {"units": units, "long_name": long_name}
+        fields.append(Field(name, ("design", "time", dim), "float64", np.nan, attrs_))
+    if "coordinate" in labels:  # the unit of each coordinate, in label order
+        attrs = attrs | {"coordinate_units": " ".join(vehicle.coordinate_units)}
+    return Layout(params, param_attrs, tuple(fields), labels, attrs)

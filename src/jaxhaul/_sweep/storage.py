@@ -1,0 +1,138 @@
+"""Where sweep results go: memory, or a netCDF file rewritten atomically after every chunk.
+
+The file is created whole at the start (every design `status` -1, 'not run yet'). After each
+chunk it is copied to a temporary file in the same directory, the chunk's rows are written into
+the copy (netCDF4, append mode), the copy is flushed to disk and `os.replace`d over the output.
+A kill at any moment (kill -9 included) leaves the output as it was after the last finished
+chunk: a chunk is in the file whole or not at all. Each chunk costs a copy of the file, so with
+large time histories prefer large chunks. Memory holds one chunk, never the whole sweep.
+"""
+
+import os
+import shutil
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+import xarray as xr
+
+from .schema import Field, Layout, PENDING
+
+
+def _coordinates_attr(layout: Layout) -> str:
+    return " ".join(layout.params)
+
+
+class MemoryStore:
+    """Results held in numpy arrays; `dataset()` gives the xarray Dataset."""
+
+    def __init__(self, layout: Layout):
+        self.layout = layout
+        self.arrays = {f.name: _filled(f, layout.shape(f)) for f in layout.fields}
+
+    def done(self) -> np.ndarray:
+        return self.arrays["status"] != PENDING
+
+    def write(self, start: int, chunk: dict[str, np.ndarray]) -> None:
+        for name, values in chunk.items():
+            self.arrays[name][start : start + len(values)] = values
+
+    def dataset(self) -> xr.Dataset:
+        layout = self.layout
+        data = {f.name: xr.Variable(f.dims, self.arrays[f.name], f.attrs) for f in layout.fields}
+        coords = {"design": ("design", np.arange(layout.n_designs, dtype=np.int64))}
+        for name, values in layout.params.items():
+            coords[name] = ("design", values, layout.param_attrs[name])
+        for dim, (values, attrs) in layout.labels.items():
+            coords[dim] = (dim, values, attrs)
+        return xr.Dataset(data, coords=coords, attrs=dict(layout.attrs))
+
+
+def _filled(field: Field, shape: tuple[int, ...]) -> np.ndarray:
+    dtype = object if field.dtype == "str" else field.dtype
+    return np.full(shape, field.fill, dtype=dtype)
+
+
+def _temporary(path: Path) -> Path:
+    return path.with_name(f".{path.name}.partial")
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _replace(tmp: Path, path: Path) -> None:
+    _fsync(tmp)
+    os.replace(tmp, path)
+    _fsync(path.parent)  # the rename itself survives a crash
+
+
+def _define(nc, layout: Layout) -> None:
+    nc.createDimension("design", layout.n_designs)
+    v = nc.createVariable("design", "i8", ("design",))
+    v[:] = np.arange(layout.n_designs, dtype=np.int64)
+    for dim, (values, attrs) in layout.labels.items():
+        nc.createDimension(dim, len(values))
+        v = nc.createVariable(dim, str if values.dtype == object else values.dtype, (dim,))
+        v.setncatts(attrs)
+        v[:] = values
+    for name, values in layout.params.items():
+        v = nc.createVariable(name, "f8", ("design",))
+        v.setncatts(layout.param_attrs[name])
+        v[:] = values
+    for f in layout.fields:
+        kind = str if f.dtype == "str" else f.dtype
+        fill = f.fill if f.dtype == "float64" else None
+        chunks = (1,) + layout.shape(f)[1:] if len(f.dims) > 1 else None
+        v = nc.createVariable(f.name, kind, f.dims, fill_value=fill, chunksizes=chunks)
+        v.setncatts(f.attrs | {"coordinates": _coordinates_attr(layout)})
+        if f.dtype != "float64":
+            v[:] = _filled(f, layout.shape(f))
+    nc.setncatts(layout.attrs)
+
+
+class FileStore:
+    """Results in a netCDF file (engine netCDF4), updated atomically chunk by chunk."""
+
+    def __init__(self, path: Path, layout: Layout):
+        self.path = path
+        self.layout = layout
+
+    @classmethod
+    def create(cls, path: Path, layout: Layout) -> "FileStore":
+        """A new file with every design pending (replaces an existing one)."""
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = _temporary(path)
+        with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
+            _define(nc, layout)
+        _replace(tmp, path)
+        return cls(path, layout)
+
+    def done(self) -> np.ndarray:
+        return read_state(self.path)[1] != PENDING
+
+    def write(self, start: int, chunk: dict[str, np.ndarray]) -> None:
+        tmp = _temporary(self.path)
+        shutil.copyfile(self.path, tmp)
+        with netCDF4.Dataset(tmp, "a") as nc:
+            for name, values in chunk.items():
+                nc.variables[name][start : start + len(values)] = values
+        _replace(tmp, self.path)
+
+    def dataset(self) -> xr.Dataset:
+        """The results, opened lazily from the file (use `.load()` to read them into memory)."""
+        return xr.open_dataset(self.path, engine="netcdf4")
+
+
+def read_state(path: Path) -> tuple[dict, np.ndarray]:
+    """(global attributes, status per design) of an existing result file; OSError if unreadable."""
+    with netCDF4.Dataset(path, "r") as nc:
+        nc.set_auto_mask(False)
+        attrs = {k: nc.getncattr(k) for k in nc.ncattrs()}
+        if "status" not in nc.variables:
+            return attrs, np.zeros(0, dtype=np.int32)
+        return attrs, np.asarray(nc.variables["status"][:])
