@@ -1,6 +1,7 @@
 """The `jaxhaul` command line: parse, validate, delegate."""
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -93,40 +94,57 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _enable_compilation_cache() -> None:
-    """JAX's persistent compilation cache, so a second run of a config does not compile again.
+@contextlib.contextmanager
+def _cli_runtime():
+    """JAX's persistent compilation cache for CLI runs, restored afterwards (main() may be
+    called in-process, as tests do).
 
-    Location: $JAXHAUL_CACHE_DIR, default ~/.cache/jaxhaul/jax; JAXHAUL_CACHE_DIR="" turns it off.
+    A second run of a config then skips XLA compilation. Location: $JAXHAUL_CACHE_DIR, default
+    ~/.cache/jaxhaul/jax; JAXHAUL_CACHE_DIR="" turns it off. Programs with host callbacks never
+    enter the cache, and equinox's runtime checks (diffrax's SaveAt checks) are callbacks: CLI
+    runs use throw=False and report failures as data, so those checks return NaN instead
+    (flagged as non-finite), unless EQX_ON_ERROR is set.
     """
+    import equinox._errors
     import jax
 
     cache = os.environ.get("JAXHAUL_CACHE_DIR", os.path.join("~", ".cache", "jaxhaul", "jax"))
+    saved = (jax.config.jax_compilation_cache_dir,
+             jax.config.jax_persistent_cache_min_compile_time_secs,
+             equinox._errors.EQX_ON_ERROR)  # fmt: skip
     if cache:
         jax.config.update("jax_compilation_cache_dir", os.path.expanduser(cache))
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
-        try:  # importing jaxhaul already compiled small ops, which fixed "no cache": re-decide
-            from jax._src import compilation_cache
-
-            compilation_cache.reset_cache()
-        except (ImportError, AttributeError):  # a JAX without it: the cache may stay off
-            pass
-    # Programs with host callbacks never enter the cache, and equinox's runtime checks (diffrax's
-    # SaveAt checks) are callbacks. CLI runs use throw=False and report failures as data, so
-    # those checks may return NaN instead (flagged non-finite), unless EQX_ON_ERROR is set.
+        _reset_cache()  # importing jaxhaul compiled small ops, which fixed "no cache": re-decide
     if "EQX_ON_ERROR" not in os.environ:
-        import equinox._errors
-
         equinox._errors.EQX_ON_ERROR = "nan"
+    try:
+        yield
+    finally:
+        jax.config.update("jax_compilation_cache_dir", saved[0])
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", saved[1])
+        equinox._errors.EQX_ON_ERROR = saved[2]
+        if cache:
+            _reset_cache()
+
+
+def _reset_cache() -> None:
+    try:
+        from jax._src import compilation_cache
+
+        compilation_cache.reset_cache()
+    except (ImportError, AttributeError):  # a JAX without it: the cache may stay off
+        pass
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    _enable_compilation_cache()
     from ._analysis.loads import EquilibriumError
     from ._config import ConfigError
 
     try:
-        return args.func(args)
+        with _cli_runtime():
+            return args.func(args)
     except ConfigError as e:
         print(f"config error: {e}", file=sys.stderr)
         return 2
