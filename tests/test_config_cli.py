@@ -1,6 +1,7 @@
 """Config validation (errors name the field and the fix) and the CLI's result files."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -47,9 +48,15 @@ def _with(base, table, **values):
         ("solver", {"method": "rk99"}, r"\[solver\] method must be one of"),
     ],
 )
-def test_config_errors_name_the_field(table, values, message):
+def test_config_errors_name_the_field(table, values, message, tmp_path, capsys):
+    config = _with(QUARTER, table, **values)
     with pytest.raises(jh.ConfigError, match=message):
-        jh.parse_config(_with(QUARTER, table, **values))
+        jh.parse_config(config)
+    # the same through the CLI entry point: one line on stderr, exit code 2, no traceback
+    assert main(["simulate", _write(tmp_path, config), "--out", str(tmp_path / "x.nc")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("config error: ") and "Traceback" not in err
+    assert re.search(message, err)
 
 
 def test_unknown_preset_and_missing_vehicle():

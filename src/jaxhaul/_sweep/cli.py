@@ -64,12 +64,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="jaxhaul sweep", description=__doc__.splitlines()[0])
     add_arguments(parser)
     args = parser.parse_args(argv)
-    from .._cli import _enable_compilation_cache
+    from .._cli import _cli_runtime
     from .._config import ConfigError
 
-    _enable_compilation_cache()
     try:
-        return cmd_sweep(args)
+        with _cli_runtime():  # the jaxhaul CLI's settings: persistent compilation cache, ...
+            return cmd_sweep(args)
     except ConfigError as e:
         print(f"config error: {e}", file=sys.stderr)
         return 2

@@ -13,6 +13,12 @@ AIR_DENSITY = 1.2  # [kg/m^3], sea level at 20 °C
 KINEMATICS = ("small-angle", "exact")
 
 
+def check_kinematics(kinematics: str) -> str:
+    if kinematics not in KINEMATICS:
+        raise ValueError(f"kinematics must be one of {KINEMATICS}; got {kinematics!r}")
+    return kinematics
+
+
 class AbstractRideVehicle(eqx.Module):
     """A vehicle with suspension elements between bodies and point-contact tires on the road.
 

@@ -7,11 +7,17 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._force.tire import check_contact
-from .base import GRAVITY, KINEMATICS, AbstractTruck
+from .base import GRAVITY, check_kinematics, AbstractTruck
 
 
 def _f(x):
     return jnp.asarray(x, dtype=float)
+
+
+def truck_longitudinal_mass(truck):
+    """M_X = m_B + m1 + m2 + (J1 + J2)/r^2 [kg]: whole-axle masses, per-axle wheel spin inertia
+    (wheels roll without slip); M[X, X] of both trucks."""
+    return truck.m_B + truck.m1 + truck.m2 + (truck.J1 + truck.J2) / truck.r**2
 
 
 def pitch_rate_of_body_x(truck, phi, phid):
@@ -66,7 +72,7 @@ class PlanarDumpTruck(AbstractTruck):
     drag_area: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     h_cg: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
-    kinematics: str = eqx.field(static=True, default="small-angle")
+    kinematics: str = eqx.field(static=True, default="small-angle", converter=check_kinematics)
 
     coordinate_names: ClassVar[tuple[str, ...]] = ("X", "Z", "phi", "Z1", "Z2")
     coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "m", "m")
@@ -76,13 +82,9 @@ class PlanarDumpTruck(AbstractTruck):
     body_heave: ClassVar[str] = "Z"
     longitudinal: ClassVar[str | None] = "X"
 
-    def __check_init__(self):
-        if self.kinematics not in KINEMATICS:
-            raise ValueError(f"kinematics must be one of {KINEMATICS}; got {self.kinematics!r}")
-
     def longitudinal_mass(self):
-        """M_X = m_B + m1 + m2 + (J1 + J2)/r^2 [kg] (wheels roll without slip; M[X, X])."""
-        return self.m_B + self.m1 + self.m2 + (self.J1 + self.J2) / self.r**2
+        """M_X [kg] (`truck_longitudinal_mass`)."""
+        return truck_longitudinal_mass(self)
 
     def has_constant_mass_matrix(self):
         return self.kinematics == "small-angle"

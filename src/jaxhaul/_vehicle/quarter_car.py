@@ -7,7 +7,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._force.tire import check_contact
-from .base import GRAVITY, KINEMATICS, AbstractRideVehicle
+from .base import GRAVITY, check_kinematics, AbstractRideVehicle
 
 
 def _f(x):
@@ -35,7 +35,7 @@ class QuarterCar(AbstractRideVehicle):
     c_s: Float[Array, ""] = eqx.field(converter=_f, default=1.5e3)
     c_t: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
-    kinematics: str = eqx.field(static=True, default="small-angle")
+    kinematics: str = eqx.field(static=True, default="small-angle", converter=check_kinematics)
 
     coordinate_names: ClassVar[tuple[str, ...]] = ("z_s", "z_u")
     coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m")
@@ -44,10 +44,6 @@ class QuarterCar(AbstractRideVehicle):
     tire_sides: ClassVar[tuple[int, ...]] = (0,)
     body_heave: ClassVar[str] = "z_s"
     longitudinal: ClassVar[str | None] = None
-
-    def __check_init__(self):
-        if self.kinematics not in KINEMATICS:
-            raise ValueError(f"kinematics must be one of {KINEMATICS}; got {self.kinematics!r}")
 
     def kinetic_energy(self, q, qd):
         return 0.5 * (self.m_s * qd[0] ** 2 + self.m_u * qd[1] ** 2)

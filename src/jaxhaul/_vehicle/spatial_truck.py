@@ -8,8 +8,8 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from .._force.tire import check_contact
-from .base import GRAVITY, KINEMATICS, AbstractTruck
-from .planar_truck import pitch_rate_of_body_x
+from .base import GRAVITY, check_kinematics, AbstractTruck
+from .planar_truck import pitch_rate_of_body_x, truck_longitudinal_mass
 
 
 def _f(x):
@@ -65,7 +65,7 @@ class SpatialDumpTruck(AbstractTruck):
     drag_area: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     h_cg: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
-    kinematics: str = eqx.field(static=True, default="small-angle")
+    kinematics: str = eqx.field(static=True, default="small-angle", converter=check_kinematics)
 
     coordinate_names: ClassVar[tuple[str, ...]] = (
         "X", "Z", "phi", "psi", "Z1", "Z2", "phi1", "phi2",
@@ -77,13 +77,9 @@ class SpatialDumpTruck(AbstractTruck):
     body_heave: ClassVar[str] = "Z"
     longitudinal: ClassVar[str | None] = "X"
 
-    def __check_init__(self):
-        if self.kinematics not in KINEMATICS:
-            raise ValueError(f"kinematics must be one of {KINEMATICS}; got {self.kinematics!r}")
-
     def longitudinal_mass(self):
-        """M_X = m_B + m1 + m2 + (J1 + J2)/r^2 [kg] (whole-axle masses, per-axle spin inertia)."""
-        return self.m_B + self.m1 + self.m2 + (self.J1 + self.J2) / self.r**2
+        """M_X [kg] (`truck_longitudinal_mass`)."""
+        return truck_longitudinal_mass(self)
 
     def has_constant_mass_matrix(self):
         return self.kinematics == "small-angle"
