@@ -9,7 +9,8 @@ from scipy.stats import qmc
 
 import jaxhaul as jh
 from jaxhaul._analysis.metrics import METRIC_UNITS, ride_metrics
-from jaxhaul._sweep import chunks, run as sweep_run, storage
+from jaxhaul._sweep import chunks, storage
+from jaxhaul._sweep import run as sweep_run
 from jaxhaul._sweep.cli import main as sweep_main
 from jaxhaul._sweep.config import parse_sweep_config
 from jaxhaul._sweep.run import run_sweep, sweep_designs
@@ -300,6 +301,9 @@ def test_config_change_against_a_file_is_refused_unless_restart(tmp_path):
     (tmp_path / "other.nc").write_text("not netCDF")
     with pytest.raises(jh.ConfigError, match=r"not a readable netCDF file"):
         run_sweep(higher, tmp_path / "other.nc", progress=False)
+    xr.Dataset({"q": ("time", np.zeros(3))}).to_netcdf(tmp_path / "run.nc", engine="netcdf4")
+    with pytest.raises(jh.ConfigError, match=r"run.nc exists and is not a jaxhaul sweep result"):
+        run_sweep(higher, tmp_path / "run.nc", progress=False)
 
 
 def test_one_compilation_for_all_chunks_and_a_progress_bar(capsys):
@@ -319,7 +323,8 @@ def test_cli_writes_the_file_and_maps_config_errors_to_status_2(tmp_path, capsys
     bad.write_text('[vehicle]\nmodel = "quarter-car"\n[sweep]\nplan = "grid"\n'
                    '[sweep.params]\nk_s = { range = [2.0, 1.0], points = 2 }\n')  # fmt: skip
     assert sweep_main([str(bad), "--out", str(tmp_path / "x.nc"), "--quiet"]) == 2
-    assert "config error: [sweep.params.k_s] range = [lo, hi] needs lo < hi" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "config error: [sweep.params.k_s] range = [lo, hi] needs lo < hi" in err
     assert not (tmp_path / "x.nc").exists()
 
 

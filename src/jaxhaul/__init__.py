@@ -133,4 +133,8 @@ from ._config import ConfigError as ConfigError, load_config as load_config
 from ._config import parse_config as parse_config, RunConfig as RunConfig
 from ._models import MODELS as MODELS, parameter_defaults as parameter_defaults
 from ._run import run_config as run_config
+from ._sweep.config import load_sweep as load_sweep, parse_sweep_config as parse_sweep_config
+from ._sweep.config import ParamSpec as ParamSpec, SweepConfig as SweepConfig, SweepSpec as SweepSpec
+from ._sweep.plan import plan_designs as plan_designs
+from ._sweep.run import run_sweep as run_sweep, sweep_designs as sweep_designs
 from ._simulate.dataset import to_dataset as to_dataset, write_dataset as write_dataset

@@ -7,6 +7,8 @@ import os
 import sys
 from pathlib import Path
 
+from ._sweep.cli import add_sweep_parser
+
 
 def _cmd_list(args) -> int:
     from ._models import MODELS, parameter_defaults
@@ -38,6 +40,9 @@ def _cmd_simulate(args) -> int:
     from ._simulate.dataset import write_dataset
 
     config = load_config(args.config)
+    if "sweep" in config.raw:
+        print("note: the config has a [sweep] table; `jaxhaul simulate` runs the base design "
+              "only (use `jaxhaul sweep` for the family)", file=sys.stderr)  # fmt: skip
     ds = run_config(config)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -91,6 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     modes.add_argument("config", help="CONFIG.toml")
     modes.add_argument("--json", action="store_true", help="print the contract's JSON object")
     modes.set_defaults(func=_cmd_modes)
+    add_sweep_parser(sub)
     return parser
 
 

@@ -1,5 +1,7 @@
 """Per-run status codes: 0 is success; every failure has a code and a reason."""
 
+import functools
+
 import diffrax as dfx
 import numpy as np
 
@@ -18,6 +20,7 @@ _OWN = {
 }
 
 
+@functools.cache
 def _diffrax_reasons() -> dict[int, str]:
     items = dfx.RESULTS._name_to_item
     reasons = {}

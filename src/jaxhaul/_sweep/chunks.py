@@ -9,6 +9,7 @@ designs come out bit-identical to a sweep without the others.
 """
 
 import dataclasses
+import functools
 
 import equinox as eqx
 import jax
@@ -18,10 +19,12 @@ from .._analysis.metrics import ride_metrics
 from .._road.base import Road
 from .._simulate.ride import simulate_ride
 from .._simulate.settings import Scenario, SolverSettings
-from .._simulate.status import INVALID_PARAMETERS, NON_FINITE, OK, reason
+from .._simulate.status import INVALID_PARAMETERS, NON_FINITE, OK
+from .._simulate.status import reason as status_reason
 from .._vehicle.base import AbstractRideVehicle
 from .schema import METRIC_NAMES
 
+_reason = functools.lru_cache(status_reason)
 TRACES = {"solve_rows": 0}  # times `solve_rows` was traced (compiled): one per distinct shape
 
 
@@ -82,7 +85,8 @@ def solve_chunk(
     failed = status != OK
     result = {
         "status": status,
-        "reason": np.array([invalid[i] or reason(int(s)) for i, s in enumerate(status)], dtype=object),
+        "reason": np.array([invalid[i] or _reason(int(s)) for i, s in enumerate(status)],
+                           dtype=object),  # fmt: skip
         "num_steps": np.where(valid, steps, 0).astype(np.int64),
     }
     for k, m in metrics.items():

@@ -22,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--chunk-size", type=int, default=None, metavar="N",
                         help="designs per compiled batch (default: sized to memory)")  # fmt: skip
     parser.add_argument("--restart", action="store_true",
-                        help="overwrite --out if it holds another sweep, instead of refusing")  # fmt: skip
+                        help="start over: overwrite --out even if it holds another sweep")
 
 
 def add_sweep_parser(subparsers) -> argparse.ArgumentParser:

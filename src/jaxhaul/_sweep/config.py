@@ -94,13 +94,18 @@ def _bounds(entry: dict, kind: str, where: str) -> tuple[float, float]:
     return lo, hi
 
 
-def parse_param(name: str, entry, plan: str, base: dict[str, float]) -> ParamSpec:
-    """One [sweep.params] entry, checked against the model's parameters and the plan."""
-    where = f"sweep.params.{name}"
+def check_parameter(name: str, base: dict[str, float], where: str) -> None:
+    """ConfigError unless `name` is one of the model's parameters (the keys of `base`)."""
     if name not in base:
         hint = difflib.get_close_matches(name, list(base), n=1)
         fix = f" (did you mean {hint[0]!r}?)" if hint else f"; parameters: {', '.join(base)}"
-        raise ConfigError(f"[sweep.params] unknown parameter {name!r}{fix}")
+        raise ConfigError(f"{where} unknown parameter {name!r}{fix}")
+
+
+def parse_param(name: str, entry, plan: str, base: dict[str, float]) -> ParamSpec:
+    """One [sweep.params] entry, checked against the model's parameters and the plan."""
+    where = f"sweep.params.{name}"
+    check_parameter(name, base, "[sweep.params]")
     if not isinstance(entry, dict):
         raise ConfigError(f"[{where}] must be a table such as {{ range = [lo, hi] }} or "
                           f"{{ scale = [lo, hi] }}; got {entry!r}")  # fmt: skip

@@ -19,9 +19,16 @@ from tqdm import tqdm
 from .._config import ConfigError, RunConfig
 from .._models import MODELS
 from .chunks import solve_chunk
-from .config import base_parameters, HISTORY_VARIABLES, load_sweep, parse_param, SweepConfig
+from .config import (
+    base_parameters,
+    check_parameter,
+    HISTORY_VARIABLES,
+    load_sweep,
+    parse_sweep_config,
+    SweepConfig,
+)
 from .identity import canonical_json, changed_sections, config_hash, design_hash, sweep_identity
-from .schema import Layout, make_layout
+from .schema import make_layout, PENDING
 from .storage import FileStore, MemoryStore, read_state
 from .validate import invalid_reasons
 
@@ -54,10 +61,11 @@ def _design_table(config: RunConfig, designs: Mapping) -> dict[str, np.ndarray]:
         raise ConfigError("a sweep needs at least one swept parameter")
     table = {}
     for name, values in designs.items():
-        parse_param(name, {"range": [0.0, 1.0]}, "lhs", base)  # unknown names -> ConfigError
+        check_parameter(name, base, "designs:")
         a = np.asarray(values, dtype=np.float64)
         if a.ndim != 1 or a.size == 0:
-            raise ConfigError(f"designs[{name!r}] must be a 1-D array of values; got shape {a.shape}")
+            raise ConfigError(f"designs[{name!r}] must be a 1-D array of values; "
+                              f"got shape {a.shape}")  # fmt: skip
         table[name] = np.ascontiguousarray(a)
     if len({len(a) for a in table.values()}) > 1:
         raise ConfigError(f"designs: every parameter needs one value per design; got lengths "
@@ -66,15 +74,18 @@ def _design_table(config: RunConfig, designs: Mapping) -> dict[str, np.ndarray]:
 
 
 def run_sweep(
-    config: SweepConfig | str | os.PathLike,
+    config: SweepConfig | dict | str | os.PathLike,
     out_path: str | os.PathLike | None = None,
     *,
     chunk_size: int | None = None,
     progress: bool = True,
     restart: bool = False,
 ) -> xr.Dataset:
-    """Run a [sweep] config (a SweepConfig or a TOML path); see `sweep_designs`."""
-    if not isinstance(config, SweepConfig):
+    """Run a config with a [sweep] table: a SweepConfig (`load_sweep`), a config dict or a TOML
+    path. The design table comes from the [sweep] plan; everything else as `sweep_designs`."""
+    if isinstance(config, dict):
+        config = parse_sweep_config(config)
+    elif not isinstance(config, SweepConfig):
         config = load_sweep(config)
     spec = config.spec
     param_attrs = {
@@ -131,64 +142,62 @@ def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_s
     if run.n_designs is not None:
         raise ConfigError("a sweep's base config must hold one design ([vehicle.params] single "
                           "values); the swept values go in the design table")  # fmt: skip
-    table = _design_table(run, designs)
-    base = base_parameters(run)
-    identity = sweep_identity(run, base, sweep, histories)
-    vehicle, scenario = run.vehicle, run.scenario
-    n_time = scenario.n_saves
-    auto = default_chunk_size(n_time, len(vehicle.coordinate_names), len(vehicle.tire_names),
-                              len(vehicle.suspension_names))  # fmt: skip
-    n = len(next(iter(table.values())))
-    if chunk_size is not None and (isinstance(chunk_size, bool) or chunk_size < 1):
+    if chunk_size is not None and (
+        isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
+    ):
         raise ConfigError(f"chunk_size must be a positive integer; got {chunk_size!r}")
-    size = min(n, chunk_size or auto)
+    table = _design_table(run, designs)
+    identity = sweep_identity(run, base_parameters(run), sweep, histories)
+    vehicle, n = run.vehicle, len(next(iter(table.values())))
+    hashes = {"config_hash": config_hash(identity), "design_hash": design_hash(table)}
+    path = None if out_path is None else Path(out_path)
+    resume = path is not None and path.exists() and not restart
+    if resume:
+        size = _check_existing(path, identity, hashes, chunk_size, n, progress)
+    else:
+        counts = (len(vehicle.coordinate_names), len(vehicle.tire_names),
+                  len(vehicle.suspension_names))  # fmt: skip
+        size = min(n, chunk_size or default_chunk_size(run.scenario.n_saves, *counts))
     file_attrs = {
         "producer": "jaxhaul sweep", "model": type(vehicle).__name__, "model_name": run.model,
         "tire_contact": vehicle.tire_contact, "kinematics": vehicle.kinematics,
         "n_designs": n, "chunk_size": size, "sweep_config": canonical_json(identity),
-        "config_hash": config_hash(identity), "design_hash": design_hash(table),
-    } | attrs  # fmt: skip
-    layout = make_layout(vehicle, np.asarray(scenario.save_times()), table, param_attrs,
+    } | hashes | attrs  # fmt: skip
+    layout = make_layout(vehicle, np.asarray(run.scenario.save_times()), table, param_attrs,
                          histories, file_attrs)  # fmt: skip
-    if out_path is None:
+    if path is None:
         store = MemoryStore(layout)
     else:
-        store, size = _open_file(Path(out_path), layout, identity, chunk_size, restart, progress)
+        store = FileStore(path, layout) if resume else FileStore.create(path, layout)
     _run_chunks(run, table, store, size, histories, progress)
     return store.dataset()
 
 
-def _open_file(path: Path, layout: Layout, identity: dict, chunk_size, restart: bool, progress):
-    """(store, chunk size): a new file, or the existing one of the same sweep (resume)."""
-    if restart or not path.exists():
-        return FileStore.create(path, layout), layout.attrs["chunk_size"]
+def _refuse(path: Path, why: str) -> ConfigError:
+    return ConfigError(f"{path} {why}; pass --restart (restart=True) to start over and overwrite "
+                       f"it, or choose another --out")  # fmt: skip
+
+
+def _check_existing(path: Path, identity: dict, hashes: dict, chunk_size, n: int, progress) -> int:
+    """The chunk size of an existing result file of this very sweep; ConfigError otherwise."""
     try:
         attrs, status = read_state(path)
     except OSError as e:
-        raise ConfigError(f"{path} exists and is not a readable netCDF file ({e}); remove it, "
-                          f"choose another --out, or pass --restart to overwrite it") from e  # fmt: skip
-    if "config_hash" not in attrs:
-        raise ConfigError(f"{path} exists and is not a jaxhaul sweep result; choose another "
-                          f"--out or pass --restart (restart=True) to overwrite it")  # fmt: skip
-    if attrs["config_hash"] != layout.attrs["config_hash"]:
+        raise _refuse(path, f"exists and is not a readable netCDF file ({e})") from e
+    if "config_hash" not in attrs or "sweep_config" not in attrs:
+        raise _refuse(path, "exists and is not a jaxhaul sweep result")
+    if attrs["config_hash"] != hashes["config_hash"]:
         changed = changed_sections(json.loads(attrs["sweep_config"]), identity)
-        raise ConfigError(
-            f"{path} holds a sweep of a different config (changed: {', '.join(changed)}); "
-            f"pass --restart (restart=True) to start over and overwrite it, or choose another --out"
-        )
-    if attrs["design_hash"] != layout.attrs["design_hash"]:
-        raise ConfigError(f"{path} holds a sweep over different design values; pass --restart "
-                          f"(restart=True) to start over, or choose another --out")  # fmt: skip
+        raise _refuse(path, f"holds a sweep of a different config (changed: {', '.join(changed)})")
+    if attrs["design_hash"] != hashes["design_hash"]:
+        raise _refuse(path, "holds a sweep over different design values")
     size = int(attrs["chunk_size"])
-    if chunk_size is not None and min(chunk_size, layout.n_designs) != size:
+    if chunk_size is not None and min(chunk_size, n) != size:
         raise ConfigError(f"{path} was written with chunk size {size}; resume it with "
-                          f"--chunk-size {size} (or none), or --restart")  # fmt: skip
-    done = int(np.sum(status != -1))
+                          f"--chunk-size {size} (or none), or pass --restart")  # fmt: skip
     if progress:
-        print(f"resuming {path}: {done}/{layout.n_designs} designs done", file=sys.stderr)
-    layout_ = Layout(layout.params, layout.param_attrs, layout.fields, layout.labels,
-                     layout.attrs | {"chunk_size": size})  # fmt: skip
-    return FileStore(path, layout_), size
+        print(f"resuming {path}: {int(np.sum(status != PENDING))}/{n} designs done", file=sys.stderr)
+    return size
 
 
 def _run_chunks(run: RunConfig, table, store, size: int, histories, progress: bool) -> None:
