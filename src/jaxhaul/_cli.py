@@ -158,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"equilibrium error: {e}", file=sys.stderr)
         return 4
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        resume = f"; run the same command to resume from {args.out}" if args.command == "sweep" else ""
+        print(f"interrupted{resume}", file=sys.stderr)
         return 130
     except Exception as e:  # an unexpected failure: one line, the traceback on request
         if os.environ.get("JAXHAUL_DEBUG"):

@@ -72,16 +72,20 @@ def _choice(table, key, where, choices, default):
     return value
 
 
-def load_config(path: str | Path) -> RunConfig:
-    """Read and validate a TOML config file."""
+def read_toml(path: str | Path) -> dict:
+    """The TOML file's tables, or a ConfigError naming the file and what is wrong."""
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"config file not found: {path}")
     try:
-        raw = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from e
-    return parse_config(raw, base_dir=path.parent)
+
+
+def load_config(path: str | Path) -> RunConfig:
+    """Read and validate a TOML config file."""
+    return parse_config(read_toml(path), base_dir=Path(path).parent)
 
 
 def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:

@@ -8,7 +8,6 @@ Exit status: 0 when the sweep completed (failed designs are data, counted in the
 """
 
 import argparse
-import os
 import sys
 from collections import Counter
 
@@ -60,28 +59,10 @@ def _kind(status: int, reason: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The `jaxhaul sweep` command on its own: parse, run, map errors to exit statuses."""
-    parser = argparse.ArgumentParser(prog="jaxhaul sweep", description=__doc__.splitlines()[0])
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    from .._cli import _cli_runtime
-    from .._config import ConfigError
+    """The `jaxhaul sweep` command on its own: the jaxhaul CLI with `sweep` prepended."""
+    from .._cli import main as jaxhaul_main
 
-    try:
-        with _cli_runtime():  # the jaxhaul CLI's settings: persistent compilation cache, ...
-            return cmd_sweep(args)
-    except ConfigError as e:
-        print(f"config error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"interrupted; run the same command to resume from {args.out}", file=sys.stderr)
-        return 130
-    except Exception as e:
-        if os.environ.get("JAXHAUL_DEBUG"):
-            raise
-        print(f"error: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}\n"
-              "(set JAXHAUL_DEBUG=1 for the traceback)", file=sys.stderr)  # fmt: skip
-        return 1
+    return jaxhaul_main(["sweep", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":

@@ -15,12 +15,11 @@ c_s = { scale = [0.5, 2.0], spacing = "log", points = 5 }       # factors on the
 import dataclasses
 import difflib
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from .._config import _check_keys, _choice, ConfigError, parse_config, RunConfig
+from .._config import _check_keys, _choice, ConfigError, parse_config, read_toml, RunConfig
 from .._models import MODELS, parameter_defaults
 
 PLANS = ("grid", "lhs", "sobol")
@@ -200,11 +199,4 @@ def parse_sweep_config(raw: dict, base_dir: Path = Path(".")) -> SweepConfig:
 
 def load_sweep(path: str | Path) -> SweepConfig:
     """Read and validate a TOML sweep config file."""
-    path = Path(path)
-    if not path.exists():
-        raise ConfigError(f"config file not found: {path}")
-    try:
-        raw = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML: {e}") from e
-    return parse_sweep_config(raw, base_dir=path.parent)
+    return parse_sweep_config(read_toml(path), base_dir=Path(path).parent)
