@@ -20,6 +20,8 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/b1_planar_truck_sweep.py --out benchmarks/out
+	$(BIN)/python benchmarks/b2_degrees_of_freedom.py --out benchmarks/out
+	$(BIN)/python benchmarks/b3_batch_scaling.py --out benchmarks/out
 
 clean:
 	rm -rf $(VENV) out
