@@ -93,7 +93,8 @@ def summary_markdown(results: dict) -> str:
         "",
         "Body acceleration: body centre-of-mass vertical acceleration over the saved samples. "
         "Suspension travel: from the static equilibrium at t = 0 (compression > 0), over all "
-        "suspensions. Energy: trapezoid of the total power dissipated over time. Wall time: the "
+        "suspensions. Energy: dissipated in all dampers (Simpson over the samples). ISO 2631-1: "
+        "Wk-weighted body acceleration. Lift-off: time with any tire off the ground. Wall time: the "
         "first call includes JIT compilation; the second is the same run compiled.",
         "",
         "| run | model | duration [s] | body acc peak [m/s²] | body acc RMS [m/s²] "
