@@ -59,6 +59,16 @@ def fill_rows(values: np.ndarray, valid: np.ndarray, base_row: np.ndarray, size:
     return rows
 
 
+def shard_rows(rows: np.ndarray, devices) -> jax.Array | np.ndarray:
+    """Split the chunk's rows over the local devices (a 1-D `design` mesh); designs do not
+    interact, so XLA partitions the vmapped solve with no communication. One device: as is."""
+    if len(devices) < 2:
+        return rows
+    mesh = jax.sharding.Mesh(np.array(devices), ("design",))
+    sharding = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("design"))
+    return jax.device_put(rows, sharding)
+
+
 def solve_chunk(
     base: AbstractRideVehicle,
     names: tuple[str, ...],
@@ -75,7 +85,9 @@ def solve_chunk(
     n = len(values)
     valid = invalid == ""
     base_row = np.array([float(getattr(base, name)) for name in names])
-    rows = fill_rows(values, valid, base_row, size)
+    devices = jax.local_devices()
+    padded = -(-size // len(devices)) * len(devices)  # whole rows per device
+    rows = shard_rows(fill_rows(values, valid, base_row, padded), devices)
     out = solve_rows(base, names, rows, road, scenario, settings, histories)
     status, steps, metrics, saved = jax.tree_util.tree_map(lambda x: np.asarray(x)[:n], out)
     status = np.where(valid, status, INVALID_PARAMETERS).astype(np.int32)
