@@ -22,6 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="designs per compiled batch (default: sized to memory)")  # fmt: skip
     parser.add_argument("--restart", action="store_true",
                         help="start over: overwrite --out even if it holds another sweep")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="a Dask scheduler (tcp://host:8786): chunks run on its workers")
 
 
 def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
@@ -38,8 +40,17 @@ def cmd_sweep(args) -> int:
     from .run import run_sweep
 
     config = load_sweep(args.config)
-    ds = run_sweep(config, args.out, chunk_size=args.chunk_size, progress=not args.quiet,
-                   restart=args.restart)  # fmt: skip
+    client = None
+    if args.scheduler:
+        from distributed import Client
+
+        client = Client(args.scheduler)
+    try:
+        ds = run_sweep(config, args.out, chunk_size=args.chunk_size, progress=not args.quiet,
+                       restart=args.restart, client=client)  # fmt: skip
+    finally:
+        if client is not None:
+            client.close()
     with ds:
         status = ds["status"].values
         reasons = ds["reason"].values

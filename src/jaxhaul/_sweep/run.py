@@ -80,6 +80,7 @@ def run_sweep(
     chunk_size: int | None = None,
     progress: bool = True,
     restart: bool = False,
+    client=None,
 ) -> xr.Dataset:
     """Run a config with a [sweep] table: a SweepConfig (`load_sweep`), a config dict or a TOML
     path. The design table comes from the [sweep] plan; everything else as `sweep_designs`."""
@@ -97,7 +98,7 @@ def run_sweep(
     if spec.samples is not None:
         attrs |= {"samples": spec.samples, "seed": spec.seed}
     return _sweep(config.run, config.designs, spec.as_dict(), spec.save_histories, param_attrs,
-                  attrs, out_path, chunk_size, progress, restart)  # fmt: skip
+                  attrs, out_path, chunk_size, progress, restart, client)  # fmt: skip
 
 
 def sweep_designs(
@@ -109,6 +110,7 @@ def sweep_designs(
     chunk_size: int | None = None,
     progress: bool = True,
     restart: bool = False,
+    client=None,
 ) -> xr.Dataset:
     """Simulate an explicit design table on a base config; one Dataset row per design.
 
@@ -125,6 +127,8 @@ def sweep_designs(
       file keeps its own).
     - `progress`: a tqdm bar on stderr (designs, designs/s, ETA).
     - `restart`: overwrite an `out_path` written by another config instead of refusing.
+    - `client`: a `dask.distributed.Client`: chunks become tasks on its workers (each retried
+      twice if a worker fails), and are written here as they finish, in any order.
 
     **Returns:** an xarray Dataset with dim `design` and the swept parameters as coordinates:
     `status` (0 ok), `reason`, `num_steps`, the `ride_metrics` (NaN where a design failed) and the
@@ -134,11 +138,11 @@ def sweep_designs(
     param_attrs = {name: {"long_name": f"swept parameter {name}"} for name in designs}
     histories = _histories(save_histories)
     return _sweep(config, designs, {"plan": "table"}, histories, param_attrs, attrs, out_path,
-                  chunk_size, progress, restart)  # fmt: skip
+                  chunk_size, progress, restart, client)  # fmt: skip
 
 
 def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_size, progress,
-           restart) -> xr.Dataset:  # fmt: skip
+           restart, client=None) -> xr.Dataset:  # fmt: skip
     if run.n_designs is not None:
         raise ConfigError("a sweep's base config must hold one design ([vehicle.params] single "
                           "values); the swept values go in the design table")  # fmt: skip
@@ -169,7 +173,7 @@ def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_s
         store = MemoryStore(layout)
     else:
         store = FileStore(path, layout) if resume else FileStore.create(path, layout)
-    _run_chunks(run, table, store, size, histories, progress)
+    _run_chunks(run, table, store, size, histories, progress, client)
     return store.dataset()
 
 
@@ -200,7 +204,8 @@ def _check_existing(path: Path, identity: dict, hashes: dict, chunk_size, n: int
     return size
 
 
-def _run_chunks(run: RunConfig, table, store, size: int, histories, progress: bool) -> None:
+def _run_chunks(run: RunConfig, table, store, size: int, histories, progress: bool,
+                client=None) -> None:  # fmt: skip
     names = tuple(table)
     values = np.stack([table[k] for k in names], axis=1)
     n = len(values)
@@ -209,14 +214,30 @@ def _run_chunks(run: RunConfig, table, store, size: int, histories, progress: bo
     starts = [s for s in range(0, n, size) if not done[s : s + size].all()]
     bar = tqdm(total=n, initial=int(done.sum()), unit="design", desc="sweep", file=sys.stderr,
                disable=not progress, smoothing=0.1, dynamic_ncols=True)  # fmt: skip
+
+    def arguments(start):
+        stop = min(start + size, n)
+        return (run.vehicle, names, values[start:stop], invalid[start:stop], size, run.road,
+                run.scenario, run.settings, histories)  # fmt: skip
+
     with bar:
-        for k, start in enumerate(starts):
-            if k == 0:
-                bar.set_postfix_str("compiling")
-            stop = min(start + size, n)
-            chunk = solve_chunk(run.vehicle, names, values[start:stop], invalid[start:stop], size,
-                                run.road, run.scenario, run.settings, histories)  # fmt: skip
+        if starts:
+            bar.set_postfix_str("compiling")
+        for start, chunk in _solved_chunks(starts, arguments, client):
             store.write(start, chunk)
-            if k == 0:
-                bar.set_postfix_str("")
-            bar.update(stop - start)
+            bar.set_postfix_str("")
+            bar.update(len(chunk["status"]))
+
+
+def _solved_chunks(starts, arguments, client):
+    """(start, results) per chunk: here in order, or on a Dask cluster as tasks finish."""
+    if client is None:
+        for start in starts:
+            yield start, solve_chunk(*arguments(start))
+        return
+    from distributed import as_completed
+
+    futures = {client.submit(solve_chunk, *arguments(start), retries=2, pure=False): start
+               for start in starts}  # fmt: skip
+    for future in as_completed(futures):
+        yield futures[future], future.result()
