@@ -183,3 +183,16 @@ def test_cli_fills_the_persistent_compilation_cache(tmp_path):
                             timeout=300)  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert any(p.name.startswith("jit_simulate_ride") for p in cache.iterdir())
+
+
+def test_in_process_main_leaves_library_error_checks_raising(tmp_path):
+    """main() called in-process must not leave equinox's checks in NaN mode (traces are cached)."""
+    from jaxhaul._analysis.metrics import ride_metrics
+
+    assert main(["simulate", _write(tmp_path, QUARTER), "--out", str(tmp_path / "r.nc")]) == 0
+    solution = jh.simulate_ride(jh.QuarterCar(), jh.make_road(jh.FlatProfile()),
+                                jh.Scenario(duration=0.1, save_every=0.01))  # fmt: skip
+    uneven = jh.RideSolution(**{**{f: getattr(solution, f) for f in solution.__dataclass_fields__},
+                                "ts": solution.ts.at[5].add(1e-3)})  # fmt: skip
+    with pytest.raises(Exception, match="uniformly spaced save times"):
+        ride_metrics(uneven, jh.QuarterCar())

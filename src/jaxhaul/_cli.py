@@ -101,15 +101,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 @contextlib.contextmanager
-def _cli_runtime():
+def _cli_runtime(nan_checks: bool):
     """JAX's persistent compilation cache for CLI runs, restored afterwards (main() may be
     called in-process, as tests do).
 
     A second run of a config then skips XLA compilation. Location: $JAXHAUL_CACHE_DIR, default
     ~/.cache/jaxhaul/jax; JAXHAUL_CACHE_DIR="" turns it off. Programs with host callbacks never
     enter the cache, and equinox's runtime checks (diffrax's SaveAt checks) are callbacks: CLI
-    runs use throw=False and report failures as data, so those checks return NaN instead
-    (flagged as non-finite), unless EQX_ON_ERROR is set.
+    runs use throw=False and report failures as data, so with `nan_checks` those checks return
+    NaN instead (flagged as non-finite), unless EQX_ON_ERROR is set. Only for a whole process
+    (the console script): equinox caches traces made in that mode, so an in-process call would
+    leak it into later library calls.
     """
     import equinox._errors
     import jax
@@ -122,7 +124,7 @@ def _cli_runtime():
         jax.config.update("jax_compilation_cache_dir", os.path.expanduser(cache))
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
         _reset_cache()  # importing jaxhaul compiled small ops, which fixed "no cache": re-decide
-    if "EQX_ON_ERROR" not in os.environ:
+    if nan_checks and "EQX_ON_ERROR" not in os.environ:
         equinox._errors.EQX_ON_ERROR = "nan"
     try:
         yield
@@ -143,13 +145,19 @@ def _reset_cache() -> None:
         pass
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, process: bool | None = None) -> int:
+    """Run a command; `argv` None: the process's own arguments (the console script).
+
+    `process` (default: `argv is None`) says that this call owns the process, which lets the
+    CLI switch equinox's runtime checks to NaN for the compilation cache (`_cli_runtime`).
+    """
     args = build_parser().parse_args(argv)
+    process = argv is None if process is None else process
     from ._analysis.loads import EquilibriumError
     from ._config import ConfigError
 
     try:
-        with _cli_runtime():
+        with _cli_runtime(nan_checks=process):
             return args.func(args)
     except ConfigError as e:
         print(f"config error: {e}", file=sys.stderr)

@@ -73,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
     """The `jaxhaul sweep` command on its own: the jaxhaul CLI with `sweep` prepended."""
     from .._cli import main as jaxhaul_main
 
-    return jaxhaul_main(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    return jaxhaul_main(["sweep", *(sys.argv[1:] if argv is None else argv)],
+                        process=argv is None)
 
 
 if __name__ == "__main__":
