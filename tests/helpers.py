@@ -1,28 +1,10 @@
-"""Shared test helpers: comparisons with stated tolerances, finite differences, model tables."""
+"""Shared test helpers: finite differences, model tables, vehicle variants."""
 
 import dataclasses
-
-import jax
-import numpy as np
 
 import jaxhaul as jh
 
 ALL_VEHICLES = (jh.QuarterCar, jh.PlanarDumpTruck, jh.SpatialDumpTruck)
-
-
-def tree_allclose(x, y, *, rtol, atol) -> bool:
-    leaves_x, tree_x = jax.tree_util.tree_flatten(x)
-    leaves_y, tree_y = jax.tree_util.tree_flatten(y)
-    return tree_x == tree_y and all(
-        np.allclose(np.asarray(a), np.asarray(b), rtol=rtol, atol=atol)
-        for a, b in zip(leaves_x, leaves_y)
-    )
-
-
-def rel_err(a, b) -> float:
-    """||a - b|| / ||b|| (2-norm over all entries)."""
-    a, b = np.asarray(a), np.asarray(b)
-    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
 def finite_difference_grad(f, x: float, h: float) -> float:

@@ -45,12 +45,6 @@ class SuspendedSystem(AbstractLagrangianSystem):
     def coordinate_names(self) -> tuple[str, ...]:
         return tuple(n for n in self.system.coordinate_names if n not in self.suspended)
 
-    def _indices(self):
-        names = self.system.coordinate_names
-        free = [i for i, n in enumerate(names) if n not in self.suspended]
-        held = [names.index(n) for n in self.suspended]
-        return jnp.array(free, dtype=int), jnp.array(held, dtype=int)
-
     def _insert(self, free_values, held_values):
         # concatenation with static positions: cheaper than a scatter, and fuses (benchmarks)
         parts, k = [], 0
@@ -70,6 +64,10 @@ class SuspendedSystem(AbstractLagrangianSystem):
         """The full system's q̇ from the reduced one."""
         return self._insert(qd, self.velocity.astype(qd.dtype))
 
+    def full_accelerations(self, qdd: Velocities) -> Float[Array, " n_full"]:
+        """The full system's q̈ from the reduced one (prescribed coordinates: constant speed)."""
+        return self._insert(qdd, jnp.zeros_like(self.velocity, dtype=qdd.dtype))
+
     def kinetic_energy(self, t, q, qd):
         return self.system.kinetic_energy(
             t, self.full_coordinates(t, q), self.full_velocities(qd)
@@ -82,11 +80,11 @@ class SuspendedSystem(AbstractLagrangianSystem):
         return self.system.dissipation(t, self.full_coordinates(t, q), self.full_velocities(qd))
 
     def generalized_forces(self, t, q, qd):
-        free, _ = self._indices()
         full = self.system.generalized_forces(
             t, self.full_coordinates(t, q), self.full_velocities(qd)
         )
-        return full[free]
+        names = self.system.coordinate_names
+        return jnp.stack([full[i] for i, n in enumerate(names) if n not in self.suspended])
 
     def has_constant_mass_matrix(self) -> bool:
         # T(q_full(t), q̇_full) keeps a constant M and gains only terms constant in t and q when the

@@ -3,7 +3,6 @@
 import abc
 
 import equinox as eqx
-import jax.numpy as jnp
 
 from .._custom_types import Coordinates, Scalar, ScalarLike, Velocities
 
@@ -57,7 +56,3 @@ class AbstractLagrangianSystem(eqx.Module):
     def n_dof(self) -> int:
         return len(self.coordinate_names)
 
-
-def zero_forces(q: Coordinates) -> Coordinates:
-    """Generalized forces of a system that has none beyond its energies."""
-    return jnp.zeros_like(q)

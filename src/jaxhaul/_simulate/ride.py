@@ -96,7 +96,7 @@ def _outputs(system, field, full: RideSystem, t, x):
     qdd = field(t, x)[n:]
     if isinstance(system, SuspendedSystem):
         q, qd = system.full_coordinates(t, q), system.full_velocities(qd)
-        qdd = system.full_velocities(qdd).at[system._indices()[1]].set(0.0)
+        qdd = system.full_accelerations(qdd)
     delta = full.tire_compression(t, q)
     heights = delta + full.vehicle.wheel_heights(q)
     p_s, p_t = full.damper_powers(t, q, qd)
