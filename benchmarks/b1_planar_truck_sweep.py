@@ -428,19 +428,15 @@ def build_jax():
             tire_contact="bilateral",
         )  # fmt: skip
 
-    # RideSystem(..., longitudinal_free=False) skips the drive/rolling/drag force on X, which a
-    # SuspendedSystem discards anyway (jh.ride_system builds it so); older versions lack the field.
-    ride_fields = {f.name for f in dataclasses.fields(jh.RideSystem)}
-    has_longitudinal_free = "longitudinal_free" in ride_fields
+    def system_of(truck):
+        # as jh.ride_system builds it for a prescribed X: RideSystem(longitudinal_free=False) moves
+        # the tires along x0 + speed t (the road is then a function of t alone) and skips the
+        # drive/rolling/drag force on X, which the SuspendedSystem would discard anyway.
+        full = jh.RideSystem(truck, road, x0=0.0, speed=SPEED, longitudinal_free=False)
+        return jh.SuspendedSystem(full, ("X",), jnp.array([0.0]), jnp.array([SPEED]))
 
-    def system_of(truck, longitudinal_free=False):
-        kw = {} if longitudinal_free else dict(longitudinal_free=False)
-        return jh.SuspendedSystem(
-            jh.RideSystem(truck, road, **kw), ("X",), jnp.array([0.0]), jnp.array([SPEED])
-        )
-
-    def jaxhaul_one(truck, solver, rtol, atol, max_steps, longitudinal_free=False):
-        system = system_of(truck, longitudinal_free)
+    def jaxhaul_one(truck, solver, rtol, atol, max_steps):
+        system = system_of(truck)
         n = system.n_dof
         q_eq = jh.static_equilibrium(system).q
         x0 = jnp.concatenate([q_eq, jnp.zeros_like(q_eq)])
@@ -455,16 +451,71 @@ def build_jax():
     def make_trucks(c_scale, mu_scale):
         return eqx.filter_vmap(make_truck)(jnp.asarray(c_scale), jnp.asarray(mu_scale))
 
+    from jaxhaul._simulate.fused_rk import FusedERK
+    from jaxhaul._simulate.integrate import integrate_shared
+    from jaxhaul._vehicle.ride_system import on_road_input, road_input_at
+
+    fused = FusedERK("tsit5")  # what jaxhaul integrates Tsit5 with (jaxhaul._simulate.integrate)
     jaxhaul_sweep = eqx.filter_jit(
+        eqx.filter_vmap(lambda truck: jaxhaul_one(truck, fused, RTOL, ATOL, MAX_STEPS))
+    )
+    jaxhaul_sweep_generic = eqx.filter_jit(
         eqx.filter_vmap(lambda truck: jaxhaul_one(truck, dfx.Tsit5(), RTOL, ATOL, MAX_STEPS))
     )
-    jaxhaul_sweep_prescribed = None
-    if has_longitudinal_free:
-        jaxhaul_sweep_prescribed = eqx.filter_jit(
-            eqx.filter_vmap(
-                lambda truck: jaxhaul_one(truck, dfx.Tsit5(), RTOL, ATOL, MAX_STEPS, True)
-            )
-        )
+
+    base_truck = make_truck(1.0, 1.0)
+
+    def truck_of(scales):
+        """A design from its (stiffness, damping) scale factors: only these vary in the batch,
+        as in a jaxhaul sweep (jaxhaul._sweep.chunks), so everything else is shared."""
+        c, mu = scales[0], scales[1]
+        return dataclasses.replace(
+            base_truck, c_s1=p["c_s1"] * c, c_s2=p["c_s2"] * c,
+            mu_s1=p["mu_s1"] * mu, mu_s2=p["mu_s2"] * mu,
+        )  # fmt: skip
+
+    @jax.jit
+    def jaxhaul_sweep_shared(scales):
+        """The batch as one system: jh.integrate_shared (shared steps, worst-design error), the
+        road under the tires evaluated once per stage for all designs (on_road_input)."""
+
+        def setup(s):
+            system = system_of(truck_of(s))
+            q_eq = jh.static_equilibrium(system).q
+            x0 = jnp.concatenate([q_eq, jnp.zeros_like(q_eq)])
+            return x0, jh.normal_form(system).inverse_mass
+
+        x0s, inverse_masses = jax.vmap(setup)(scales)
+
+        def batch_field(t, xs_):
+            inputs = jax.vmap(lambda s: road_input_at(system_of(truck_of(s)), t))(scales)
+
+            def one(s, mi, x, u):
+                return jh.NormalForm(on_road_input(system_of(truck_of(s)), u), mi)(t, x)
+
+            return jax.vmap(one)(scales, inverse_masses, xs_, inputs)
+
+        settings = jh.SolverSettings(rtol=RTOL, atol=ATOL, max_steps=MAX_STEPS, dtmax=T1)
+        traj = integrate_shared(batch_field, ts, x0s, settings)
+        ys = jnp.concatenate([traj.q, traj.qd], axis=-1)  # (B, n_time, 8)
+
+        def design_outputs(s, inverse_mass, x0, ys_):
+            system = system_of(truck_of(s))
+            field = jh.NormalForm(system, inverse_mass)
+            zdd = jax.vmap(field)(ts, ys_)[:, 4 + system.coordinate_names.index("Z")]
+            front = jax.vmap(
+                lambda t, q: system.system.tire_compression(t, system.full_coordinates(t, q))[0]
+            )(ts, ys_[:, :4])
+            ok = traj.result == dfx.RESULTS.successful
+            return dict(
+                final_dev=ys_[-1] - x0,
+                acc_rms=jnp.sqrt(jnp.mean(zdd**2)),
+                front_dc_max=jnp.max(jnp.abs(front - front[0])),
+                steps=traj.num_steps, rejected=jnp.zeros((), int), ok=ok,
+            )  # fmt: skip
+
+        return jax.vmap(design_outputs)(scales, inverse_masses, x0s, ys)
+
     jaxhaul_tight = eqx.filter_jit(
         eqx.filter_vmap(
             lambda truck: jaxhaul_one(truck, dfx.Dopri8(), REF_RTOL, REF_ATOL, REF_MAX_STEPS)
@@ -567,7 +618,7 @@ def build_jax():
 
     return dict(
         make_trucks=make_trucks, jaxhaul_sweep=jaxhaul_sweep, jaxhaul_tight=jaxhaul_tight,
-        jaxhaul_sweep_prescribed=jaxhaul_sweep_prescribed,
+        jaxhaul_sweep_generic=jaxhaul_sweep_generic, jaxhaul_sweep_shared=jaxhaul_sweep_shared,
         hand_sweep=hand_sweep, hand_tight=hand_tight, jaxhaul_fields=jaxhaul_fields,
         jaxhaul_rhs_bench=jaxhaul_rhs_bench, hand_rhs_bench=hand_rhs_bench, n_eval=N_EVAL,
         block=jax.block_until_ready, jnp=jnp, jax=jax,
@@ -708,6 +759,7 @@ def main(argv=None):
 
     # --- first calls (compile + run), outputs checked before any timing --------------------------
     trucks = J["make_trucks"](c_scale, mu_scale)
+    scales = jnp.stack([jnp.asarray(c_scale), jnp.asarray(mu_scale)], axis=1)
     impls = {}  # name -> dict(run=callable, block=..., designs=number per run, ...)
     y0s_np = np.stack([
         np_equilibrium(cs[i, 0], cs[i, 1], mus[i, 0], mus[i, 1], g) for i in range(B)
@@ -725,11 +777,12 @@ def main(argv=None):
 
         return run
 
-    impls["jaxhaul (autodiff T, Pi, D; as jh.ride_system builds it)"] = dict(
+    impls["jaxhaul, steps per design (vmap(diffeqsolve), fused Tsit5)"] = dict(
         run=lambda: J["jaxhaul_sweep"](trucks), block=block, designs=B, kind="jax")
-    if J["jaxhaul_sweep_prescribed"] is not None:
-        impls["jaxhaul, generic SuspendedSystem(RideSystem(...)) (forms the discarded X force)"] = dict(
-            run=lambda: J["jaxhaul_sweep_prescribed"](trucks), block=block, designs=B, kind="jax")
+    impls["jaxhaul, shared steps (batch as one system, fused Tsit5)"] = dict(
+        run=lambda: J["jaxhaul_sweep_shared"](scales), block=block, designs=B, kind="jax")
+    impls["jaxhaul with diffrax's generic Tsit5 (vmap(diffeqsolve))"] = dict(
+        run=lambda: J["jaxhaul_sweep_generic"](trucks), block=block, designs=B, kind="jax")
     impls["hand-written JAX RHS"] = dict(
         run=lambda: J["hand_sweep"](hargs), block=block, designs=B, kind="jax")
     impls["numba DP5, 2 threads"] = dict(run=numba_with(2), block=None, designs=B, kind="numba")

@@ -166,8 +166,11 @@ def test_a_sweep_needs_single_base_values_and_a_sweep_table():
 # --- results ---------------------------------------------------------------------------------
 
 
-def test_sweep_equals_single_runs_with_units_and_coordinates():
-    config = parse_sweep_config(_config(GRID))
+@pytest.mark.parametrize("batch_steps", ["independent", "shared"])
+def test_sweep_equals_single_runs_with_units_and_coordinates(batch_steps):
+    raw = _config(GRID)
+    raw["solver"]["batch_steps"] = batch_steps
+    config = parse_sweep_config(raw)
     ds = run_sweep(config, chunk_size=4, progress=False)
     assert ds.sizes["design"] == 8 and ds["q"].dims == ("design", "time", "coordinate")
     assert ds["tire_force"].shape == (8, 51, 1) and list(ds.coordinate.values) == ["z_s", "z_u"]
@@ -183,15 +186,19 @@ def test_sweep_equals_single_runs_with_units_and_coordinates():
         car = jh.QuarterCar(**{**jh.parameter_defaults(jh.QuarterCar), **params})
         single = jh.simulate_ride(car, run.road, run.scenario, run.settings)
         metrics = ride_metrics(single, car)
-        # vmap fuses ops differently, which can flip a step accept/reject decision
-        # (tests/test_batch_grad.py): agreement to the solver's accuracy, 1e-7 relative of each
-        # value (or of the design's largest tire force for values that are 0, as at lift-off)
+        # Independent steps: vmap fuses ops differently, which can flip a step accept/reject
+        # decision (169 against 168 steps seen); shared steps: other steps altogether. Either
+        # way the sweep and the single run are two solutions at rtol 1e-8, agreeing to the
+        # solver's accuracy: the single runs' own error against an rtol 1e-12 reference was
+        # up to 7.5e-7 relative here (energy dissipated across lift-off), and 3.8e-7 of max |q|
+        # in q, so 2e-6 relative of each value (or of the design's largest tire force for values
+        # that are 0 at lift-off) and 1e-6 of max |q|.
         for name in CONTRACT_METRICS:
             scale = float(single.tire_force.max()) if name.startswith("tire") else 0.0
-            np.testing.assert_allclose(ds[name].values[i], metrics[name], rtol=1e-7,
-                                       atol=1e-7 * scale, err_msg=name)  # fmt: skip
+            np.testing.assert_allclose(ds[name].values[i], metrics[name], rtol=2e-6,
+                                       atol=2e-6 * scale, err_msg=name)  # fmt: skip
         np.testing.assert_allclose(ds["q"].values[i], single.q, rtol=0,
-                                   atol=1e-7 * np.abs(single.q).max())  # fmt: skip
+                                   atol=1e-6 * np.abs(single.q).max())  # fmt: skip
 
 
 def _family():

@@ -15,7 +15,7 @@ from ._road.base import make_road, Road
 from ._road.iso8608 import ISO8608_GD_N0, iso8608_profile
 from ._road.profiles import CosineBump, FlatProfile, Harmonic, SumProfile
 from ._road.table import read_profile_table
-from ._simulate.settings import DRIVES, METHODS, Scenario, SolverSettings
+from ._simulate.settings import BATCH_STEPS, DRIVES, METHODS, Scenario, SolverSettings
 from ._vehicle.base import AbstractRideVehicle
 from .presets import load_preset
 
@@ -288,7 +288,7 @@ def build_scenario(table: dict, vehicle=None) -> Scenario:
 def build_solver(table: dict) -> SolverSettings:
     """SolverSettings from a [solver] table."""
     where = "solver"
-    _check_keys(table, ("rtol", "atol", "method", "dtmax", "max_steps"), where)
+    _check_keys(table, ("rtol", "atol", "method", "dtmax", "max_steps", "batch_steps"), where)
     dtmax = table.get("dtmax")
     return SolverSettings(
         rtol=_number(table, "rtol", where, 1e-8, positive=True),
@@ -296,4 +296,5 @@ def build_solver(table: dict) -> SolverSettings:
         method=_choice(table, "method", where, tuple(METHODS), "tsit5"),
         dtmax=None if dtmax is None else _number(table, "dtmax", where, positive=True),
         max_steps=int(_number(table, "max_steps", where, 200_000, positive=True)),
+        batch_steps=_choice(table, "batch_steps", where, BATCH_STEPS, "independent"),
     )

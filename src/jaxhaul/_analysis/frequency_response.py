@@ -29,7 +29,8 @@ from .._road.profiles import FlatProfile
 from .._simulate.equilibrium import static_equilibrium
 from .._simulate.settings import Scenario
 from .._vehicle.base import AbstractRideVehicle
-from .linearize import Linearization, linear_ride_system, linearize, ride_core, with_contact_inputs
+from .._vehicle.ride_system import ride_core, with_contact_inputs
+from .linearize import Linearization, linear_ride_system, linearize
 
 TRACKS = ("both", "left", "right", "anti")
 

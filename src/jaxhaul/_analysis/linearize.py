@@ -25,7 +25,7 @@ from .._simulate.equilibrium import static_equilibrium
 from .._simulate.ride import ride_system
 from .._simulate.settings import Scenario
 from .._vehicle.base import AbstractRideVehicle
-from .._vehicle.ride_system import RideSystem
+from .._vehicle.ride_system import RideSystem, ride_core, with_contact_inputs
 
 
 class Linearization(eqx.Module):
@@ -60,24 +60,6 @@ class Linearization(eqx.Module):
                     f"{self.coordinate_names} and inputs {self.input_names}; "
                     f"got {jnp.shape(getattr(self, name))}"
                 )
-
-
-def ride_core(system: AbstractLagrangianSystem) -> RideSystem | None:
-    """The `RideSystem` inside `system` (itself, or the one a `SuspendedSystem` reduces)."""
-    if isinstance(system, RideSystem):
-        return system
-    if isinstance(system, SuspendedSystem) and isinstance(system.system, RideSystem):
-        return system.system
-    return None
-
-
-def with_contact_inputs(system: AbstractLagrangianSystem, u, ud) -> AbstractLagrangianSystem:
-    """`system` with the extra road height u + u̇ t under each tire [m, m/s]."""
-    if isinstance(system, RideSystem):
-        return dataclasses.replace(system, contact_input=u, contact_input_rate=ud)
-    if isinstance(system, SuspendedSystem) and isinstance(system.system, RideSystem):
-        return dataclasses.replace(system, system=with_contact_inputs(system.system, u, ud))
-    raise TypeError(f"{type(system).__name__} has no road contacts to take an input")
 
 
 @eqx.filter_jit

@@ -1,4 +1,7 @@
-"""diffrax integration of a Lagrangian system's normal form."""
+"""diffrax integration of a Lagrangian system's normal form: one system, or a batch of designs
+integrated as one system with shared steps."""
+
+from collections.abc import Callable
 
 import diffrax as dfx
 import equinox as eqx
@@ -8,6 +11,7 @@ from jaxtyping import Array, Float
 from .._custom_types import State
 from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
+from .fused_rk import FusedERK
 from .settings import SolverSettings
 
 
@@ -16,14 +20,15 @@ class Trajectory(eqx.Module):
 
     **Attributes:**
 
-    - `ts` [s]; `q`, `qd`: coordinates and rates, shape (n_time, n_dof).
+    - `ts` [s]; `q`, `qd`: coordinates and rates, shape (n_time, n_dof), or (n_design, n_time,
+      n_dof) from `integrate_shared`.
     - `result`: the diffrax `RESULTS` item (successful, max_steps_reached, ...).
     - `num_steps`: accepted steps taken.
     """
 
     ts: Float[Array, " n_time"]
-    q: Float[Array, "n_time n_dof"]
-    qd: Float[Array, "n_time n_dof"]
+    q: Float[Array, "*batch n_time n_dof"]
+    qd: Float[Array, "*batch n_time n_dof"]
     result: dfx.RESULTS
     num_steps: Array
 
@@ -50,21 +55,68 @@ def integrate(
     if jnp.shape(x0) != (2 * n,):
         raise ValueError(f"x0 must have shape ({2 * n},) = (q, qd); got {jnp.shape(x0)}")
     field = normal_form(system, ts[0], check=throw)
+    solution = _solve(field, ts, x0, settings, throw=throw)
+    return Trajectory(
+        ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]
+    )
+
+
+def solver_of(settings: SolverSettings) -> dfx.AbstractSolver:
+    """The diffrax solver for `settings.method`; Tsit5 and Dopri5 with their stages fused
+    (`FusedERK`: the same steps, several times cheaper per step on small systems)."""
+    if FusedERK.supports(settings.method):
+        return FusedERK.of(settings.method)
+    return settings.solver()
+
+
+def worst_design_rms(scaled_error: Array) -> Array:
+    """Step-size control norm of a batch integrated as one system, state (n_design, n_state):
+    each design's RMS scaled error, then the maximum over designs, so every design meets the
+    tolerance. Non-finite designs are left out (they are flagged afterwards, and must not stall
+    the others)."""
+    rms = jnp.sqrt(jnp.mean(scaled_error**2, axis=-1))
+    return jnp.max(jnp.where(jnp.isfinite(rms), rms, 0.0))
+
+
+def _solve(field, ts, y0, settings, *, throw, norm=None):
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]
-    solution = dfx.diffeqsolve(
-        dfx.ODETerm(field),
-        settings.solver(),
+    controller_norm = {} if norm is None else dict(norm=norm)
+    return dfx.diffeqsolve(
+        dfx.ODETerm(lambda t, y, args: field(t, y)),
+        solver_of(settings),
         t0=ts[0],
         t1=ts[-1],
         dt0=None,
-        y0=x0,
+        y0=y0,
         saveat=dfx.SaveAt(ts=ts),
-        stepsize_controller=dfx.PIDController(rtol=settings.rtol, atol=settings.atol, dtmax=dtmax),
+        stepsize_controller=dfx.PIDController(
+            rtol=settings.rtol, atol=settings.atol, dtmax=dtmax, **controller_norm
+        ),
         max_steps=settings.max_steps,
         throw=throw,
     )
+
+
+def integrate_shared(
+    batch_field: Callable[[Array, Array], Array],
+    ts: Float[Array, " n_time"],
+    x0s: Float[Array, "n_design n_state"],
+    settings: SolverSettings = SolverSettings(),
+) -> Trajectory:
+    """Integrate a batch of designs as one system X' = F(t, X), X of shape (n_design, 2 n_dof).
+
+    All designs take the same steps, sized by the worst design's error (`worst_design_rms`),
+    so each still meets `settings`' tolerances. Per step this is one fused update of the whole
+    batch, and anything that depends on t only (the road under a driven X) is evaluated once per
+    stage for the batch. The trade-off: a design's steps, and so its rounding, depend on the
+    other designs in the batch (results agree with `integrate` to the tolerance, not bit for
+    bit), and one stiff design sets the step for all. Never raises: failures are in `result`.
+    """
+    n = x0s.shape[-1] // 2
+    solution = _solve(batch_field, ts, x0s, settings, throw=False, norm=worst_design_rms)
+    ys = jnp.moveaxis(solution.ys, 0, 1)  # (n_design, n_time, n_state)
     return Trajectory(
-        ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]
+        ts, ys[..., :n], ys[..., n:], solution.result, solution.stats["num_accepted_steps"]
     )

@@ -1,6 +1,8 @@
 """Ride runs: a vehicle on a road under a scenario, from static equilibrium, with outputs."""
 
 import dataclasses
+from collections.abc import Callable
+from typing import Any
 
 import diffrax as dfx
 
@@ -10,14 +12,14 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
-from .._mechanics.euler_lagrange import mass_cholesky, normal_form
+from .._mechanics.euler_lagrange import NormalForm, mass_cholesky, normal_form
 from .._mechanics.suspend import SuspendedSystem
 from .._mechanics.system import AbstractLagrangianSystem
 from .._road.base import Road
 from .._vehicle.base import AbstractRideVehicle
-from .._vehicle.ride_system import RideSystem
+from .._vehicle.ride_system import RideSystem, on_road_input, road_input_at
 from .equilibrium import static_equilibrium
-from .integrate import integrate
+from .integrate import integrate, integrate_shared
 from .settings import Scenario, SolverSettings
 from .status import MASS_NOT_SPD, NO_EQUILIBRIUM, NON_FINITE, OK
 
@@ -30,13 +32,15 @@ def ride_system(
     if name is None:
         return RideSystem(vehicle, road, x0=scenario.x0, speed=scenario.speed)
     if scenario.drive == "speed":
-        full = RideSystem(vehicle, road, longitudinal_free=False)
+        full = RideSystem(
+            vehicle, road, x0=scenario.x0, speed=scenario.speed, longitudinal_free=False
+        )
         return SuspendedSystem(full, (name,), scenario.x0[None], scenario.speed[None])
     return RideSystem(vehicle, road, drive_torque=scenario.drive_torque)
 
 
 def _held_longitudinal(vehicle, road, scenario):
-    full = RideSystem(vehicle, road, longitudinal_free=False)
+    full = RideSystem(vehicle, road, x0=scenario.x0, longitudinal_free=False)
     return SuspendedSystem(full, (vehicle.longitudinal,), scenario.x0[None], jnp.zeros(1))
 
 
@@ -104,6 +108,29 @@ def _outputs(system, field, full: RideSystem, t, x):
     return q, qd, qdd, full.tire_forces(t, q, qd), delta, heights, s, p_s, p_t
 
 
+def _start(vehicle, road, scenario, throw):
+    """The system to integrate, its normal form, the start state and whether it was found."""
+    system = ride_system(vehicle, road, scenario)
+    x0, eq_ok = initial_state(vehicle, road, scenario, throw=throw)
+    return system, normal_form(system, 0.0, check=throw), x0, eq_ok
+
+
+def _solution(system, field, ts, xs, result, num_steps, eq_ok) -> RideSolution:
+    """The outputs at the save times of one design's states `xs` (n_time, n_state)."""
+    full = system.system if isinstance(system, SuspendedSystem) else system
+    outs = jax.vmap(lambda t, x: _outputs(system, field, full, t, x))(ts, xs)
+    finite = jnp.all(jnp.isfinite(outs[0])) & jnp.all(jnp.isfinite(outs[3]))
+    spd = jnp.all(jnp.isfinite(mass_cholesky(system, ts[0], xs[0, : system.n_dof], check=False)))
+    status = jnp.where(
+        eq_ok,
+        jnp.where(result == dfx.RESULTS.successful,
+                  jnp.where(finite, OK, NON_FINITE), result._value),
+        NO_EQUILIBRIUM,
+    )  # fmt: skip
+    status = jnp.where(spd, status, MASS_NOT_SPD)
+    return RideSolution(ts, *outs, status=status, num_steps=num_steps)
+
+
 @eqx.filter_jit
 def simulate_ride(
     vehicle: AbstractRideVehicle,
@@ -117,24 +144,63 @@ def simulate_ride(
 
     With `throw=False` failures are reported in `status` instead of raised (sweeps).
     """
-    system = ride_system(vehicle, road, scenario)
-    full = system.system if isinstance(system, SuspendedSystem) else system
-    x0, eq_ok = initial_state(vehicle, road, scenario, throw=throw)
+    system, field, x0, eq_ok = _start(vehicle, road, scenario, throw)
     ts = scenario.save_times()
     traj = integrate(system, ts, x0, settings, throw=throw)
     xs = jnp.concatenate([traj.q, traj.qd], axis=1)
-    field = normal_form(system, ts[0], check=throw)
-    outs = jax.vmap(lambda t, x: _outputs(system, field, full, t, x))(ts, xs)
-    finite = jnp.all(jnp.isfinite(outs[0])) & jnp.all(jnp.isfinite(outs[3]))
-    spd = jnp.all(jnp.isfinite(mass_cholesky(system, ts[0], x0[: system.n_dof], check=False)))
-    status = jnp.where(
-        eq_ok,
-        jnp.where(traj.result == dfx.RESULTS.successful,
-                  jnp.where(finite, OK, NON_FINITE), traj.result._value),
-        NO_EQUILIBRIUM,
-    )  # fmt: skip
-    status = jnp.where(spd, status, MASS_NOT_SPD)
-    return RideSolution(ts, *outs, status=status, num_steps=traj.num_steps)
+    return _solution(system, field, ts, xs, traj.result, traj.num_steps, eq_ok)
+
+
+def simulate_ride_shared(
+    make_vehicle: Callable[[Any], AbstractRideVehicle],
+    params,
+    road: Road,
+    scenario: Scenario = Scenario(),
+    settings: SolverSettings = SolverSettings(),
+) -> RideSolution:
+    """Simulate a batch of designs integrated as one system with shared steps (`integrate_shared`).
+
+    **Arguments:**
+
+    - `make_vehicle`: builds one design from its slice of `params`.
+    - `params`: a PyTree of arrays with a leading design axis: only what varies between designs
+      (whatever `make_vehicle` closes over is shared, and evaluated once for the batch).
+
+    The road under tires that travel with a prescribed X is evaluated once per stage for the
+    whole batch (`on_road_input`). Every design meets the tolerances; its rounding depends on the
+    other designs in the batch. A design that turns non-finite is left out of the step-size
+    control and flagged; one that exhausts `max_steps` fails the whole batch (`status`), and the
+    caller falls back to `simulate_ride_batch`'s independent steps. jit-, vmap- and grad-safe.
+    """
+
+    def system_of(p):
+        return ride_system(make_vehicle(p), road, scenario)
+
+    def start(p):
+        _, field, x0, eq_ok = _start(make_vehicle(p), road, scenario, False)
+        return x0, eq_ok, field.inverse_mass
+
+    x0s, eq_oks, inverse_masses = jax.vmap(start)(params)
+
+    def batch_field(t, xs):
+        inputs = jax.vmap(lambda p: road_input_at(system_of(p), t))(params)
+
+        def one(p, inverse_mass, x, road_input):
+            system = on_road_input(system_of(p), road_input)
+            return NormalForm(system, inverse_mass)(t, x)
+
+        return jax.vmap(one)(params, inverse_masses, xs, inputs)
+
+    ts = scenario.save_times()
+    traj = integrate_shared(batch_field, ts, x0s, settings)
+    xs = jnp.concatenate([traj.q, traj.qd], axis=-1)
+
+    def solution(p, inverse_mass, xs_, eq_ok):
+        system = system_of(p)
+        field = NormalForm(system, inverse_mass)
+        return _solution(system, field, ts, xs_, traj.result, traj.num_steps, eq_ok)
+
+    return jax.vmap(solution)(params, inverse_masses, xs, eq_oks)
 
 
 @eqx.filter_jit
@@ -146,8 +212,14 @@ def simulate_ride_batch(
 ) -> RideSolution:
     """Simulate a batch of designs (every array field with a leading batch axis) in one call.
 
-    Designs integrate independently (their own steps), failures flagged in `status`.
+    `settings.batch_steps`: "independent" (default) gives each design its own steps, so its
+    result does not depend on the rest of the batch; "shared" integrates the batch as one system
+    (`simulate_ride_shared`). Failures are flagged in `status`.
     """
+    if settings.batch_steps == "shared":
+        params, static = eqx.partition(vehicles, eqx.is_array)
+        return simulate_ride_shared(lambda p: eqx.combine(p, static), params, road, scenario,
+                                    settings)  # fmt: skip
     run = eqx.filter_vmap(
         lambda v: simulate_ride(v, road, scenario, settings, throw=False),
     )

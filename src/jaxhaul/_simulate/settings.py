@@ -6,6 +6,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 DRIVES = ("speed", "torque")
+BATCH_STEPS = ("independent", "shared")
 METHODS = {
     "tsit5": dfx.Tsit5,
     "dopri5": dfx.Dopri5,
@@ -69,6 +70,10 @@ class SolverSettings(eqx.Module):
     - `method`: one of "tsit5" (default), "dopri5", "dopri8", "heun", "kvaerno5" (implicit).
     - `dtmax` [s]: largest step (None: the save interval, so no road feature is stepped over).
     - `max_steps`: step budget; a run that needs more is flagged, not silently cut.
+    - `batch_steps`: how a batch of designs steps. "independent" (default): each design its own
+      steps (`vmap` of the solve), so a design's result does not depend on its batch;
+      "shared": the batch as one system, steps sized by the worst design (every design meets
+      the tolerances; several times faster on small models, docs/sweeps.md).
     """
 
     rtol: float = eqx.field(static=True, default=1e-8)
@@ -76,10 +81,14 @@ class SolverSettings(eqx.Module):
     method: str = eqx.field(static=True, default="tsit5")
     dtmax: float | None = eqx.field(static=True, default=None)
     max_steps: int = eqx.field(static=True, default=200_000)
+    batch_steps: str = eqx.field(static=True, default="independent")
 
     def __check_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"solver.method must be one of {sorted(METHODS)}; got {self.method!r}")
+        if self.batch_steps not in BATCH_STEPS:
+            raise ValueError(f"solver.batch_steps must be one of {BATCH_STEPS}; "
+                             f"got {self.batch_steps!r}")  # fmt: skip
         if not (self.rtol > 0 and self.atol > 0):
             raise ValueError(f"solver.rtol and solver.atol must be > 0; got {self.rtol}, {self.atol}")
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from .._analysis.metrics import ride_metrics
 from .._road.base import Road
-from .._simulate.ride import simulate_ride
+from .._simulate.ride import simulate_ride, simulate_ride_shared
 from .._simulate.settings import Scenario, SolverSettings
 from .._simulate.status import INVALID_PARAMETERS, NON_FINITE, OK
 from .._simulate.status import reason as status_reason
@@ -38,16 +38,30 @@ def solve_rows(
     settings: SolverSettings,
     histories: tuple[str, ...],
 ):
-    """(status, num_steps, metrics, histories) for each row of `rows` (n, len(names))."""
+    """(status, num_steps, metrics, histories) for each row of `rows` (n, len(names)), with
+    `settings.batch_steps` "independent" (vmap of single runs) or "shared" (one system)."""
     TRACES["solve_rows"] += 1
 
-    def one(row):
-        vehicle = dataclasses.replace(base, **{n: row[i] for i, n in enumerate(names)})
-        sol = simulate_ride(vehicle, road, scenario, settings, throw=False)
-        saved = {h: getattr(sol, h) for h in histories}
-        return sol.status, sol.num_steps, ride_metrics(sol, vehicle), saved
+    def vehicle_of(row):
+        return dataclasses.replace(base, **{n: row[i] for i, n in enumerate(names)})
 
-    return jax.vmap(one)(rows)
+    def outputs(row, sol):
+        saved = {h: getattr(sol, h) for h in histories}
+        return sol.status, sol.num_steps, ride_metrics(sol, vehicle_of(row)), saved
+
+    if settings.batch_steps == "shared":
+        sols = simulate_ride_shared(vehicle_of, rows, road, scenario, settings)
+        return jax.vmap(outputs)(rows, sols)
+    return jax.vmap(
+        lambda row: outputs(row, simulate_ride(vehicle_of(row), road, scenario, settings, throw=False))
+    )(rows)
+
+
+def _independent(settings: SolverSettings) -> SolverSettings:
+    return dataclasses.replace(settings, batch_steps="independent")
+
+
+_CHUNK_FAILURES = frozenset(range(1, 20))  # diffrax result codes: a shared solve failed as a whole
 
 
 def fill_rows(values: np.ndarray, valid: np.ndarray, base_row: np.ndarray, size: int) -> np.ndarray:
@@ -90,6 +104,10 @@ def solve_chunk(
     rows = shard_rows(fill_rows(values, valid, base_row, padded), devices)
     out = solve_rows(base, names, rows, road, scenario, settings, histories)
     status, steps, metrics, saved = jax.tree_util.tree_map(lambda x: np.asarray(x)[:n], out)
+    if settings.batch_steps == "shared" and np.isin(status[valid], list(_CHUNK_FAILURES)).any():
+        # one design (too stiff, say) made the shared steps fail: every design its own steps
+        out = solve_rows(base, names, rows, road, scenario, _independent(settings), histories)
+        status, steps, metrics, saved = jax.tree_util.tree_map(lambda x: np.asarray(x)[:n], out)
     status = np.where(valid, status, INVALID_PARAMETERS).astype(np.int32)
     metrics = {k: np.asarray(metrics[k], dtype=np.float64) for k in METRIC_NAMES}
     finite = np.all([np.isfinite(m) for m in metrics.values()], axis=0)

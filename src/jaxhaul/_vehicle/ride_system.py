@@ -1,5 +1,7 @@
 """A ride vehicle on a road: the Lagrangian system that jaxhaul integrates."""
 
+import dataclasses
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -7,9 +9,11 @@ from jaxtyping import Array, Float
 
 from .._custom_types import Coordinates, Scalar, ScalarLike, TireVector, Velocities
 from .._force.tire import tire_damper_force, tire_elastic_energy, tire_force
+from .._mechanics.suspend import SuspendedSystem
 from .._mechanics.system import AbstractLagrangianSystem
 from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
 from .._road.base import Road
+from .._road.profiles import FlatProfile
 from .base import AIR_DENSITY, AbstractRideVehicle, AbstractTruck
 
 ROLLING_SIGN_WIDTH = 0.01  # [m/s]: rolling resistance reverses smoothly through |X'| < 1 cm/s
@@ -27,16 +31,19 @@ class RideSystem(AbstractLagrangianSystem):
 
     For vehicles without a longitudinal coordinate (the quarter car) the contact travels at
     x = x0 + speed t. For trucks X is a coordinate: free (with `drive_torque`, rolling resistance,
-    drag and grade acting on it) or driven at constant speed through `SuspendedSystem`.
+    drag and grade acting on it) or prescribed, X = x0 + speed t (`longitudinal_free=False`,
+    with X suspended at the same motion by `SuspendedSystem`, as `jh.ride_system` builds it).
 
     **Attributes:**
 
     - `vehicle`: the design.
     - `road`: the road and grade.
-    - `x0` [m], `speed` [m/s]: contact travel of a vehicle without X.
+    - `x0` [m], `speed` [m/s]: contact travel of a vehicle without X, or of a prescribed X.
     - `drive_torque` [N m]: total drive torque at the wheels, acting on a free X.
-    - `longitudinal_free`: False when X is prescribed (suspended): its drive, rolling and
-      drag forces are then not formed (they would be discarded).
+    - `longitudinal_free`: False when X is prescribed (suspended) at x0 + speed t: the road
+      under the tires is then a function of t alone (evaluated once for a whole batch of designs
+      that share t), and the drive, rolling and drag forces on X are not formed (they would be
+      discarded).
     - `contact_input`, `contact_input_rate` [m, m/s]: extra road height under each tire,
       u + u' t, on top of the road (zero by default): the road input of linear analyses, whose
       derivatives with respect to u and u' at t = 0 give the input matrices.
@@ -60,14 +67,39 @@ class RideSystem(AbstractLagrangianSystem):
 
     def _travel(self, t, q):
         name = self.vehicle.longitudinal
-        if name is None:
+        if name is None or not self.longitudinal_free:
             return self.x0 + self.speed * t
         return q[self.coordinate_names.index(name)]
 
+    @property
+    def travel_prescribed(self) -> bool:
+        """True when the tires travel along x0 + speed t, whatever q is."""
+        return self.vehicle.longitudinal is None or not self.longitudinal_free
+
+    def road_input(self, t: ScalarLike) -> tuple[TireVector, TireVector]:
+        """(u, u̇) [m, m/s]: the road under each tire at time t, written as a height u + u̇ t that
+        has the road's value and rate at t (prescribed travel only). See `on_road_input`."""
+        if not self.travel_prescribed:
+            raise ValueError("road_input needs prescribed travel (longitudinal_free=False)")
+
+        offsets = self.vehicle.contact_offsets()
+
+        def heights(tau):
+            # one scalar position per tire, offset taken first: XLA fuses the road into the
+            # loops of the batched equations, and a scalar of t alone is then hoisted out of
+            # them (a vector of positions indexed inside them is recomputed per element, 15x)
+            travel = self.x0 + self.speed * tau
+            return jnp.stack([self.road.height(travel + offsets[i], side) for i, side in
+                              enumerate(self.vehicle.tire_sides)])  # fmt: skip
+
+        t = jnp.asarray(t, dtype=float)
+        h, rate = jax.jvp(heights, (t,), (jnp.ones_like(t),))
+        return h - rate * t, rate
+
     def tire_compression(self, t: ScalarLike, q: Coordinates) -> TireVector:
         """δ = h(x_contact) − z_wheel [m] per tire (> 0 when compressed)."""
-        x = self._travel(t, q) + self.vehicle.contact_offsets()
-        h = jnp.stack([self.road.height(x[i], side) for i, side in
+        travel, offsets = self._travel(t, q), self.vehicle.contact_offsets()
+        h = jnp.stack([self.road.height(travel + offsets[i], side) for i, side in
                        enumerate(self.vehicle.tire_sides)])  # fmt: skip
         if self.contact_input is not None:
             h = h + self.contact_input
@@ -136,3 +168,51 @@ class RideSystem(AbstractLagrangianSystem):
         delta, rate = deflection_rate(self.tire_compression, t, q, qd)
         damper = tire_damper_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
         return v.suspension_damping() * s_rate**2, damper * rate
+
+
+def ride_core(system: AbstractLagrangianSystem) -> RideSystem | None:
+    """The `RideSystem` inside `system` (itself, or the one a `SuspendedSystem` reduces)."""
+    if isinstance(system, RideSystem):
+        return system
+    if isinstance(system, SuspendedSystem) and isinstance(system.system, RideSystem):
+        return system.system
+    return None
+
+
+def with_contact_inputs(system: AbstractLagrangianSystem, u, ud) -> AbstractLagrangianSystem:
+    """`system` with the extra road height u + u̇ t under each tire [m, m/s]."""
+    if isinstance(system, RideSystem):
+        return dataclasses.replace(system, contact_input=u, contact_input_rate=ud)
+    if isinstance(system, SuspendedSystem) and isinstance(system.system, RideSystem):
+        return dataclasses.replace(system, system=with_contact_inputs(system.system, u, ud))
+    raise TypeError(f"{type(system).__name__} has no road contacts to take an input")
+
+
+def road_input_at(system: AbstractLagrangianSystem, t: ScalarLike):
+    """(u, u̇) of `RideSystem.road_input` for a ride system whose tires travel independently of
+    q; None for any other system (a free X: the road under the tires then depends on q)."""
+    core = ride_core(system)
+    if core is None or not core.travel_prescribed:
+        return None
+    return core.road_input(t)
+
+
+def on_road_input(system: AbstractLagrangianSystem, road_input) -> AbstractLagrangianSystem:
+    """`system` with its road replaced by `road_input` = (u, u̇) from `road_input_at(system, t)`:
+    a flat road of the same grade, and the height u + u̇ t under the tires (added to any contact
+    input), equal to the road in value and time rate at that t. Evaluated once per stage outside
+    a batch of designs, the road is then not recomputed per design (or per element, as XLA's
+    fusion does with a road formed inside each design's equations). None: `system` as is."""
+    if road_input is None:
+        return system
+    core = ride_core(system)
+    u, ud = road_input
+    if core.contact_input is not None:
+        u = u + core.contact_input
+    if core.contact_input_rate is not None:
+        ud = ud + core.contact_input_rate
+    flat = Road(FlatProfile(), FlatProfile(), core.road.grade)
+    frozen = dataclasses.replace(core, road=flat, contact_input=u, contact_input_rate=ud)
+    if isinstance(system, SuspendedSystem):
+        return dataclasses.replace(system, system=frozen)
+    return frozen
