@@ -45,26 +45,40 @@ def maxrss_mib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
 
 
-def worker(B, repeats, jax_threads):
+def worker(B, repeats, jax_threads, batch_steps, chunk):
     """Runs one batch size; prints one JSON line."""
     pool = b1.limit_xla_threads() if jax_threads == "1" else "XLA default (all cores)"
     J = b1.build_jax()
     block = J["block"]
+    jnp = J["jnp"]
     rss_start = maxrss_mib()
     c_scale, mu_scale = b1.design_grid(B)
-    trucks = J["make_trucks"](c_scale, mu_scale)
-    sweep = J["jaxhaul_sweep"]
-    t_first, out = b1.timed(lambda: sweep(trucks), block)
-    out = b1.to_numpy(out)
+    if batch_steps == "shared":
+        designs = jnp.stack([jnp.asarray(c_scale), jnp.asarray(mu_scale)], axis=1)
+        sweep = J["jaxhaul_sweep_shared"]
+    else:
+        designs = J["make_trucks"](c_scale, mu_scale)
+        sweep = J["jaxhaul_sweep"]
+    size = min(B, chunk)  # designs in chunks of `size` through one compiled function (a sweep)
+    chunks = [J["jax"].tree_util.tree_map(lambda x, i=i: x[i:i + size], designs)
+              for i in range(0, B, size)]  # fmt: skip
+
+    def run():
+        outs = [b1.to_numpy(block(sweep(c))) for c in chunks]  # each chunk to the host, as a sweep
+        return {k: np.concatenate([o[k] for o in outs]) for k in outs[0]}
+
+    t_first, out = b1.timed(run, None)
     rss_after_first = maxrss_mib()
     times = []
     for _ in range(repeats):
-        times.append(b1.timed(lambda: sweep(trucks), block)[0])
+        times.append(b1.timed(run, None)[0])
     med = statistics.median(times)
     return dict(
         B=B,
         grid_side=int(round(np.sqrt(B))),
         repeats=repeats,
+        batch_steps=batch_steps,
+        chunk=size,
         first_call_s=t_first,
         run_times_s=times,
         run_median_s=med,
@@ -95,10 +109,15 @@ def main(argv=None):
     ap.add_argument("--repeats-large", type=int, default=2, help="timed repeats for B > 4096")
     ap.add_argument("--jax-threads", choices=("1", "all"), default="1",
                     help="XLA CPU pool: 1 thread (default, as B1) or XLA's default")
+    ap.add_argument("--batch-steps", choices=("independent", "shared"), default="independent",
+                    help="vmap(diffeqsolve) (each design its own steps) or one system")
+    ap.add_argument("--chunk", type=int, default=16384,
+                    help="largest batch in one call: larger B run in chunks of this size")
     ap.add_argument("--worker", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker is not None:
-        print(json.dumps(worker(args.worker, args.repeats, args.jax_threads)))
+        print(json.dumps(worker(args.worker, args.repeats, args.jax_threads, args.batch_steps,
+                                args.chunk)))  # fmt: skip
         return 0
 
     t_script = time.perf_counter()
@@ -110,7 +129,8 @@ def main(argv=None):
     for B in batches:
         repeats = args.repeats if B <= 4096 else args.repeats_large
         cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(B),
-               "--repeats", str(repeats), "--jax-threads", args.jax_threads]  # fmt: skip
+               "--repeats", str(repeats), "--jax-threads", args.jax_threads,
+               "--batch-steps", args.batch_steps, "--chunk", str(args.chunk)]  # fmt: skip
         load = os.getloadavg()[0]
         start = time.perf_counter()
         try:
@@ -144,7 +164,8 @@ def main(argv=None):
         (max(v) - min(v)) / abs(np.mean(v)) if len(v) > 1 else 0.0 for v in (first, last or [1.0])
     )
 
-    lines = [f"## B3 batch scaling: the B1 jaxhaul sweep at B designs", ""]
+    lines = [f"## B3 batch scaling: the B1 jaxhaul sweep at B designs, {args.batch_steps} steps, "
+             f"chunks of up to {args.chunk}", ""]
     lines.append(
         "| B | compile [s] | run [s] (median) | per design [ms] | vs B = 1024 "
         "| accepted steps mean (max) | peak RSS [MiB] | RSS increase [MiB] (KiB/design) |"
@@ -188,7 +209,8 @@ def main(argv=None):
     import jaxlib
 
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "b3.md").write_text(table + "\n")
+    stem = "b3" if args.batch_steps == "independent" else "b3_shared"
+    (args.out / f"{stem}.md").write_text(table + "\n")
     raw = dict(
         benchmark="B3",
         batches=batches,
@@ -209,8 +231,8 @@ def main(argv=None):
                      * os.sysconf("SC_PHYS_PAGES") / 2**30),  # fmt: skip
         total_script_s=time.perf_counter() - t_script,
     )
-    (args.out / "b3.json").write_text(json.dumps(raw, indent=2) + "\n")
-    print(f"\nwrote {args.out / 'b3.md'} and {args.out / 'b3.json'} "
+    (args.out / f"{stem}.json").write_text(json.dumps(raw, indent=2) + "\n")
+    print(f"\nwrote {args.out / (stem + '.md')} and {args.out / (stem + '.json')} "
           f"({raw['total_script_s']:.0f} s total)", file=sys.stderr)  # fmt: skip
     return 0 if len(ok) == len(results) else 1
 
