@@ -22,6 +22,9 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/b1_planar_truck_sweep.py --out benchmarks/out
 	$(BIN)/python benchmarks/b2_degrees_of_freedom.py --out benchmarks/out
 	$(BIN)/python benchmarks/b3_batch_scaling.py --out benchmarks/out
+	$(BIN)/python benchmarks/b3_batch_scaling.py --batch-steps shared --chunk 1024 \
+		--batches 1,16,256,1024,4096,16384,65536,100000 --out benchmarks/out
+	$(BIN)/python benchmarks/b1_sweep_gradient.py --out benchmarks/out
 
 clean:
 	rm -rf $(VENV) out

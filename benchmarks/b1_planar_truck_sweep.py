@@ -576,6 +576,31 @@ def build_jax():
         return outputs(sol, x0, zdd, front)
 
     hand_sweep = jax.jit(jax.vmap(lambda args: hand_one(args, dfx.Tsit5(), RTOL, ATOL, MAX_STEPS)))
+
+    @jax.jit
+    def hand_sweep_shared(args):
+        """The hand-written RHS in the same one-system formulation as jaxhaul's shared steps."""
+        x0s = jax.vmap(lambda a: jnp.concatenate([hand_equilibrium(a), jnp.zeros(4)]))(args)
+
+        def batch_field(t, xs_):
+            return jax.vmap(hand_rhs, (None, 0, 0))(t, xs_, args)
+
+        settings = jh.SolverSettings(rtol=RTOL, atol=ATOL, max_steps=MAX_STEPS, dtmax=T1)
+        traj = integrate_shared(batch_field, ts, x0s, settings)
+        ys = jnp.concatenate([traj.q, traj.qd], axis=-1)
+
+        def design_outputs(a, x0, ys_):
+            zdd = jax.vmap(lambda t, x: hand_rhs(t, x, a))(ts, ys_)[:, 4]
+            front = road_h(SPEED * ts + p["a"])[0] - ys_[:, 2]
+            return dict(
+                final_dev=ys_[-1] - x0,
+                acc_rms=jnp.sqrt(jnp.mean(zdd**2)),
+                front_dc_max=jnp.max(jnp.abs(front - front[0])),
+                steps=traj.num_steps, rejected=jnp.zeros((), int),
+                ok=traj.result == dfx.RESULTS.successful,
+            )  # fmt: skip
+
+        return jax.vmap(design_outputs)(args, x0s, ys)
     hand_tight = jax.jit(
         jax.vmap(lambda args: hand_one(args, dfx.Dopri8(), REF_RTOL, REF_ATOL, REF_MAX_STEPS))
     )
@@ -619,7 +644,7 @@ def build_jax():
     return dict(
         make_trucks=make_trucks, jaxhaul_sweep=jaxhaul_sweep, jaxhaul_tight=jaxhaul_tight,
         jaxhaul_sweep_generic=jaxhaul_sweep_generic, jaxhaul_sweep_shared=jaxhaul_sweep_shared,
-        hand_sweep=hand_sweep, hand_tight=hand_tight, jaxhaul_fields=jaxhaul_fields,
+        hand_sweep=hand_sweep, hand_sweep_shared=hand_sweep_shared, hand_tight=hand_tight, jaxhaul_fields=jaxhaul_fields,
         jaxhaul_rhs_bench=jaxhaul_rhs_bench, hand_rhs_bench=hand_rhs_bench, n_eval=N_EVAL,
         block=jax.block_until_ready, jnp=jnp, jax=jax,
     )  # fmt: skip
@@ -785,6 +810,8 @@ def main(argv=None):
         run=lambda: J["jaxhaul_sweep_generic"](trucks), block=block, designs=B, kind="jax")
     impls["hand-written JAX RHS"] = dict(
         run=lambda: J["hand_sweep"](hargs), block=block, designs=B, kind="jax")
+    impls["hand-written JAX RHS, shared steps (same one-system formulation)"] = dict(
+        run=lambda: J["hand_sweep_shared"](hargs), block=block, designs=B, kind="jax")
     impls["numba DP5, 2 threads"] = dict(run=numba_with(2), block=None, designs=B, kind="numba")
     impls["numba DP5, 1 thread"] = dict(run=numba_with(1), block=None, designs=B, kind="numba")
     impls["scipy RK45 loop"] = dict(

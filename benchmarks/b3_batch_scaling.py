@@ -158,8 +158,9 @@ def main(argv=None):
         r["peak_increase_mib"] = r["maxrss_peak_mib"] - r["maxrss_start_mib"]
         r["peak_increase_kib_per_design"] = r["peak_increase_mib"] * 1024 / r["B"]
     # the (0.5, 0.5) and (2, 2) corner designs are in every grid: same answers at every B?
-    first = [r["acc_rms_first"] for r in ok.values()]
-    last = [r["acc_rms_last"] for r in ok.values() if r["B"] > 1]
+    square = [r for r in ok.values() if r["grid_side"] ** 2 == r["B"]]  # corners in the grid
+    first = [r["acc_rms_first"] for r in square]
+    last = [r["acc_rms_last"] for r in square if r["B"] > 1]
     spread = max(
         (max(v) - min(v)) / abs(np.mean(v)) if len(v) > 1 else 0.0 for v in (first, last or [1.0])
     )
@@ -192,7 +193,7 @@ def main(argv=None):
         "over its `ru_maxrss` just before the batch is built (jaxhaul imported, XLA client "
         "started), so it includes the compile and the (B, 1001, 8) saved states. Designs on a "
         "sqrt(B) x sqrt(B) grid over geomspace(0.5, 2) (B1's grid at B = 1024; its corners are "
-        "in every grid: acc RMS of the corner designs agrees across B to "
+        "in every square grid: acc RMS of the corner designs agrees across those B to "
         f"{spread:.0e} relative). All designs successful: "
         f"{all(r['all_successful'] for r in ok.values())}. XLA CPU pool: {pool}; XLA_FLAGS: "
         f"{xla_flags or '(none)'}. Machine: {platform.processor() or platform.machine()}, "

@@ -110,13 +110,19 @@ from ._road.profiles import (
 )
 from ._road.table import read_profile_table as read_profile_table
 from ._simulate.equilibrium import Equilibrium as Equilibrium, static_equilibrium as static_equilibrium
-from ._simulate.integrate import integrate as integrate, Trajectory as Trajectory
+from ._simulate.fused_rk import FusedERK as FusedERK
+from ._simulate.integrate import (
+    integrate as integrate,
+    integrate_shared as integrate_shared,
+    Trajectory as Trajectory,
+)
 from ._simulate.ride import (
     initial_state as initial_state,
     ride_system as ride_system,
     RideSolution as RideSolution,
     simulate_ride as simulate_ride,
     simulate_ride_batch as simulate_ride_batch,
+    simulate_ride_shared as simulate_ride_shared,
 )
 from ._simulate.settings import Scenario as Scenario, SolverSettings as SolverSettings
 from ._simulate.status import reason as status_reason

@@ -81,11 +81,13 @@ class FusedERK(dfx.AbstractAdaptiveSolver):
                 made_jump, lambda: terms.vf(t0, y0, args), lambda: solver_state
             )  # after a jump the stored f(t0, y0) is stale
         h = t1 - t0
+        # one trace of the vector field for all stages (jit caches it; XLA inlines the calls)
+        vf = jax.jit(lambda t, y: terms.vf(t, y, args))
         fs = [f0]
         y_stage = y0
         for c, a in zip(tableau.c, tableau.a_lower):
             y_stage = _combine(y0, h, a, fs)
-            fs.append(terms.vf(t0 + float(c) * h, y_stage, args))
+            fs.append(vf(t0 + float(c) * h, y_stage))
         assert np.allclose(tableau.a_lower[-1], tableau.b_sol[:-1])  # FSAL: last stage is y1
         y1 = y_stage
         y_error = _combine(None, h, tableau.b_error, fs)
