@@ -7,6 +7,7 @@ import os
 import sys
 from pathlib import Path
 
+from ._analysis.bench_cli import add_bench_parser
 from ._sweep.cli import add_sweep_parser
 
 
@@ -97,6 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     modes.add_argument("--json", action="store_true", help="print the contract's JSON object")
     modes.set_defaults(func=_cmd_modes)
     add_sweep_parser(sub)
+    add_bench_parser(sub)
     return parser
 
 

@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import jax.random as jr
 import numpy as np
 
-from ._models import MODELS, parameter_defaults
+from ._models import BENCH_MODELS, MODELS, parameter_defaults
 from ._road.base import make_road, Road
 from ._road.iso8608 import ISO8608_GD_N0, iso8608_profile
 from ._road.profiles import CosineBump, FlatProfile, Harmonic, SumProfile
@@ -95,6 +95,9 @@ def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
     if "vehicle" not in raw:
         raise ConfigError("[vehicle] table is required (model = \"quarter-car\" or preset = \"...\")")
     model, vehicle, design_params, n = build_vehicle(raw["vehicle"])
+    if model in BENCH_MODELS:
+        raise ConfigError(f"[vehicle] model {model!r} is the bench stand: run it with `jaxhaul "
+                          f"bench CONFIG.toml` ([scenario] amplitude and frequencies)")  # fmt: skip
     road = build_road(raw.get("road", {"type": "flat"}), base_dir)
     scenario = build_scenario(raw.get("scenario", {}), vehicle)
     settings = build_solver(raw.get("solver", {}))

@@ -4,6 +4,7 @@ import dataclasses
 
 from ._vehicle.base import AbstractRideVehicle
 from ._vehicle.planar_truck import PlanarDumpTruck
+from ._vehicle.quarter_bench import QuarterBench
 from ._vehicle.quarter_car import QuarterCar
 from ._vehicle.spatial_truck import SpatialDumpTruck
 
@@ -11,7 +12,9 @@ MODELS: dict[str, type[AbstractRideVehicle]] = {
     "quarter-car": QuarterCar,
     "planar-dump-truck": PlanarDumpTruck,
     "spatial-dump-truck": SpatialDumpTruck,
+    "quarter-bench": QuarterBench,
 }
+BENCH_MODELS = ("quarter-bench",)  # run by `jaxhaul bench`, not `simulate` or `sweep`
 
 STRUCTURAL_FIELDS = ("tire_contact", "kinematics")
 
@@ -27,6 +30,6 @@ def parameter_defaults(cls: type[AbstractRideVehicle]) -> dict[str, float]:
 
 def model_name(vehicle: AbstractRideVehicle) -> str:
     for name, cls in MODELS.items():
-        if isinstance(vehicle, cls):
+        if type(vehicle) is cls:
             return name
     raise ValueError(f"not a registered model: {type(vehicle).__name__}")

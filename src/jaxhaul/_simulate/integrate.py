@@ -40,8 +40,9 @@ def integrate(
     settings: SolverSettings = SolverSettings(),
     *,
     throw: bool = True,
+    t0=None,
 ) -> Trajectory:
-    """Integrate x' = F(t, x) from x0 at ts[0], saving at `ts`.
+    """Integrate x' = F(t, x) from x0 at t0 (default ts[0]), saving at `ts`.
 
     **Arguments:**
 
@@ -50,12 +51,15 @@ def integrate(
     - `x0`: initial (q, q̇).
     - `settings`: tolerances, method, step limits.
     - `throw`: raise on solver failure; with False the failure is in `Trajectory.result`.
+    - `t0` [s]: start time, at or before ts[0] (only the save times are stored: a settling
+      period before them costs steps, not memory).
     """
     n = system.n_dof
     if jnp.shape(x0) != (2 * n,):
         raise ValueError(f"x0 must have shape ({2 * n},) = (q, qd); got {jnp.shape(x0)}")
-    field = normal_form(system, ts[0], check=throw)
-    solution = _solve(field, ts, x0, settings, throw=throw)
+    t_start = ts[0] if t0 is None else t0
+    field = normal_form(system, t_start, check=throw)
+    solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start)
     return Trajectory(
         ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]
     )
@@ -78,7 +82,7 @@ def worst_design_rms(scaled_error: Array) -> Array:
     return jnp.max(jnp.where(jnp.isfinite(rms), rms, 0.0))
 
 
-def _solve(field, ts, y0, settings, *, throw, norm=None):
+def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None):
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]
@@ -86,7 +90,7 @@ def _solve(field, ts, y0, settings, *, throw, norm=None):
     return dfx.diffeqsolve(
         dfx.ODETerm(lambda t, y, args: field(t, y)),
         solver_of(settings),
-        t0=ts[0],
+        t0=ts[0] if t0 is None else t0,
         t1=ts[-1],
         dt0=None,
         y0=y0,

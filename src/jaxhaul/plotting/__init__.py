@@ -4,6 +4,9 @@ The only part of jaxhaul that imports matplotlib; object-oriented API only (no p
 take or return Axes and Figures and never call show().
 """
 
+from ._bench import plot_bench as plot_bench
+from ._bench import plot_bench_sweep as plot_bench_sweep
+from ._bench import plot_bench_traces as plot_bench_traces
 from ._frequency import plot_frequency_responses as plot_frequency_responses
 from ._frequency import plot_frf_set as plot_frf_set
 from ._time_histories import (

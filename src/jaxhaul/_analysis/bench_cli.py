@@ -1,0 +1,162 @@
+"""`jaxhaul bench CONFIG.toml [--json] [--plot DIR]`: the seed-002 bench stand (interface contract).
+
+```toml
+[vehicle]
+model = "quarter-bench"          # parameters as the quarter car
+[vehicle.params]
+c_s = 1500.0
+[scenario]
+amplitude = 0.05                 # m (the seed's 50 mm irregularity)
+frequencies = { range = [0.5, 25.0], points = 32, spacing = "log" }   # Hz; log by default
+# settle = 8.0                   # s before measuring (default: slowest mode decayed to 1e-6)
+# periods = 5                    # measured whole periods per frequency
+# samples_per_period = 200
+[solver]
+rtol = 1e-8
+```
+"""
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .._config import (
+    _check_keys, _choice, _number, build_solver, build_vehicle, ConfigError, read_toml,
+)  # fmt: skip
+from .._models import BENCH_MODELS
+
+SCENARIO_KEYS = ("amplitude", "frequencies", "settle", "periods", "samples_per_period")
+
+
+@dataclasses.dataclass
+class BenchConfig:
+    """A parsed bench config: the car, the support amplitude [m], the frequencies [Hz], the
+    measuring options and the solver settings."""
+
+    vehicle: object
+    amplitude: float
+    frequencies: np.ndarray
+    settle: float | None
+    periods: int
+    samples_per_period: int
+    settings: object
+
+
+def _integer(table, key, where, default, minimum):
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"[{where}] {key} must be an integer >= {minimum}; got {value!r}")
+    return value
+
+
+def _frequencies(table) -> np.ndarray:
+    where = "scenario.frequencies"
+    spec = table.get("frequencies")
+    if spec is None:
+        raise ConfigError("[scenario] frequencies is required, e.g. frequencies = "
+                          "{ range = [0.5, 25.0], points = 32 } (Hz)")  # fmt: skip
+    if not isinstance(spec, dict):
+        raise ConfigError(f"[scenario] frequencies must be a table {{ range = [lo, hi], points = "
+                          f"N, spacing = \"log\" }}; got {spec!r}")  # fmt: skip
+    _check_keys(spec, ("range", "points", "spacing"), where)
+    bounds = spec.get("range")
+    if (not isinstance(bounds, list) or len(bounds) != 2
+            or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)):
+        raise ConfigError(f"[{where}] range must be [lo, hi] in Hz; got {bounds!r}")
+    lo, hi = float(bounds[0]), float(bounds[1])
+    if not 0 < lo < hi:
+        raise ConfigError(f"[{where}] range must satisfy 0 < lo < hi (Hz); got [{lo}, {hi}]")
+    points = _integer(spec, "points", where, 32, 2)
+    spacing = _choice(spec, "spacing", where, ("log", "linear"), "log")
+    return np.geomspace(lo, hi, points) if spacing == "log" else np.linspace(lo, hi, points)
+
+
+def parse_bench_config(raw: dict) -> BenchConfig:
+    """Validate a bench config dict (see the module docstring)."""
+    _check_keys(raw, ("vehicle", "scenario", "solver", "road"), "top level")
+    if "road" in raw:
+        raise ConfigError("[road]: the bench support is the road (h = amplitude sin(2 pi f t)); "
+                          "remove the [road] table and set [scenario] amplitude and frequencies")
+    if "vehicle" not in raw:
+        raise ConfigError("[vehicle] table is required (model = \"quarter-bench\")")
+    model, vehicle, _, n = build_vehicle(raw["vehicle"])
+    if model not in BENCH_MODELS:
+        raise ConfigError(f"[vehicle] model must be one of {list(BENCH_MODELS)} for `jaxhaul "
+                          f"bench`; got {model!r}")  # fmt: skip
+    if n is not None:
+        raise ConfigError("[vehicle.params] lists several designs; the bench runs one design "
+                          "over a frequency range (give single values)")  # fmt: skip
+    table = raw.get("scenario", {})
+    _check_keys(table, SCENARIO_KEYS, "scenario")
+    settle = table.get("settle")
+    return BenchConfig(
+        vehicle=vehicle,
+        amplitude=_number(table, "amplitude", "scenario", 0.05, positive=True),
+        frequencies=_frequencies(table),
+        settle=None if settle is None else _number(table, "settle", "scenario", positive=True),
+        periods=_integer(table, "periods", "scenario", 5, 1),
+        samples_per_period=_integer(table, "samples_per_period", "scenario", 200, 8),
+        settings=build_solver(raw.get("solver", {})),
+    )
+
+
+def load_bench_config(path: str | Path) -> BenchConfig:
+    return parse_bench_config(read_toml(path))
+
+
+def run_bench_config(config: BenchConfig):
+    from .bench import bench_sweep
+
+    return bench_sweep(
+        config.vehicle, config.amplitude, config.frequencies, settle=config.settle,
+        periods=config.periods, samples_per_period=config.samples_per_period,
+        settings=config.settings,
+    )  # fmt: skip
+
+
+def format_bench_table(report: dict) -> str:
+    lines = [f"bench: support amplitude {report['amplitude_m'] * 1e3:g} mm, static tire force "
+             f"{report['static_tire_force']:.1f} N, settled {report['settle_s']:.2f} s",
+             "", "  f [Hz]   min F/F0   separated   R>R0   body acc amp [m/s2]   body disp amp [mm]"]  # fmt: skip
+    for i, f in enumerate(report["frequencies_hz"]):
+        lines.append(
+            f"  {f:7.3f}   {report['min_force_ratio'][i]:8.3f}   "
+            f"{report['separated_fraction'][i]:9.3f}   {report['separated_fraction_r0'][i]:5.3f}   "
+            f"{report['body_acc_amplitude'][i]:19.3f}   {report['body_disp_amplitude'][i] * 1e3:18.2f}"
+        )
+    onset = report["onset_hz"]
+    lines += ["", "separation onset: " + ("none in the range" if onset is None
+                                          else f"{onset:.4f} Hz")]  # fmt: skip
+    return "\n".join(lines)
+
+
+def cmd_bench(args) -> int:
+    config = load_bench_config(args.config)
+    result = run_bench_config(config)
+    report = result.report()
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_bench_table(report))
+    for note in result.notes:
+        print(f"note: {note}", file=sys.stderr)
+    if args.plot:
+        from ..plotting import plot_bench
+
+        paths = plot_bench(result, Path(args.plot))
+        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
+    return 0
+
+
+def add_bench_parser(subparsers):
+    parser = subparsers.add_parser(
+        "bench", help="the seed-002 bench stand: wheel separation over a frequency sweep"
+    )
+    parser.add_argument("config", help="CONFIG.toml (model = \"quarter-bench\")")
+    parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    parser.add_argument("--plot", metavar="DIR", help="write the bench figures to DIR")
+    parser.set_defaults(func=cmd_bench)
+    return parser

@@ -1,0 +1,169 @@
+"""The bench stand (seed 002): separation onset, amplitudes and traces against closed forms."""
+
+import json
+import subprocess
+import sys
+
+import jax
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import jaxhaul as jh
+from jaxhaul._analysis.bench import bench_run, bench_sweep, settle_time
+from jaxhaul._analysis.bench_cli import parse_bench_config
+from jaxhaul._config import ConfigError
+from jaxhaul._vehicle.quarter_bench import QuarterBench
+
+from .helpers import finite_difference_grad
+
+CAR = QuarterBench(c_t=200.0)  # tire damping on: force and R > R0 criteria differ slightly
+AMPLITUDE = 0.05
+
+
+def _linear_response(car, f):
+    """Steady state of the linear (always in contact) quarter car on h = A sin(2 pi f t):
+    complex amplitudes of (z_s, z_u) and of the dynamic tire force k_t (h - z_u) + c_t h' ..."""
+    w = 2 * np.pi * f
+    m = np.diag([float(car.m_s), float(car.m_u)])
+    ks, cs, kt, ct = (float(car.k_s), float(car.c_s), float(car.k_t), float(car.c_t))
+    k = np.array([[ks, -ks], [-ks, ks + kt]])
+    c = np.array([[cs, -cs], [-cs, cs + ct]])
+    rhs = np.array([0.0, kt + 1j * w * ct]) * AMPLITUDE
+    z = np.linalg.solve(-(w**2) * m + 1j * w * c + k, rhs)
+    force = (kt + 1j * w * ct) * (AMPLITUDE - z[1])
+    return z, force
+
+
+def _static_force(car):
+    return (float(car.m_s) + float(car.m_u)) * float(jh.GRAVITY)
+
+
+def _closed_form_onset(car):
+    def margin(f):
+        return 1.0 - abs(_linear_response(car, f)[1]) / _static_force(car)
+
+    fs = np.geomspace(0.5, 25.0, 400)
+    i = int(np.flatnonzero(np.array([margin(f) for f in fs]) <= 0)[0])
+    return brentq(margin, fs[i - 1], fs[i], xtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    return bench_sweep(CAR, AMPLITUDE, np.geomspace(0.5, 25.0, 24))
+
+
+def test_separation_onset_matches_the_linear_closed_form(sweep):
+    expected = _closed_form_onset(CAR)
+    # Sources of error: the window minimum sampled at 200 points per period (the force minimum
+    # is overestimated by up to 1 - cos(pi/200) = 1.2e-4 of the dynamic amplitude), residual
+    # transients (1e-6) and rtol 1e-8. The margin's slope near onset is ~0.4 per Hz, so the
+    # onset is good to ~3e-4 Hz: 2e-4 relative.
+    assert sweep.onset_hz == pytest.approx(expected, rel=2e-4)
+    assert 4.0 < expected < 7.0  # the test is about a real crossing inside the range
+
+
+def test_below_onset_the_outputs_are_the_linear_steady_state(sweep):
+    report = sweep.report()
+    f0 = _static_force(CAR)
+    assert report["static_tire_force"] == pytest.approx(f0, rel=1e-10)
+    for i, f in enumerate(report["frequencies_hz"]):
+        if f > 0.9 * sweep.onset_hz:
+            break
+        z, force = _linear_response(CAR, f)
+        # sampled extrema of sinusoids: 1.2e-4 relative of the amplitude (see above), plus 1e-6
+        assert report["min_force_ratio"][i] == pytest.approx(1 - abs(force) / f0, abs=2e-4)
+        assert report["body_disp_amplitude"][i] == pytest.approx(abs(z[0]), rel=2e-4)
+        assert report["body_acc_amplitude"][i] == pytest.approx(
+            (2 * np.pi * f) ** 2 * abs(z[0]), rel=2e-4
+        )
+        assert report["separated_fraction"][i] == 0.0 and report["separated_fraction_r0"][i] == 0.0
+
+
+def test_above_onset_the_wheel_separates_and_never_pulls(sweep):
+    r = sweep.runs
+    above = np.asarray(sweep.frequencies) > 1.1 * sweep.onset_hz
+    assert np.all(np.asarray(r.separated_fraction)[above] > 0.05)
+    assert np.all(np.asarray(r.min_force_ratio)[above] == 0.0)
+    assert float(np.min(np.asarray(r.tire_force))) >= 0.0  # a tire transmits no tension
+    assert np.all(np.asarray(r.status) == 0)
+
+
+def test_separation_is_resolved_not_stepped_over():
+    # a fast return onto the support inside one step would leave the wheel in free flight: the
+    # separated fraction and the force must not change when steps and samples are halved
+    f = 12.0
+    settle = settle_time(CAR)
+    base = bench_run(CAR, AMPLITUDE, f, settle, 5, 200)
+    fine = bench_run(CAR, AMPLITUDE, f, settle, 5, 400,
+                     jh.SolverSettings(rtol=1e-11, atol=1e-12))  # fmt: skip
+    # one sample of 1000 (the coarser resolution) in the separated fraction
+    assert float(base.separated_fraction) == pytest.approx(float(fine.separated_fraction),
+                                                           abs=1.5e-3)  # fmt: skip
+    np.testing.assert_allclose(base.tire_force, fine.tire_force[::2], rtol=0,
+                               atol=1e-6 * float(np.max(fine.tire_force)))  # fmt: skip
+
+
+ABOVE_ONSET_BIAS = (
+    "above onset, jax.grad through the adaptive solver differs from central differences by "
+    "0.7-0.9 % (c_t = 200 and 0; stable in h from 0.1 to 2 N s/m and at 4x the samples): the "
+    "repeated contact kinks fall inside steps whose sizes carry no gradient. Needs steps ended "
+    "at the contact changes (issue: seed-002 car, item 5); strict, so a fix shows up here"
+)
+
+
+@pytest.mark.parametrize("f", [
+    3.0,  # below the onset (about 5 Hz)
+    pytest.param(9.0, marks=pytest.mark.xfail(reason=ABOVE_ONSET_BIAS, strict=True)),
+])  # fmt: skip
+def test_gradient_of_the_force_margin_wrt_damping_matches_finite_differences(f):
+    settle = settle_time(CAR)
+    settings = jh.SolverSettings(rtol=1e-11, atol=1e-12)
+
+    def margin(c_s):
+        car = QuarterBench(c_s=c_s, c_t=200.0)
+        return bench_run(car, AMPLITUDE, f, settle, 5, 200, settings).force_margin
+
+    grad = float(jax.grad(margin)(1500.0))
+    fd = finite_difference_grad(lambda c: float(margin(c)), 1500.0, 0.5)
+    assert np.isfinite(grad)
+    # central difference: h = 0.5 N s/m gives truncation ~h^2 f''' and solver noise 1e-11/h;
+    # the sampled minimum moves between samples with c_s (its argmin is piecewise constant),
+    # so the two agree to 1e-4 relative
+    assert grad == pytest.approx(fd, rel=1e-4)
+
+
+def test_config_errors_name_the_field():
+    base = {"vehicle": {"model": "quarter-bench"},
+            "scenario": {"amplitude": 0.05, "frequencies": {"range": [1.0, 10.0], "points": 4}}}
+    config = parse_bench_config(base)
+    assert config.frequencies[0] == 1.0 and config.frequencies.size == 4
+    np.testing.assert_allclose(np.diff(np.log(config.frequencies)), np.log(10.0) / 3)  # log
+    bad = {**base, "scenario": {"amplitude": 0.05, "frequencies": {"range": [10.0, 1.0]}}}
+    with pytest.raises(ConfigError, match=r"scenario.frequencies\] range"):
+        parse_bench_config(bad)
+    with pytest.raises(ConfigError, match="bench support is the road"):
+        parse_bench_config({**base, "road": {"type": "flat"}})
+    with pytest.raises(ConfigError, match="quarter-bench"):
+        parse_bench_config({**base, "vehicle": {"model": "quarter-car"}})
+    with pytest.raises(ConfigError, match="jaxhaul bench"):
+        jh.parse_config({"vehicle": {"model": "quarter-bench"}})
+
+
+def test_cli_prints_the_contract_json(tmp_path):
+    config = tmp_path / "bench.toml"
+    config.write_text(
+        '[vehicle]\nmodel = "quarter-bench"\n'
+        '[scenario]\namplitude = 0.05\nfrequencies = { range = [2.0, 9.0], points = 6 }\n'
+    )
+    out = subprocess.run([sys.executable, "-m", "jaxhaul", "bench", str(config), "--json",
+                          "--plot", str(tmp_path / "plots")],
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    for key in ("frequencies_hz", "min_force_ratio", "separated_fraction", "body_acc_amplitude",
+                "body_disp_amplitude", "onset_hz"):  # fmt: skip
+        assert key in report
+    assert len(report["frequencies_hz"]) == 6
+    assert report["onset_hz"] == pytest.approx(_closed_form_onset(QuarterBench()), rel=2e-4)
+    assert (tmp_path / "plots" / "bench_traces.png").stat().st_size > 10_000
