@@ -76,6 +76,15 @@ from ._analysis.modes import (
     undamped_modes as undamped_modes,
 )
 from ._force.tire import tire_force as tire_force
+from ._mechanics.constraints import (
+    AbstractConstrainedSystem as AbstractConstrainedSystem,
+    constrained_accelerations as constrained_accelerations,
+    constrained_normal_form as constrained_normal_form,
+    ConstrainedNormalForm as ConstrainedNormalForm,
+    constraint_forces as constraint_forces,
+    constraint_residual as constraint_residual,
+    project_velocities as project_velocities,
+)
 from ._mechanics.euler_lagrange import (
     accelerations as accelerations,
     generalized_force_balance as generalized_force_balance,
