@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -167,3 +168,32 @@ def test_cli_prints_the_contract_json(tmp_path):
     assert len(report["frequencies_hz"]) == 6
     assert report["onset_hz"] == pytest.approx(_closed_form_onset(QuarterBench()), rel=2e-4)
     assert (tmp_path / "plots" / "bench_traces.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("law", ["factory", "skyhook", "groundhook"])
+def test_adaptive_suspension_keeps_the_energy_balance(law):
+    """ΔE + W_dissipated = W_road with the seed-002 elements on: progressive spring with a bump
+    stop (engaged over the bump), adaptive damper and dry friction, the wheel lifting off."""
+    from .test_energy import _balance, _ride_powers
+
+    # s is measured from the spring-free length: the static compression is about 0.13 m here,
+    # so a 0.16 m clearance engages the stop over the bump
+    car = QuarterBench(c_s=500.0, c_max=4000.0, damper_law=law, control_width=0.05,
+                       friction=150.0, friction_width=0.01, k_s3=1.0e5, bump_clearance=0.16,
+                       bump_rate=1.0e5, c_t=80.0)  # fmt: skip
+    road = jh.make_road(jh.CosineBump(0.1, 0.6, 1.0))
+    scenario = jh.Scenario(speed=12.0, duration=1.5)
+    system = jh.ride_system(car, road, scenario)
+    x0, ok = jh.initial_state(car, road, scenario)
+    assert bool(ok)
+    ts = jnp.linspace(0.0, 1.5, 301)
+    dE, w_diss, w_in = _balance(system, _ride_powers(system, system, lambda t, q, qd: (q, qd)),
+                                x0, ts)  # fmt: skip
+    sol = jh.simulate_ride(car, road, scenario)
+    assert float(jnp.max(sol.suspension_compression)) > 0.16  # the bump stop is reached
+    assert float(jnp.min(sol.tire_force)) == 0.0  # and the wheel lifts off
+    scale = float(jnp.max(jnp.abs(w_in)))
+    assert scale > 10.0
+    assert float(jnp.min(jnp.diff(w_diss))) >= -1e-9 * scale  # every element dissipates
+    # 1e-7 of the work scale, as for the plain models (tests/test_energy.py)
+    np.testing.assert_allclose(dE + w_diss, w_in, rtol=0, atol=1e-7 * scale)

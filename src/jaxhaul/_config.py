@@ -10,6 +10,7 @@ import jax.numpy as jnp
 import jax.random as jr
 import numpy as np
 
+from ._force.suspension import DAMPER_LAWS
 from ._models import BENCH_MODELS, MODELS, parameter_defaults
 from ._road.base import make_road, Road
 from ._road.iso8608 import ISO8608_GD_N0, iso8608_profile
@@ -106,7 +107,8 @@ def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
 
 def vehicle_parameters(table: dict) -> tuple[str, dict]:
     """(model name, parameter name -> value or list of values) after preset and overrides."""
-    _check_keys(table, ("model", "preset", "params", "tire_contact", "kinematics"), "vehicle")
+    _check_keys(table, ("model", "preset", "params", "tire_contact", "kinematics", "damper_law"),
+                "vehicle")  # fmt: skip
     params = {}
     if "preset" in table:
         try:
@@ -160,6 +162,11 @@ def build_vehicle(table: dict):
         "kinematics": _choice(table, "kinematics", "vehicle", ("small-angle", "exact"),
                               "small-angle"),
     }  # fmt: skip
+    if "damper_law" in table or "damper_law" in {f.name for f in dataclasses.fields(cls)}:
+        if "damper_law" not in {f.name for f in dataclasses.fields(cls)}:
+            raise ConfigError(f"[vehicle] damper_law: model {model!r} has linear dampers only "
+                              f"(adaptive dampers: quarter-bench)")  # fmt: skip
+        structure["damper_law"] = _choice(table, "damper_law", "vehicle", DAMPER_LAWS, "passive")
     if n is None:
         vehicle = cls(**values, **structure)
         return model, vehicle, {}, None

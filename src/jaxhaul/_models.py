@@ -16,7 +16,7 @@ MODELS: dict[str, type[AbstractRideVehicle]] = {
 }
 BENCH_MODELS = ("quarter-bench",)  # run by `jaxhaul bench`, not `simulate` or `sweep`
 
-STRUCTURAL_FIELDS = ("tire_contact", "kinematics")
+STRUCTURAL_FIELDS = ("tire_contact", "kinematics", "damper_law")
 
 
 def parameter_defaults(cls: type[AbstractRideVehicle]) -> dict[str, float]:

@@ -3,6 +3,7 @@
 import abc
 
 import equinox as eqx
+import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._custom_types import Coordinates, Scalar, Velocities
@@ -85,6 +86,21 @@ class AbstractRideVehicle(eqx.Module):
     @abc.abstractmethod
     def positive_parameters(self) -> dict[str, Float[Array, "..."]]:
         """Parameters that must be > 0 (masses, inertias, lengths), by name, for validation."""
+
+    def suspension_energy(self, s: Float[Array, " n_suspension"]) -> Scalar:
+        """Elastic energy of the suspension at compressions `s` [J]: ½ Σ k s² (linear springs).
+        Override for nonlinear elements (`jaxhaul._force.suspension`)."""
+        return 0.5 * jnp.sum(self.suspension_rates() * s**2)
+
+    def has_suspension_forces(self) -> bool:
+        """Structural flag: True when `suspension_forces` adds forces (adaptive dampers, dry
+        friction) to the linear dampers of `suspension_damping`."""
+        return False
+
+    def suspension_forces(self, q: Coordinates, qd, s_rate) -> Float[Array, " n_suspension"]:
+        """Suspension forces beyond the linear dampers [N], > 0 pushing the bodies apart, from
+        the state and the compression rates `s_rate` [m/s] (only if `has_suspension_forces`)."""
+        return jnp.zeros_like(s_rate)
 
 
 class AbstractTruck(AbstractRideVehicle):

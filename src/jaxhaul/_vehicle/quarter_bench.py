@@ -1,14 +1,76 @@
 """The seed-002 bench stand: a quarter car standing on a support that moves up and down."""
 
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from .._force.suspension import (
+    adaptive_damper_force, DAMPER_LAWS, damper_control, dry_friction_force,
+    progressive_spring_energy,
+)  # fmt: skip
 from .quarter_car import QuarterCar
+
+
+NO_STOP = 10.0  # [m]: a clearance beyond any suspension travel (parameters must be finite)
+
+
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
+def _law(law: str) -> str:
+    if law not in DAMPER_LAWS:
+        raise ValueError(f"damper_law must be one of {DAMPER_LAWS}; got {law!r}")
+    return law
 
 
 class QuarterBench(QuarterCar):
     """A quarter car on the bench of seed 002 (its Figure 2): the support under the tire moves
     h(t) = A sin(2π f t), amplitude A and frequency f set by the bench (`jaxhaul bench`).
 
-    The vehicle is the quarter car, with the same parameters and defaults (a passenger-car
-    corner); only the excitation differs. The tire is unilateral by default: it cannot pull the
-    wheel down, so the wheel separates from the support when the contact force would go
-    negative (the seed's criterion: wheel centre to support distance R above the static R0).
+    The quarter car's parameters and defaults (a passenger-car corner), and the seed-002
+    suspension elements, all off by default (`jaxhaul._force.suspension`):
+
+    - `k_s3` [N/m³]: progression of the spring, F = k_s s + k_s3 s³.
+    - `bump_clearance`, `rebound_clearance` [m], compression and extension from the spring-free
+      length at which the stops engage (default 10 m: none), and `bump_rate`, `rebound_rate`
+      [N/m]: the stops.
+    - `damper_law`: "passive" (the linear damper c_s), or "factory", "skyhook", "groundhook": an
+      adaptive damper with c(u) = c_s + (c_max − c_s) u, u ∈ [0, 1] from the law, switched over
+      `control_width` [m/s]; `c_max` [N s/m] (no effect below c_s).
+    - `friction` [N], `friction_width` [m/s]: dry friction P tanh(ṡ / v_f) in the suspension.
+
+    The tire is unilateral by default: it cannot pull the wheel down, so the wheel separates from
+    the support when the contact force would go negative (the seed's R > R0).
     """
+
+    k_s3: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    bump_clearance: Float[Array, ""] = eqx.field(converter=_f, default=NO_STOP)
+    bump_rate: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    rebound_clearance: Float[Array, ""] = eqx.field(converter=_f, default=NO_STOP)
+    rebound_rate: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    c_max: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    control_width: Float[Array, ""] = eqx.field(converter=_f, default=0.05)
+    friction: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    friction_width: Float[Array, ""] = eqx.field(converter=_f, default=0.01)
+    damper_law: str = eqx.field(static=True, default="passive", converter=_law)
+
+    def positive_parameters(self):
+        return {**super().positive_parameters(), "control_width": self.control_width,
+                "friction_width": self.friction_width}  # fmt: skip
+
+    def suspension_energy(self, s):
+        return jnp.sum(progressive_spring_energy(
+            s, self.k_s, self.k_s3, self.bump_clearance, self.bump_rate,
+            self.rebound_clearance, self.rebound_rate,
+        ))  # fmt: skip
+
+    def has_suspension_forces(self):
+        return True
+
+    def suspension_forces(self, q, qd, s_rate):
+        extra = jnp.zeros_like(s_rate)
+        if self.damper_law != "passive":
+            u = damper_control(self.damper_law, s_rate, qd[0], qd[1], self.control_width)
+            extra = adaptive_damper_force(s_rate, 0.0, jnp.maximum(self.c_max - self.c_s, 0.0), u)
+        return extra + dry_friction_force(s_rate, self.friction, self.friction_width)

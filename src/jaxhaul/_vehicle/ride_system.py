@@ -121,11 +121,7 @@ class RideSystem(AbstractLagrangianSystem):
         s = v.suspension_compression(q)
         delta = self.tire_compression(t, q)
         tires = tire_elastic_energy(delta, v.tire_rates(), v.tire_contact)
-        return (
-            v.gravity_potential(q, self.road.angle)
-            + 0.5 * jnp.sum(v.suspension_rates() * s**2)
-            + jnp.sum(tires)
-        )
+        return v.gravity_potential(q, self.road.angle) + v.suspension_energy(s) + jnp.sum(tires)
 
     def dissipation(self, t, q, qd):
         v = self.vehicle
@@ -139,6 +135,9 @@ class RideSystem(AbstractLagrangianSystem):
     def generalized_forces(self, t, q, qd):
         v = self.vehicle
         Q = jnp.zeros_like(q)
+        if v.has_suspension_forces():
+            s_rate, J_s = _suspension_rate_and_jacobian(v, q, qd)
+            Q = Q + virtual_work(J_s, v.suspension_forces(q, qd, s_rate))
         longitudinal = isinstance(v, AbstractTruck) and self.longitudinal_free
         if v.tire_contact == "unilateral" or longitudinal:
             delta, ddt, J = deflection_jacobians(self.tire_compression, t, q)
@@ -167,7 +166,16 @@ class RideSystem(AbstractLagrangianSystem):
         _, s_rate = jax.jvp(v.suspension_compression, (q,), (qd,))
         delta, rate = deflection_rate(self.tire_compression, t, q, qd)
         damper = tire_damper_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
-        return v.suspension_damping() * s_rate**2, damper * rate
+        suspension = v.suspension_damping() * s_rate**2
+        if v.has_suspension_forces():
+            suspension = suspension + v.suspension_forces(q, qd, s_rate) * s_rate
+        return suspension, damper * rate
+
+
+def _suspension_rate_and_jacobian(vehicle, q, qd):
+    """ṡ and ∂s/∂q of the suspension compressions (forward mode: a few columns)."""
+    _, s_rate = jax.jvp(vehicle.suspension_compression, (q,), (qd,))
+    return s_rate, jax.jacfwd(vehicle.suspension_compression)(q)
 
 
 def ride_core(system: AbstractLagrangianSystem) -> RideSystem | None:
