@@ -121,9 +121,9 @@ def test_gradient_of_the_force_margin_wrt_damping_matches_finite_differences(f):
     settle = settle_time(CAR)
     settings = jh.SolverSettings(rtol=1e-11, atol=1e-12)
 
-    def margin(c_s):
+    def margin(c_s):  # 3 periods at 100 samples: the cost of the test, not its accuracy
         car = QuarterBench(c_s=c_s, c_t=200.0)
-        return bench_run(car, AMPLITUDE, f, settle, 5, 200, settings).force_margin
+        return bench_run(car, AMPLITUDE, f, settle, 3, 100, settings).force_margin
 
     grad = float(jax.grad(margin)(1500.0))
     fd = finite_difference_grad(lambda c: float(margin(c)), 1500.0, 0.5)

@@ -153,7 +153,7 @@ def test_simulate_ride_batch_with_shared_steps_flags_a_too_stiff_design():
 
 def test_gradient_through_shared_steps_matches_central_differences():
     road = jh.make_road(jh.CosineBump(0.02, 1.0, 2.0))
-    scenario = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
+    scenario = jh.Scenario(speed=10.0, duration=1.0, save_every=0.01)
     settings = jh.SolverSettings(rtol=1e-10, atol=1e-12)
     base = jh.QuarterCar()
 

@@ -1,0 +1,107 @@
+"""Runs of the seed-002 car: consistent start at speed, constrained integration, outputs."""
+
+import dataclasses
+
+import diffrax as dfx
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import optimistix as optx
+from jaxtyping import Array, Float, Int
+
+from .._mechanics.constraints import constrained_accelerations, constrained_normal_form
+from .._road.base import Road
+from .._vehicle.adaptive_car import AdaptiveCar, AdaptiveCarSystem
+from .fused_rk import FusedERK
+from .settings import SolverSettings
+from .status import NO_EQUILIBRIUM, NON_FINITE, OK
+
+VERTICAL = slice(1, 5)  # Z, theta, eta1, eta2
+BAUMGARTE = (20.0, 20.0)  # [1/s]: drift control of the clutch and gearbox angles
+
+
+class CarSolution(eqx.Module):
+    """A car run at the save times: `q`, `qd`, `qdd` (n_time, 12) in `coordinate_names` order,
+    `multipliers` (n_time, 4) [N, N, N m, N m] for (slip_N1, slip_N2, clutch, gearbox),
+    `normal_force` (n_time, 2) [N] front and rear (0 when a wheel has left the road),
+    `suspension_compression` (n_time, 2) [m], `speed` [m/s], `status`, `num_steps`."""
+
+    ts: Float[Array, " n_time"]
+    q: Float[Array, "n_time 12"]
+    qd: Float[Array, "n_time 12"]
+    qdd: Float[Array, "n_time 12"]
+    multipliers: Float[Array, "n_time 4"]
+    normal_force: Float[Array, "n_time 2"]
+    suspension_compression: Float[Array, "n_time 2"]
+    speed: Float[Array, " n_time"]
+    status: Int[Array, ""]
+    num_steps: Int[Array, ""]
+
+
+def car_initial_state(car: AdaptiveCar, road: Road, speed, *, throw: bool = True):
+    """(x0, ok): rolling at `speed` [m/s] with every rotation consistent with it (no slip,
+    clutch locked, gear engaged), the driveline untwisted, and the body in static equilibrium
+    on the road at X = 0 (bilateral tires first, then the car's own contact)."""
+    v = jnp.asarray(speed, dtype=float)
+    wheel = v / car.r
+    qd = jnp.zeros(12).at[0].set(v)
+    qd = qd.at[jnp.array([8, 9, 10, 11])].set(wheel)
+    qd = qd.at[jnp.array([5, 6, 7])].set(car.i_k * wheel)
+
+    def vertical_solve(c, guess):
+        system = AdaptiveCarSystem(c, road)
+
+        def residual(z, _):
+            q = jnp.zeros(12).at[VERTICAL].set(z)
+            qdd, _ = constrained_accelerations(system, 0.0, q, jnp.zeros(12))
+            return qdd[VERTICAL]
+
+        solver = optx.Newton(rtol=1e-12, atol=1e-10, cauchy_termination=True)
+        return optx.root_find(residual, solver, guess, max_steps=64, throw=throw)
+
+    bilateral = vertical_solve(dataclasses.replace(car, tire_contact="bilateral"), jnp.zeros(4))
+    polished = vertical_solve(car, bilateral.value)
+    ok = (bilateral.result == optx.RESULTS.successful) & (polished.result == optx.RESULTS.successful)
+    q = jnp.zeros(12).at[VERTICAL].set(polished.value)
+    return jnp.concatenate([q, qd]), ok
+
+
+@eqx.filter_jit
+def simulate_car(
+    car: AdaptiveCar,
+    road: Road,
+    speed,
+    throttle,
+    duration: float = 5.0,
+    save_every: float = 0.01,
+    settings: SolverSettings = SolverSettings(),
+) -> CarSolution:
+    """The car from `speed` [m/s] at constant `throttle` on `road` for `duration` [s].
+
+    The constraints (no slip, clutch, gearbox) are solved with the equations at every stage;
+    the clutch and gearbox angles get Baumgarte drift control (`BAUMGARTE`). jit-, vmap- and
+    grad-safe; failures in `status`."""
+    system = AdaptiveCarSystem(car, road, throttle)
+    x0, ok = car_initial_state(car, road, speed, throw=False)
+    field = constrained_normal_form(system, baumgarte=BAUMGARTE)
+    n_save = int(round(duration / save_every)) + 1
+    ts = jnp.linspace(0.0, duration, n_save)
+    dtmax = settings.dtmax if settings.dtmax is not None else save_every
+    sol = dfx.diffeqsolve(
+        dfx.ODETerm(lambda t, x, args: field(t, x)),
+        FusedERK(settings.method) if FusedERK.supports(settings.method) else settings.solver(),
+        0.0, duration, None, x0, saveat=dfx.SaveAt(ts=ts),
+        stepsize_controller=dfx.PIDController(rtol=settings.rtol, atol=settings.atol, dtmax=dtmax),
+        max_steps=settings.max_steps, throw=False,
+    )  # fmt: skip
+    xs = sol.ys
+    q, qd = xs[:, :12], xs[:, 12:]
+    qdd, lam = jax.vmap(field.accelerations)(ts, xs)
+    normal = jax.vmap(system.normal_forces)(ts, q, qd)
+    s = jax.vmap(car.suspension_compression)(q)
+    finite = jnp.all(jnp.isfinite(xs))
+    status = jnp.where(ok, jnp.where(sol.result == dfx.RESULTS.successful,
+                                     jnp.where(finite, OK, NON_FINITE), sol.result._value),
+                       NO_EQUILIBRIUM)  # fmt: skip
+    return CarSolution(ts, q, qd, qdd, lam, normal, s, qd[:, 0], status,
+                       sol.stats["num_accepted_steps"])  # fmt: skip

@@ -1,0 +1,253 @@
+"""The seed-002 car: front-wheel drive, drivetrain, no-slip contacts, adaptive suspension.
+
+Planar model after Dubrovskiy et al. (Machines 2021, eq. 1-4; models-adaptive-car.md). Twelve
+coordinates, the ten of the paper and two redundant ones, with four velocity-level constraints
+solved by Lagrange multipliers (`jaxhaul.AbstractConstrainedSystem`):
+
+    q = (X, Z, theta, eta1, eta2, phi_dv, phi_sts, phi_kp, phi_g, phi_k1, phi_N1, phi_N2)
+
+- X along the road (uphill positive on a grade), Z and the unsprung eta1, eta2 normal to it, up;
+  theta body pitch (nose down positive, small-angle kinematics as the seed writes them).
+- The drivetrain: phi_dv engine flywheel (J_dv), phi_sts clutch disc and gearbox input (J_sts),
+  phi_kp gearbox driven parts (J_kp), phi_g from the synchroniser to the driven wheels (J_g),
+  phi_k1 driven (front) wheel rims (J_k1).
+- Redundant: phi_N1 the front tire's tread and contact patch (J_N1), joined to the rim by the
+  tire's angular stiffness C_phi1; phi_N2 the rear (rolling) wheels (J_k2).
+
+Constraints (rows of A q' = 0; multipliers in N or N m):
+    no slip at N1: X' − r phi_N1' = 0  (λ: tangential force of the road on the front tires)
+    no slip at N2: X' − r phi_N2' = 0  (rear tires)
+    clutch locked: phi_sts' − phi_dv' = 0
+    gearbox:       phi_kp' − i_k phi_g' = 0   (i_k: overall ratio, engine side over wheel side)
+
+Elements: torsional sections TP1 (phi_sts to phi_kp, C_TP1, K_TP1) and TP2 (phi_g to phi_k1,
+C_TP2, K_TP2); progressive suspension springs with stops and adaptive dampers per axle; dry
+friction in the suspension; unilateral tires (normal stiffness and damping per axle); engine
+torque M_dv = throttle x curve(engine speed); transmission friction torques M_tr1 (engine side),
+M_tr2 (wheel side); rolling resistance f N r at each wheel; air drag; grade. Sign functions of
+friction and rolling resistance are tanh(v / width), with their widths stated.
+"""
+
+from typing import ClassVar
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from .._force.suspension import (
+    adaptive_damper_force, DAMPER_LAWS, damper_control, dry_friction_force,
+    progressive_spring_energy, torsional_energy,
+)  # fmt: skip
+from .._force.tire import check_contact, tire_damper_force, tire_elastic_energy
+from .._mechanics.constraints import AbstractConstrainedSystem
+from .._mechanics.virtual_work import deflection_jacobians, virtual_work
+from .._road.base import Road
+from .base import AIR_DENSITY, GRAVITY
+
+SIGN_WIDTH = 0.01  # [m/s or rad/s]: regularisation of the friction and rolling-resistance signs
+
+# 2.0 TSI-class torque curve [rpm, N m] (VW Passat CC 2.0 TSI: 280 N m from 1700 to 5000 rpm)
+ENGINE_RPM = (0.0, 800.0, 1500.0, 1700.0, 5000.0, 6000.0, 6500.0, 7000.0)
+ENGINE_TORQUE = (0.0, 150.0, 250.0, 280.0, 280.0, 240.0, 200.0, 0.0)
+
+
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
+def _law(law: str) -> str:
+    if law not in DAMPER_LAWS:
+        raise ValueError(f"damper_law must be one of {DAMPER_LAWS}; got {law!r}")
+    return law
+
+
+class AdaptiveCar(eqx.Module):
+    """Design parameters of the seed-002 car (SI). Defaults: a VW Passat CC-class front-wheel-drive
+    saloon, whole car in the pitch plane (each axle's two wheels lumped); sources and reasoning
+    in docs/adaptive_car.md.
+
+    Masses and geometry: `M_p` sprung mass, `J_theta` its pitch inertia, `M1`, `M2` unsprung
+    masses front and rear, `L1`, `L2` CoG to front and rear axle, `r` rolling radius.
+    Suspension per axle i = 1, 2: `k_si` spring rate, `k_s3i` progression [N/m³],
+    `bump_clearance`, `bump_rate` (stops, from the spring-free length), `c_si` damping (the soft
+    end of an adaptive damper), `c_maxi` its hard end, `friction_i` dry friction [N].
+    Tires: `k_ti`, `c_ti` normal stiffness and damping, `C_phi1` front angular stiffness [N m/rad],
+    `f_roll` rolling-resistance coefficient. Drivetrain: `J_dv`, `J_sts`, `J_kp`, `J_g`, `J_k1`,
+    `J_N1`, `J_k2` [kg m²], `i_k` overall gear ratio, `C_TP1`, `K_TP1`, `C_TP2`, `K_TP2`
+    [N m/rad, N m s/rad], `M_tr1`, `M_tr2` friction torques [N m]. `drag_area` C_d A [m²].
+    """
+
+    M_p: Float[Array, ""] = eqx.field(converter=_f, default=1350.0)
+    J_theta: Float[Array, ""] = eqx.field(converter=_f, default=2400.0)
+    M1: Float[Array, ""] = eqx.field(converter=_f, default=90.0)
+    M2: Float[Array, ""] = eqx.field(converter=_f, default=80.0)
+    L1: Float[Array, ""] = eqx.field(converter=_f, default=1.05)
+    L2: Float[Array, ""] = eqx.field(converter=_f, default=1.66)
+    r: Float[Array, ""] = eqx.field(converter=_f, default=0.31)
+    k_s1: Float[Array, ""] = eqx.field(converter=_f, default=5.0e4)
+    k_s2: Float[Array, ""] = eqx.field(converter=_f, default=4.4e4)
+    k_s31: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    k_s32: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    bump_clearance: Float[Array, ""] = eqx.field(converter=_f, default=10.0)
+    bump_rate: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    c_s1: Float[Array, ""] = eqx.field(converter=_f, default=4.0e3)
+    c_s2: Float[Array, ""] = eqx.field(converter=_f, default=3.6e3)
+    c_max1: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    c_max2: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    control_width: Float[Array, ""] = eqx.field(converter=_f, default=0.05)
+    friction_1: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    friction_2: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    k_t1: Float[Array, ""] = eqx.field(converter=_f, default=4.6e5)
+    k_t2: Float[Array, ""] = eqx.field(converter=_f, default=4.6e5)
+    c_t1: Float[Array, ""] = eqx.field(converter=_f, default=200.0)
+    c_t2: Float[Array, ""] = eqx.field(converter=_f, default=200.0)
+    C_phi1: Float[Array, ""] = eqx.field(converter=_f, default=1.2e5)
+    f_roll: Float[Array, ""] = eqx.field(converter=_f, default=0.012)
+    J_dv: Float[Array, ""] = eqx.field(converter=_f, default=0.15)
+    J_sts: Float[Array, ""] = eqx.field(converter=_f, default=0.02)
+    J_kp: Float[Array, ""] = eqx.field(converter=_f, default=0.01)
+    J_g: Float[Array, ""] = eqx.field(converter=_f, default=0.1)
+    J_k1: Float[Array, ""] = eqx.field(converter=_f, default=1.6)
+    J_N1: Float[Array, ""] = eqx.field(converter=_f, default=0.4)
+    J_k2: Float[Array, ""] = eqx.field(converter=_f, default=2.0)
+    i_k: Float[Array, ""] = eqx.field(converter=_f, default=5.0)
+    C_TP1: Float[Array, ""] = eqx.field(converter=_f, default=1.5e3)
+    K_TP1: Float[Array, ""] = eqx.field(converter=_f, default=3.0)
+    C_TP2: Float[Array, ""] = eqx.field(converter=_f, default=2.0e4)
+    K_TP2: Float[Array, ""] = eqx.field(converter=_f, default=40.0)
+    M_tr1: Float[Array, ""] = eqx.field(converter=_f, default=5.0)
+    M_tr2: Float[Array, ""] = eqx.field(converter=_f, default=10.0)
+    drag_area: Float[Array, ""] = eqx.field(converter=_f, default=0.64)
+    damper_law: str = eqx.field(static=True, default="passive", converter=_law)
+    tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
+
+    coordinate_names: ClassVar[tuple[str, ...]] = (
+        "X", "Z", "theta", "eta1", "eta2", "phi_dv", "phi_sts", "phi_kp", "phi_g", "phi_k1",
+        "phi_N1", "phi_N2",
+    )  # fmt: skip
+    constraint_names: ClassVar[tuple[str, ...]] = ("slip_N1", "slip_N2", "clutch", "gearbox")
+    tire_names: ClassVar[tuple[str, ...]] = ("front", "rear")
+
+    def engine_torque(self, speed, throttle):
+        """Engine torque [N m] at crankshaft speed `speed` [rad/s] and `throttle` in [0, 1]."""
+        rpm = speed * 60.0 / (2.0 * jnp.pi)
+        return throttle * jnp.interp(rpm, jnp.asarray(ENGINE_RPM), jnp.asarray(ENGINE_TORQUE))
+
+    def suspension_compression(self, q):
+        """s_i [m], > 0 in compression: the seed's f_P1 = Z + L1 tan(theta) − eta1 with sign
+        reversed (pitch nose down positive lowers the front)."""
+        Z, theta, eta1, eta2 = q[1], q[2], q[3], q[4]
+        return jnp.stack([eta1 - (Z - self.L1 * theta), eta2 - (Z + self.L2 * theta)])
+
+
+class AdaptiveCarSystem(AbstractConstrainedSystem):
+    """`car` on `road` with a constant `throttle` in [0, 1]: the constrained Lagrangian system."""
+
+    car: AdaptiveCar
+    road: Road
+    throttle: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+
+    @property
+    def coordinate_names(self):
+        return self.car.coordinate_names
+
+    @property
+    def constraint_names(self):
+        return self.car.constraint_names
+
+    def has_constant_mass_matrix(self):
+        return True
+
+    def kinetic_energy(self, t, q, qd):
+        c = self.car
+        inertia = jnp.stack([c.M_p + c.M1 + c.M2, c.M_p, c.J_theta, c.M1, c.M2, c.J_dv, c.J_sts,
+                             c.J_kp, c.J_g, c.J_k1, c.J_N1, c.J_k2])  # fmt: skip
+        return 0.5 * jnp.sum(inertia * qd**2)
+
+    def tire_compression(self, t, q):
+        """δ_i = h(x_i) − eta_i [m] under the front (X + L1) and rear (X − L2) wheels."""
+        x = q[0]
+        h = jnp.stack([self.road.height(x + self.car.L1), self.road.height(x - self.car.L2)])
+        return h - jnp.stack([q[3], q[4]])
+
+    def _rates(self):
+        c = self.car
+        return jnp.stack([c.k_t1, c.k_t2]), jnp.stack([c.c_t1, c.c_t2])
+
+    def potential_energy(self, t, q):
+        c = self.car
+        angle = self.road.angle
+        masses = c.M_p + c.M1 + c.M2
+        gravity = GRAVITY * (masses * q[0] * jnp.sin(angle)
+                             + (c.M_p * q[1] + c.M1 * q[3] + c.M2 * q[4]) * jnp.cos(angle))  # fmt: skip
+        s = c.suspension_compression(q)
+        springs = (progressive_spring_energy(s[0], c.k_s1, c.k_s31, c.bump_clearance, c.bump_rate)
+                   + progressive_spring_energy(s[1], c.k_s2, c.k_s32, c.bump_clearance,
+                                               c.bump_rate))  # fmt: skip
+        k_t, _ = self._rates()
+        tires = jnp.sum(tire_elastic_energy(self.tire_compression(t, q), k_t, c.tire_contact))
+        driveline = (torsional_energy(q[6] - q[7], c.C_TP1) + torsional_energy(q[8] - q[9], c.C_TP2)
+                     + torsional_energy(q[9] - q[10], c.C_phi1))  # fmt: skip
+        return gravity + springs + tires + driveline
+
+    def dissipation(self, t, q, qd):
+        c = self.car
+        _, s_rate = jax.jvp(c.suspension_compression, (q,), (qd,))
+        D = 0.5 * (c.c_s1 * s_rate[0] ** 2 + c.c_s2 * s_rate[1] ** 2)
+        D = D + 0.5 * c.K_TP1 * (qd[6] - qd[7]) ** 2 + 0.5 * c.K_TP2 * (qd[8] - qd[9]) ** 2
+        return D
+
+    def normal_forces(self, t, q, qd):
+        """Tire normal forces [N] (unilateral: ≥ 0), front and rear."""
+        delta, ddt, J = deflection_jacobians(self.tire_compression, t, q)
+        rate = ddt + J @ qd
+        k_t, c_t = self._rates()
+        spring = k_t * (jnp.maximum(delta, 0.0) if self.car.tire_contact == "unilateral"
+                        else delta)  # fmt: skip
+        return spring + tire_damper_force(delta, rate, k_t, c_t, self.car.tire_contact)
+
+    def generalized_forces(self, t, q, qd):
+        c = self.car
+        Q = jnp.zeros_like(q)
+        # tire damping by virtual work (a tire damper cannot pull)
+        delta, ddt, J_t = deflection_jacobians(self.tire_compression, t, q)
+        k_t, c_t = self._rates()
+        damper = tire_damper_force(delta, ddt + J_t @ qd, k_t, c_t, c.tire_contact)
+        Q = Q + virtual_work(J_t, damper)
+        # adaptive part of the dampers and dry friction, along the suspension deflections
+        J_s = jax.jacfwd(c.suspension_compression)(q)
+        s_rate = J_s @ qd
+        extra = jnp.zeros(2)
+        if c.damper_law != "passive":
+            body = jnp.stack([qd[1] - c.L1 * qd[2], qd[1] + c.L2 * qd[2]])  # body at the axles
+            u = damper_control(c.damper_law, s_rate, body, jnp.stack([qd[3], qd[4]]),
+                               c.control_width)  # fmt: skip
+            c_extra = jnp.maximum(jnp.stack([c.c_max1 - c.c_s1, c.c_max2 - c.c_s2]), 0.0)
+            extra = adaptive_damper_force(s_rate, 0.0, c_extra, u)
+        friction = dry_friction_force(s_rate, jnp.stack([c.friction_1, c.friction_2]), SIGN_WIDTH)
+        Q = Q + virtual_work(J_s, extra + friction)
+        # engine, transmission friction, rolling resistance, drag
+        sign = lambda v: jnp.tanh(v / SIGN_WIDTH)  # noqa: E731
+        normal = self.normal_forces(t, q, qd)
+        torques = jnp.zeros_like(q)
+        torques = torques.at[5].set(c.engine_torque(qd[5], self.throttle) - c.M_tr1 * sign(qd[5]))
+        torques = torques.at[8].set(-c.M_tr2 * sign(qd[8]))
+        torques = torques.at[10].set(-c.f_roll * normal[0] * c.r * sign(qd[10]))
+        torques = torques.at[11].set(-c.f_roll * normal[1] * c.r * sign(qd[11]))
+        drag = 0.5 * AIR_DENSITY * c.drag_area * qd[0] * jnp.abs(qd[0])
+        return Q + torques.at[0].add(-drag)
+
+    def constraint_matrix(self, t, q):
+        c = self.car
+        A = jnp.zeros((4, 12), dtype=q.dtype)
+        A = A.at[0, 0].set(1.0).at[0, 10].set(-c.r)
+        A = A.at[1, 0].set(1.0).at[1, 11].set(-c.r)
+        A = A.at[2, 6].set(1.0).at[2, 5].set(-1.0)
+        return A.at[3, 7].set(1.0).at[3, 8].set(-c.i_k)
+
+    def constraint_position(self, t, q):
+        c = self.car
+        # the clutch and gearbox constraints are holonomic (angles from 0 together)
+        return jnp.stack([jnp.zeros_like(q[0]), jnp.zeros_like(q[0]), q[6] - q[5],
+                          q[7] - c.i_k * q[8]])  # fmt: skip

@@ -1,0 +1,115 @@
+"""The seed-002 car: drivetrain through the no-slip multipliers, constraints, static loads."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import jaxhaul as jh
+from jaxhaul._mechanics.constraints import constraint_residual
+from jaxhaul._simulate.car import car_initial_state, simulate_car
+from jaxhaul._vehicle.adaptive_car import (
+    AdaptiveCar, AdaptiveCarSystem, ENGINE_RPM, ENGINE_TORQUE,
+)  # fmt: skip
+from jaxhaul._vehicle.base import AIR_DENSITY
+
+CAR = AdaptiveCar()
+FLAT = jh.make_road(jh.FlatProfile())
+G = float(jh.GRAVITY)
+
+
+def _total_mass(car):
+    return float(car.M_p + car.M1 + car.M2)
+
+
+def _traction(car, v, throttle):
+    """Wheel-side drive force [N]: engine torque through the gear, less both friction torques."""
+    speed = float(car.i_k) * v / float(car.r)
+    torque = throttle * np.interp(speed * 60 / (2 * np.pi), ENGINE_RPM, ENGINE_TORQUE)
+    return (float(car.i_k) * (torque - float(car.M_tr1)) - float(car.M_tr2)) / float(car.r)
+
+
+def _resistance(car, v):
+    return (float(car.f_roll) * _total_mass(car) * G
+            + 0.5 * AIR_DENSITY * float(car.drag_area) * v**2)  # fmt: skip
+
+
+def _equivalent_mass(car):
+    """The car's mass plus every rotating inertia referred to X through r and i_k."""
+    r, i = float(car.r), float(car.i_k)
+    wheel_side = float(car.J_N1 + car.J_k1 + car.J_g + car.J_k2) / r**2
+    engine_side = float(car.J_kp + car.J_sts + car.J_dv) * i**2 / r**2
+    return _total_mass(car) + wheel_side + engine_side
+
+
+def test_constant_throttle_accelerates_toward_the_speed_where_traction_equals_resistance():
+    throttle = 0.12
+    v_star = brentq(lambda v: _traction(CAR, v, throttle) - _resistance(CAR, v), 10.0, 40.0)
+    accelerations = []
+    for v0 in (0.9 * v_star, v_star, 1.1 * v_star):
+        sol = simulate_car(CAR, FLAT, v0, throttle, duration=3.0)
+        assert int(sol.status) == 0
+        a_sim = float(jnp.mean(sol.qdd[-101:, 0]))  # last second: driveline transients gone
+        v = float(sol.speed[-51])
+        expected = (_traction(CAR, v, throttle) - _resistance(CAR, v)) / _equivalent_mass(CAR)
+        # 1e-4 m/s² (0.16 N on the car): what is left of the driveline's torsional transient
+        # in a one-second mean; the accelerations themselves are ±0.03 m/s²
+        assert a_sim == pytest.approx(expected, abs=1e-4)
+        accelerations.append(a_sim)
+    assert accelerations[0] > 0.02 and accelerations[2] < -0.02  # toward v* from either side
+    assert abs(accelerations[1]) < 1e-4  # v*: traction equals resistance
+
+
+def test_constraints_hold_along_the_run_and_the_rear_multiplier_is_rolling_resistance():
+    road = jh.make_road(jh.CosineBump(0.03, 1.0, 10.0))
+    sol = simulate_car(CAR, road, 15.0, 0.2, duration=3.0)  # one compile for these tests
+    assert int(sol.status) == 0
+    system = AdaptiveCarSystem(CAR, road, 0.2)
+    residuals = jax.vmap(lambda t, q, qd: constraint_residual(system, t, q, qd))(sol.ts, sol.q,
+                                                                                 sol.qd)  # fmt: skip
+    # no slip and the locked clutch/gear hold to the solver's tolerance (rtol 1e-8 of ~50 rad/s)
+    assert float(jnp.max(jnp.abs(residuals))) < 1e-6
+    angles = sol.q[:, 6] - sol.q[:, 5], sol.q[:, 7] - CAR.i_k * sol.q[:, 8]
+    assert max(float(jnp.max(jnp.abs(a))) for a in angles) < 1e-8  # Baumgarte: no drift [rad]
+    # rear wheels: the multiplier is the tangential road force, -(f N + J_k2 a / r²)
+    a = sol.qdd[:, 0]
+    rear = -(CAR.f_roll * sol.normal_force[:, 1] + CAR.J_k2 * a / CAR.r**2)
+    np.testing.assert_allclose(sol.multipliers[:, 1], rear, rtol=0, atol=1e-6)  # N
+
+
+def test_static_axle_loads_are_the_lever_rule():
+    x0, ok = car_initial_state(CAR, FLAT, 0.0)
+    assert bool(ok)
+    system = AdaptiveCarSystem(CAR, FLAT)
+    normal = system.normal_forces(0.0, x0[:12], x0[12:])
+    L = float(CAR.L1 + CAR.L2)
+    front = (float(CAR.M_p) * float(CAR.L2) / L + float(CAR.M1)) * G
+    rear = (float(CAR.M_p) * float(CAR.L1) / L + float(CAR.M2)) * G
+    np.testing.assert_allclose(normal, [front, rear], rtol=1e-10)
+
+
+def test_wheel_leaves_the_road_over_a_high_bump_and_its_normal_force_is_zero():
+    road = jh.make_road(jh.CosineBump(0.12, 0.5, 5.0))
+    sol = simulate_car(CAR, road, 20.0, 0.1, duration=3.0)
+    assert int(sol.status) == 0
+    normal = np.asarray(sol.normal_force)
+    assert normal.min() == 0.0 and np.all(normal >= 0.0)  # separation, and no pull
+    assert np.sum(normal[:, 0] == 0.0) >= 2  # front wheel airborne over several samples
+
+
+def test_gradient_of_speed_gain_wrt_gear_ratio_matches_finite_differences():
+    def gain(i_k):
+        car = dataclasses.replace(CAR, i_k=i_k)
+        sol = simulate_car(car, FLAT, 20.0, 0.3, duration=1.0,
+                           settings=jh.SolverSettings(rtol=1e-10, atol=1e-12))  # fmt: skip
+        return sol.speed[-1] - sol.speed[0]
+
+    grad = float(jax.grad(gain)(5.0))
+    h = 1e-3
+    fd = (float(gain(5.0 + h)) - float(gain(5.0 - h))) / (2 * h)
+    # smooth in i_k (engine in the flat part of its curve): central differences to h² ~ 1e-6,
+    # solver noise 1e-10 / h; 1e-4 relative covers both
+    assert grad == pytest.approx(fd, rel=1e-4)
