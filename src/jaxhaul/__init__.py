@@ -119,6 +119,8 @@ from ._road.profiles import (
 )
 from ._road.table import read_profile_table as read_profile_table
 from ._simulate.equilibrium import Equilibrium as Equilibrium, static_equilibrium as static_equilibrium
+from ._analysis.bench import bench_run as bench_run, bench_sweep as bench_sweep
+from ._simulate.car import simulate_car as simulate_car
 from ._simulate.fused_rk import FusedERK as FusedERK
 from ._simulate.integrate import (
     integrate as integrate,
@@ -135,9 +137,11 @@ from ._simulate.ride import (
 )
 from ._simulate.settings import Scenario as Scenario, SolverSettings as SolverSettings
 from ._simulate.status import reason as status_reason
+from ._vehicle.adaptive_car import AdaptiveCar as AdaptiveCar, AdaptiveCarSystem as AdaptiveCarSystem
 from ._vehicle.base import AbstractRideVehicle as AbstractRideVehicle, AbstractTruck as AbstractTruck
 from ._vehicle.base import GRAVITY as GRAVITY
 from ._vehicle.planar_truck import PlanarDumpTruck as PlanarDumpTruck
+from ._vehicle.quarter_bench import QuarterBench as QuarterBench
 from ._vehicle.quarter_car import QuarterCar as QuarterCar
 from ._vehicle.ride_system import RideSystem as RideSystem
 from ._vehicle.spatial_truck import SpatialDumpTruck as SpatialDumpTruck
