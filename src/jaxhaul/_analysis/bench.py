@@ -16,6 +16,7 @@ force: 1 − |F_dyn|/F_static while the wheel stays in contact, negative once it
 import dataclasses
 import math
 
+import diffrax as dfx
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -73,8 +74,12 @@ def settle_time(car: QuarterCar) -> float:
     """Settling time [s] before measuring: the slowest linear mode decays to `SETTLE_DECAY`.
 
     From the eigenvalues of the linearized car (bilateral tire) on a flat support: the slowest
-    decay rate σ = min |Re λ| gives t = ln(1/SETTLE_DECAY) / σ.
+    decay rate σ = min |Re λ| gives t = ln(1/SETTLE_DECAY) / σ. An adaptive damper and dry
+    friction are taken at their softest (the damper at c_s, no friction): linearized about
+    u = 1/2 or through tanh' (0) they would promise a decay the soft phases do not give.
     """
+    if getattr(car, "damper_law", "passive") != "passive" or float(getattr(car, "friction", 0)):
+        car = dataclasses.replace(car, damper_law="passive", friction=0.0)
     lin = linearize_ride(car, make_road(Harmonic(0.0, SUPPORT_WAVELENGTH)), Scenario(speed=0.0))
     n = lin.M.shape[0]
     minv = np.linalg.inv(np.asarray(lin.M))
@@ -99,9 +104,10 @@ def bench_run(
 ) -> BenchRun:
     """Simulate `car` on the bench at `frequency` [Hz] with support amplitude `amplitude` [m].
 
-    The run starts at rest in static equilibrium, settles for max(`settle` s, 3 periods), and is
-    measured over `periods` whole periods at `samples_per_period` samples each; the step size is
-    capped at the sample interval, so a short return onto the support is not stepped over.
+    The run starts at rest in static equilibrium, settles for max(`settle` s, 3 periods) with the
+    step size set by the error control alone, and is measured over `periods` whole periods at
+    `samples_per_period` samples each with the step size capped at the sample interval, so a
+    short return onto the support is not stepped over.
     jit-, vmap- (over frequencies) and grad-safe.
     """
     frequency = jnp.asarray(frequency, dtype=float)
@@ -112,9 +118,15 @@ def bench_run(
     n = periods * samples_per_period + 1
     ts = t_settle + jnp.linspace(0.0, periods, n) * period
     system, field, x0, eq_ok = _start(car, road, scenario, False)
-    traj = integrate(system, ts, x0, settings, throw=False, t0=0.0)
+    # settling: step size by the error control alone (a cap at the sample interval would cost
+    # ~1e5 steps at 20 Hz over 30 s); measuring: capped at the sample interval
+    settling = integrate(system, jnp.stack([jnp.zeros(()), t_settle]), x0, settings, throw=False)
+    settled = jnp.concatenate([settling.q[-1], settling.qd[-1]])
+    traj = integrate(system, ts, settled, settings, throw=False)
+    result = dfx.RESULTS.where(settling.result == dfx.RESULTS.successful, traj.result,
+                               settling.result)  # fmt: skip
     xs = jnp.concatenate([traj.q, traj.qd], axis=1)
-    sol = _solution(system, field, ts, xs, traj.result, traj.num_steps, eq_ok)
+    sol = _solution(system, field, ts, xs, result, settling.num_steps + traj.num_steps, eq_ok)
     # the static load, from the equilibrium on the support at rest (the start x0 also carries
     # the tire damper's force of the support moving at t = 0)
     rest_system, _, x_rest, _ = _start(car, road, Scenario(speed=0.0), False)
