@@ -21,6 +21,13 @@ import jax.numpy as jnp
 DAMPER_LAWS = ("passive", "factory", "skyhook", "groundhook")
 
 
+def check_damper_law(law: str) -> str:
+    """`law` if it is one of `DAMPER_LAWS`, else a ValueError naming them."""
+    if law not in DAMPER_LAWS:
+        raise ValueError(f"damper_law must be one of {DAMPER_LAWS}; got {law!r}")
+    return law
+
+
 def progressive_spring_energy(s, k, k3=0.0, bump_clearance=jnp.inf, bump_rate=0.0,
                               rebound_clearance=jnp.inf, rebound_rate=0.0):  # fmt: skip
     """Elastic energy [J] of a progressive spring with stops at deflection `s` [m].

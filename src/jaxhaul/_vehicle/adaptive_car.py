@@ -36,7 +36,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._force.suspension import (
-    adaptive_damper_force, DAMPER_LAWS, damper_control, dry_friction_force,
+    adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
     progressive_spring_energy, torsional_energy,
 )  # fmt: skip
 from .._force.tire import check_contact, tire_damper_force, tire_elastic_energy
@@ -54,12 +54,6 @@ ENGINE_TORQUE = (0.0, 150.0, 250.0, 280.0, 280.0, 240.0, 200.0, 0.0)
 
 def _f(x):
     return jnp.asarray(x, dtype=float)
-
-
-def _law(law: str) -> str:
-    if law not in DAMPER_LAWS:
-        raise ValueError(f"damper_law must be one of {DAMPER_LAWS}; got {law!r}")
-    return law
 
 
 class AdaptiveCar(eqx.Module):
@@ -119,7 +113,7 @@ class AdaptiveCar(eqx.Module):
     M_tr1: Float[Array, ""] = eqx.field(converter=_f, default=5.0)
     M_tr2: Float[Array, ""] = eqx.field(converter=_f, default=10.0)
     drag_area: Float[Array, ""] = eqx.field(converter=_f, default=0.64)
-    damper_law: str = eqx.field(static=True, default="passive", converter=_law)
+    damper_law: str = eqx.field(static=True, default="passive", converter=check_damper_law)
     tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
 
     coordinate_names: ClassVar[tuple[str, ...]] = (

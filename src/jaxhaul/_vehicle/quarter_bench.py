@@ -5,7 +5,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._force.suspension import (
-    adaptive_damper_force, DAMPER_LAWS, damper_control, dry_friction_force,
+    adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
     progressive_spring_energy,
 )  # fmt: skip
 from .quarter_car import QuarterCar
@@ -16,12 +16,6 @@ NO_STOP = 10.0  # [m]: a clearance beyond any suspension travel (parameters must
 
 def _f(x):
     return jnp.asarray(x, dtype=float)
-
-
-def _law(law: str) -> str:
-    if law not in DAMPER_LAWS:
-        raise ValueError(f"damper_law must be one of {DAMPER_LAWS}; got {law!r}")
-    return law
 
 
 class QuarterBench(QuarterCar):
@@ -53,7 +47,7 @@ class QuarterBench(QuarterCar):
     control_width: Float[Array, ""] = eqx.field(converter=_f, default=0.05)
     friction: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     friction_width: Float[Array, ""] = eqx.field(converter=_f, default=0.01)
-    damper_law: str = eqx.field(static=True, default="passive", converter=_law)
+    damper_law: str = eqx.field(static=True, default="passive", converter=check_damper_law)
 
     def positive_parameters(self):
         return {**super().positive_parameters(), "control_width": self.control_width,
