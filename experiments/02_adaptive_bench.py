@@ -20,9 +20,9 @@ vibration amplitude falls by more than 2x. This script checks it on the bench st
            [+ w_disp  * mean_f disp(f) / disp_std(f)]                  (optional, default off)
    with travel_std the standard's max travel over the sweep of step 1. The best iterate is kept.
 3. Evaluation on a denser held-out frequency grid (`bench_sweep`, 5 periods x 200 samples,
-   settling max(the design's `settle_time`, 30 s)) of the standard, the tuned designs and two
+   settling for the design's `settle_time`) of the standard, the tuned designs and two
    references at the tuning box's corner, not tuned (skyhook and groundhook with c_s = 200,
-   c_max = 10000 N s/m, width 0.01 m/s: the soft-minimum, hard-maximum regime): onset,
+   c_max = 10000 N s/m, widths 0.01 and 0.05 m/s: the soft-minimum, hard-maximum regime): onset,
    separated fraction, body acceleration and displacement amplitudes [m/s², m], suspension
    travel [m]; ratios against the standard; a verdict on each claim per amplitude, and a bound
    (`contact_bound`) on the body acceleration that permanent contact forces at large A.
@@ -43,7 +43,7 @@ Usage:
 
 Writes DIR/summary.md (settings, the table, the verdicts), DIR/results.json and figures
 DIR/body_acc.png, DIR/separation.png, DIR/travel_disp.png, DIR/tuning_history.png.
-Default settings take about 7-12 minutes on a 2-core CPU (JIT compilation included).
+Default settings take about 6.5 minutes on a 2-core CPU (JIT compilation included).
 """
 
 import argparse
@@ -59,10 +59,8 @@ import numpy as np
 import optax
 from matplotlib.figure import Figure
 
-import jaxhaul  # noqa: F401  (float64 on import)
-from jaxhaul._analysis.bench import bench_run, bench_sweep, settle_time
-from jaxhaul._simulate.settings import SolverSettings
-from jaxhaul._vehicle.quarter_bench import QuarterBench
+from jaxhaul import QuarterBench, SolverSettings, bench_run, bench_sweep  # float64 on import
+from jaxhaul._analysis.bench import settle_time  # not public
 
 F_LO, F_HI = 0.5, 20.0  # [Hz]: the frequency range of the claim
 C_S_BOUNDS = (200.0, 6000.0)  # [N s/m]
@@ -74,8 +72,10 @@ STANDARD = QuarterBench()  # passive, c_s = 1500 N s/m, k_s = 2e4 N/m
 START = {"c_s": 1000.0, "c_max": 4000.0, "control_width": 0.05}  # adaptive start; passive: 1500
 # hand-picked references at the tuning box's corner (soft minimum, hard maximum, sharp switch),
 # evaluated but not tuned: where a one-start local tuning does not go
-REFERENCES = {law: {"c_s": C_S_BOUNDS[0], "c_max": C_MAX_HI, "control_width": 0.01}
-              for law in ("skyhook", "groundhook")}  # fmt: skip
+# (groundhook with a 0.01 m/s switch chatters at 50 mm: over 1e6 steps at 15 of 37 frequencies)
+REFERENCES = {"skyhook": {"c_s": C_S_BOUNDS[0], "c_max": C_MAX_HI, "control_width": 0.01},
+              "groundhook": {"c_s": C_S_BOUNDS[0], "c_max": C_MAX_HI, "control_width": 0.05}}
+EVAL_SETTINGS = SolverSettings(max_steps=1_000_000)  # rtol 1e-8, atol 1e-9 (the defaults)
 
 
 # ---------------------------------------------------------------- parameterisation
@@ -207,33 +207,38 @@ def tune(law, amplitude, ref, value_and_grad, args):
 
 
 def evaluate(car, amplitude, freqs, settle_min=0.0):
-    """`bench_sweep` (defaults: 5 periods x 200 samples) and the scalar metrics of the claims
-    [SI]. Settling: the car's own `settle_time`, at least `settle_min` [s]: `settle_time`
-    linearizes an adaptive damper at u = 1/2 and can be far too short for a design whose damping
-    drops to a low c_s (the groundhook box corner at 10 mm: max body displacement 85.9 mm after
-    its 2.4 s, 104.4 mm after 13 s, 106.3 mm after 30 s)."""
+    """`bench_sweep` (5 periods x 200 samples, `EVAL_SETTINGS`) and the scalar metrics of the
+    claims [SI], over the frequencies that ran (status 0). Settling: the car's `settle_time`
+    (which takes an adaptive damper at its softest, c_s), at least `settle_min` [s]."""
     t0 = time.perf_counter()
-    res = bench_sweep(car, amplitude, freqs, settle=max(settle_time(car), settle_min))
+    res = bench_sweep(car, amplitude, freqs, settle=max(settle_time(car), settle_min),
+                      settings=EVAL_SETTINGS)  # fmt: skip
     r = res.runs
-    travel = np.asarray(travel_amplitude(r, amplitude))
-    acc, disp = np.asarray(r.body_acc_amplitude), np.asarray(r.body_disp_amplitude)
-    sep = np.asarray(r.separated_fraction)
+    ok = np.asarray(r.status) == 0
+
+    def good(x):
+        return np.where(ok, np.asarray(x), np.nan)
+
+    travel = good(travel_amplitude(r, amplitude))
+    acc, disp = good(r.body_acc_amplitude), good(r.body_disp_amplitude)
     metrics = {
         "onset_hz": res.onset_hz,
-        "max_separated_fraction": float(sep.max()),
-        "min_force_margin": float(np.min(np.asarray(r.force_margin))),
-        "max_acc": float(acc.max()),
-        "mean_acc": float(acc.mean()),
-        "max_disp": float(disp.max()),
-        "mean_disp": float(disp.mean()),
+        "max_separated_fraction": float(np.nanmax(good(r.separated_fraction))),
+        "min_force_margin": float(np.nanmin(good(r.force_margin))),
+        "max_acc": float(np.nanmax(acc)),
+        "mean_acc": float(np.nanmean(acc)),
+        "max_disp": float(np.nanmax(disp)),
+        "mean_disp": float(np.nanmean(disp)),
         "low_f_disp": float(disp[0]),
-        "max_travel": float(travel.max()),
+        "max_travel": float(np.nanmax(travel)),
         "settle_s": res.settle,
+        "n_failed": int((~ok).sum()),
         "status_max": int(np.max(np.asarray(r.status))),
         "notes": res.notes,
         "wall_s": time.perf_counter() - t0,
     }
-    curves = {**res.report(), "travel_amplitude": [float(v) for v in travel]}
+    all_travel = np.asarray(travel_amplitude(r, amplitude))  # failed frequencies included
+    curves = {**res.report(), "travel_amplitude": [float(v) for v in all_travel]}
     return metrics, curves
 
 
@@ -474,7 +479,7 @@ def main():
     ap.add_argument("--w-travel", type=float, default=10.0)
     ap.add_argument("--w-disp", type=float, default=0.0,
                     help="weight of mean normalised body displacement in J (default off)")
-    ap.add_argument("--eval-settle-min", type=float, default=30.0,
+    ap.add_argument("--eval-settle-min", type=float, default=0.0,
                     help="least settling time [s] of the evaluation sweeps")
     ap.add_argument("--train-periods", type=int, default=3)
     ap.add_argument("--train-samples", type=int, default=100)
@@ -594,13 +599,16 @@ def main():
         + (f" + {args.w_disp:g} mean_f disp/disp_std" if args.w_disp else "") + ".",
         ("" if args.no_references else
          f"- References (not tuned): skyhook and groundhook at the tuning box's corner, "
-         f"c_s = {C_S_BOUNDS[0]:g}, c_max = {C_MAX_HI:g} N s/m, w = 0.01 m/s (dashed in the "
-         f"figures): the soft-minimum, hard-maximum regime a one-start local tuning does not "
-         f"reach.\n")
+         f"c_s = {C_S_BOUNDS[0]:g}, c_max = {C_MAX_HI:g} N s/m, w = "
+         f"{REFERENCES['skyhook']['control_width']:g} (skyhook), "
+         f"{REFERENCES['groundhook']['control_width']:g} m/s (groundhook; 0.01 chatters at 50 "
+         f"mm) (dashed in the figures): the soft-minimum, hard-maximum regime a one-start local "
+         f"tuning does not reach.\n")
         + f"- Evaluation: `bench_sweep` on {eval_f.size} log-spaced held-out frequencies "
         f"({F_LO:g}-{F_HI:g} Hz; none coincides with a training frequency), its defaults "
-        f"(5 periods x 200 samples, rtol 1e-8), settling for max(the design's `settle_time`, "
-        f"{args.eval_settle_min:g} s).",
+        f"(5 periods x 200 samples, rtol 1e-8; max_steps {EVAL_SETTINGS.max_steps:g}), settling "
+        f"for max(the design's `settle_time` (adaptive damper at its softest, c_s), "
+        f"{args.eval_settle_min:g} s). Metrics over the frequencies that ran (status 0).",
         "- Travel: half range of the suspension compression s = z_u − z_s = h + "
         "wheel_support_distance − body_disp (+ const). Amplitudes are half peak-to-peak. "
         "Ratios are standard / design (> 2: the claim's factor), travel design / standard.",
