@@ -39,7 +39,7 @@ from .._force.suspension import (
     adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
     progressive_spring_energy, torsional_energy,
 )  # fmt: skip
-from .._force.tire import check_contact, tire_damper_force, tire_elastic_energy
+from .._force.tire import check_contact, tire_damper_force, tire_elastic_energy, tire_force
 from .._mechanics.constraints import AbstractConstrainedSystem
 from .._mechanics.virtual_work import deflection_jacobians, virtual_work
 from .._road.base import Road
@@ -197,9 +197,7 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         delta, ddt, J = deflection_jacobians(self.tire_compression, t, q)
         rate = ddt + J @ qd
         k_t, c_t = self._rates()
-        spring = k_t * (jnp.maximum(delta, 0.0) if self.car.tire_contact == "unilateral"
-                        else delta)  # fmt: skip
-        return spring + tire_damper_force(delta, rate, k_t, c_t, self.car.tire_contact)
+        return tire_force(delta, rate, k_t, c_t, self.car.tire_contact)
 
     def generalized_forces(self, t, q, qd):
         c = self.car

@@ -136,8 +136,8 @@ class RideSystem(AbstractLagrangianSystem):
         v = self.vehicle
         Q = jnp.zeros_like(q)
         if v.has_suspension_forces():
-            s_rate, J_s = _suspension_rate_and_jacobian(v, q, qd)
-            Q = Q + virtual_work(J_s, v.suspension_forces(q, qd, s_rate))
+            J_s = jax.jacfwd(v.suspension_compression)(q)  # s depends on q only: ṡ = J_s q̇
+            Q = Q + virtual_work(J_s, v.suspension_forces(q, qd, J_s @ qd))
         longitudinal = isinstance(v, AbstractTruck) and self.longitudinal_free
         if v.tire_contact == "unilateral" or longitudinal:
             delta, ddt, J = deflection_jacobians(self.tire_compression, t, q)
@@ -170,12 +170,6 @@ class RideSystem(AbstractLagrangianSystem):
         if v.has_suspension_forces():
             suspension = suspension + v.suspension_forces(q, qd, s_rate) * s_rate
         return suspension, damper * rate
-
-
-def _suspension_rate_and_jacobian(vehicle, q, qd):
-    """ṡ and ∂s/∂q of the suspension compressions (forward mode: a few columns)."""
-    _, s_rate = jax.jvp(vehicle.suspension_compression, (q,), (qd,))
-    return s_rate, jax.jacfwd(vehicle.suspension_compression)(q)
 
 
 def ride_core(system: AbstractLagrangianSystem) -> RideSystem | None:
