@@ -105,21 +105,27 @@ def test_separation_is_resolved_not_stepped_over():
                                atol=1e-6 * float(np.max(fine.tire_force)))  # fmt: skip
 
 
-ABOVE_ONSET_BIAS = (
-    "above onset, jax.grad through the adaptive solver differs from central differences by "
-    "0.7-0.9 % (c_t = 200 and 0; stable in h from 0.1 to 2 N s/m and at 4x the samples): the "
-    "repeated contact kinks fall inside steps whose sizes carry no gradient. Needs steps ended "
-    "at the contact changes (issue: seed-002 car, item 5); strict, so a fix shows up here"
-)
-
-
 @pytest.mark.parametrize("f", [
     3.0,  # below the onset (about 5 Hz)
-    pytest.param(9.0, marks=pytest.mark.xfail(reason=ABOVE_ONSET_BIAS, strict=True)),
+    9.0,  # above it: the wheel lands and lifts off every period
 ])  # fmt: skip
 def test_gradient_of_the_force_margin_wrt_damping_matches_finite_differences(f):
+    # central difference: h = 0.5 N s/m gives truncation ~h^2 f''' and solver noise 1e-11/h;
+    # the sampled minimum's argmin is piecewise constant in c_s. Measured: 1e-6 below onset,
+    # 5e-8 above (steps ended at the contact changes, saltation at the damped landing, every
+    # step stored), so 1e-5 relative
+    assert _margin_gradient_error(f, contact_events=True) < 1e-5
+
+
+def test_without_contact_events_the_gradient_above_onset_is_biased():
+    # the check that the test above can fail: stepping over the damped tire's landings loses
+    # the saltation term (the force jumps by c_t δ' there): 0.86 % measured
+    assert _margin_gradient_error(9.0, contact_events=False) > 1e-3
+
+
+def _margin_gradient_error(f, **settings):
     settle = settle_time(CAR)
-    settings = jh.SolverSettings(rtol=1e-11, atol=1e-12)
+    settings = jh.SolverSettings(rtol=1e-11, atol=1e-12, **settings)
 
     def margin(c_s):  # 3 periods at 100 samples: the cost of the test, not its accuracy
         car = QuarterBench(c_s=c_s, c_t=200.0)
@@ -128,10 +134,7 @@ def test_gradient_of_the_force_margin_wrt_damping_matches_finite_differences(f):
     grad = float(jax.grad(margin)(1500.0))
     fd = finite_difference_grad(lambda c: float(margin(c)), 1500.0, 0.5)
     assert np.isfinite(grad)
-    # central difference: h = 0.5 N s/m gives truncation ~h^2 f''' and solver noise 1e-11/h;
-    # the sampled minimum moves between samples with c_s (its argmin is piecewise constant),
-    # so the two agree to 1e-4 relative
-    assert grad == pytest.approx(fd, rel=1e-4)
+    return abs(grad / fd - 1)
 
 
 def test_config_errors_name_the_field():

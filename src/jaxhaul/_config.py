@@ -295,11 +295,20 @@ def build_scenario(table: dict, vehicle=None) -> Scenario:
     )
 
 
-def build_solver(table: dict) -> SolverSettings:
-    """SolverSettings from a [solver] table."""
+def _flag(table: dict, key: str, where: str, default: bool) -> bool:
+    value = table.get(key, default)
+    if not isinstance(value, bool):
+        raise ConfigError(f"[{where}] {key} must be true or false; got {value!r}")
+    return value
+
+
+def build_solver(table: dict, *, contact_events: bool = False) -> SolverSettings:
+    """SolverSettings from a [solver] table (`contact_events`: the default of that key)."""
     where = "solver"
-    _check_keys(table, ("rtol", "atol", "method", "dtmax", "max_steps", "batch_steps"), where)
+    _check_keys(table, ("rtol", "atol", "method", "dtmax", "max_steps", "batch_steps",
+                        "contact_events", "checkpoints"), where)  # fmt: skip
     dtmax = table.get("dtmax")
+    checkpoints = table.get("checkpoints")
     return SolverSettings(
         rtol=_number(table, "rtol", where, 1e-8, positive=True),
         atol=_number(table, "atol", where, 1e-9, positive=True),
@@ -307,4 +316,7 @@ def build_solver(table: dict) -> SolverSettings:
         dtmax=None if dtmax is None else _number(table, "dtmax", where, positive=True),
         max_steps=int(_number(table, "max_steps", where, 200_000, positive=True)),
         batch_steps=_choice(table, "batch_steps", where, BATCH_STEPS, "independent"),
+        contact_events=_flag(table, "contact_events", where, contact_events),
+        checkpoints=None if checkpoints is None else int(
+            _number(table, "checkpoints", where, positive=True)),
     )

@@ -33,6 +33,7 @@ from .._vehicle.quarter_car import QuarterCar
 from .linearize import linearize_ride
 
 SUPPORT_WAVELENGTH = 1.0  # [m]: the support as a road passed at f·λ m/s
+BENCH_SETTINGS = SolverSettings(contact_events=True)  # steps end at every landing and lift-off
 SETTLE_DECAY = 1e-6  # transients settle to this fraction of their start before measuring
 MIN_SETTLE_PERIODS = 3
 
@@ -100,16 +101,21 @@ def bench_run(
     settle: float,
     periods: int = 5,
     samples_per_period: int = 200,
-    settings: SolverSettings = SolverSettings(),
+    settings: SolverSettings = BENCH_SETTINGS,
 ) -> BenchRun:
     """Simulate `car` on the bench at `frequency` [Hz] with support amplitude `amplitude` [m].
 
     The run starts at rest in static equilibrium, settles for max(`settle` s, 3 periods) with the
     step size set by the error control alone, and is measured over `periods` whole periods at
     `samples_per_period` samples each with the step size capped at the sample interval, so a
-    short return onto the support is not stepped over.
+    short return onto the support is not stepped over. With `settings.contact_events` (the
+    default) steps also end at each landing and lift-off, and gradients through separation are
+    right: reverse mode stores every step (`checkpoints` = `max_steps` unless given; memory only
+    when differentiating), as recomputed steps can differ from the original ones under `jit`.
     jit-, vmap- (over frequencies) and grad-safe.
     """
+    if settings.checkpoints is None:
+        settings = dataclasses.replace(settings, checkpoints=settings.max_steps)
     frequency = jnp.asarray(frequency, dtype=float)
     road = make_road(Harmonic(amplitude, SUPPORT_WAVELENGTH))
     scenario = Scenario(speed=frequency * SUPPORT_WAVELENGTH)
@@ -208,7 +214,7 @@ def bench_sweep(
     settle: float | None = None,
     periods: int = 5,
     samples_per_period: int = 200,
-    settings: SolverSettings = SolverSettings(),
+    settings: SolverSettings = BENCH_SETTINGS,
     onset_rtol: float = 1e-6,
 ) -> BenchResult:
     """Run the bench at every frequency (one batched call) and find the separation onset.

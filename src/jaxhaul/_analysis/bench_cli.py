@@ -99,7 +99,7 @@ def parse_bench_config(raw: dict) -> BenchConfig:
         settle=None if settle is None else _number(table, "settle", "scenario", positive=True),
         periods=_integer(table, "periods", "scenario", 5, 1),
         samples_per_period=_integer(table, "samples_per_period", "scenario", 200, 8),
-        settings=build_solver(raw.get("solver", {})),
+        settings=build_solver(raw.get("solver", {}), contact_events=True),
     )
 
 

@@ -1,5 +1,7 @@
 """Coordinate suspension (seed 001): hold coordinates fixed, or move them at constant speed."""
 
+import dataclasses
+
 import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
@@ -85,6 +87,12 @@ class SuspendedSystem(AbstractLagrangianSystem):
         )
         names = self.system.coordinate_names
         return jnp.stack([full[i] for i, n in enumerate(names) if n not in self.suspended])
+
+    def contact_guards(self, t, q, qd):
+        return self.system.contact_guards(t, self.full_coordinates(t, q), self.full_velocities(qd))
+
+    def with_contact_modes(self, mode):
+        return dataclasses.replace(self, system=self.system.with_contact_modes(mode))
 
     def has_constant_mass_matrix(self) -> bool:
         # T(q_full(t), q̇_full) keeps a constant M and gains only terms constant in t and q when the

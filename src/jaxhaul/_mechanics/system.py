@@ -56,3 +56,13 @@ class AbstractLagrangianSystem(eqx.Module):
     def n_dof(self) -> int:
         return len(self.coordinate_names)
 
+
+    def contact_guards(self, t: ScalarLike, q: Coordinates, qd: Velocities):
+        """Switching functions of the system's one-sided contacts (> 0 engaged), or None when
+        nothing switches. With `with_contact_modes`, lets the integrator end steps at contact
+        changes (`SolverSettings.contact_events`)."""
+        return None
+
+    def with_contact_modes(self, mode) -> "AbstractLagrangianSystem":
+        """The system with each contact's state held at `mode` (bool, True engaged)."""
+        raise NotImplementedError(f"{type(self).__name__} has no switching contacts")

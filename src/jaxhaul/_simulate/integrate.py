@@ -11,6 +11,7 @@ from jaxtyping import Array, Float
 from .._custom_types import State
 from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
+from .contact_events import contact_event_parts, has_contact_events
 from .fused_rk import FusedERK
 from .settings import SolverSettings
 
@@ -59,7 +60,8 @@ def integrate(
         raise ValueError(f"x0 must have shape ({2 * n},) = (q, qd); got {jnp.shape(x0)}")
     t_start = ts[0] if t0 is None else t0
     field = normal_form(system, t_start, check=throw)
-    solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start)
+    events = settings.contact_events and has_contact_events(field, t_start, x0)
+    solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, events=events)
     return Trajectory(
         ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]
     )
@@ -82,24 +84,30 @@ def worst_design_rms(scaled_error: Array) -> Array:
     return jnp.max(jnp.where(jnp.isfinite(rms), rms, 0.0))
 
 
-def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None):
+def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False):
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]
     controller_norm = {} if norm is None else dict(norm=norm)
+    term = dfx.ODETerm(lambda t, y, args: field(t, y))
+    solver = solver_of(settings)
+    controller = dfx.PIDController(
+        rtol=settings.rtol, atol=settings.atol, dtmax=dtmax, **controller_norm
+    )
+    if events:  # steps end at contact switches (contact_events.py); tolerance: atol [m]
+        term, solver, controller = contact_event_parts(field, controller, solver, settings.atol)
     return dfx.diffeqsolve(
-        dfx.ODETerm(lambda t, y, args: field(t, y)),
-        solver_of(settings),
+        term,
+        solver,
         t0=ts[0] if t0 is None else t0,
         t1=ts[-1],
         dt0=None,
         y0=y0,
         saveat=dfx.SaveAt(ts=ts),
-        stepsize_controller=dfx.PIDController(
-            rtol=settings.rtol, atol=settings.atol, dtmax=dtmax, **controller_norm
-        ),
+        stepsize_controller=controller,
         max_steps=settings.max_steps,
         throw=throw,
+        adjoint=dfx.RecursiveCheckpointAdjoint(checkpoints=settings.checkpoints),
     )
 
 

@@ -74,6 +74,15 @@ class SolverSettings(eqx.Module):
       steps (`vmap` of the solve), so a design's result does not depend on its batch;
       "shared": the batch as one system, steps sized by the worst design (every design meets
       the tolerances; several times faster on small models, docs/sweeps.md).
+    - `contact_events`: end steps where a unilateral tire lands or lifts off (to within `atol`
+      [m]) and hold each tire's contact state over a step, so gradients through contact changes
+      are right (docs/bench.md); off by default: values are accurate either way, and the ride
+      batches step faster without. Independent steps only.
+    - `checkpoints`: states stored for reverse-mode gradients (diffrax's
+      `RecursiveCheckpointAdjoint`); None: diffrax's choice, which recomputes steps from a few
+      stored states. Give at least the number of steps a run takes when differentiating through
+      contact changes under `jit`: the recomputed steps can differ from the original ones there,
+      and the gradient with them (docs/bench.md, "Gradients through separation").
     """
 
     rtol: float = eqx.field(static=True, default=1e-8)
@@ -82,6 +91,8 @@ class SolverSettings(eqx.Module):
     dtmax: float | None = eqx.field(static=True, default=None)
     max_steps: int = eqx.field(static=True, default=200_000)
     batch_steps: str = eqx.field(static=True, default="independent")
+    contact_events: bool = eqx.field(static=True, default=False)
+    checkpoints: int | None = eqx.field(static=True, default=None)
 
     def __check_init__(self):
         if self.method not in METHODS:

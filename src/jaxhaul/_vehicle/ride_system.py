@@ -5,10 +5,10 @@ import dataclasses
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Float
+from jaxtyping import Array, Bool, Float
 
 from .._custom_types import Coordinates, Scalar, ScalarLike, TireVector, Velocities
-from .._force.tire import tire_damper_force, tire_elastic_energy, tire_force
+from .._force.tire import contact_guard, tire_damper_force, tire_elastic_energy, tire_force
 from .._mechanics.suspend import SuspendedSystem
 from .._mechanics.system import AbstractLagrangianSystem
 from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
@@ -47,6 +47,9 @@ class RideSystem(AbstractLagrangianSystem):
     - `contact_input`, `contact_input_rate` [m, m/s]: extra road height under each tire,
       u + u' t, on top of the road (zero by default): the road input of linear analyses, whose
       derivatives with respect to u and u' at t = 0 give the input matrices.
+    - `contact_mode`: None (the unilateral tires switch by themselves), or a bool per tire held
+      fixed (True: in contact): the system over one step between contact events
+      (`with_contact_modes`, `contact_guards`; `SolverSettings.contact_events`).
     """
 
     vehicle: AbstractRideVehicle
@@ -57,6 +60,7 @@ class RideSystem(AbstractLagrangianSystem):
     longitudinal_free: bool = eqx.field(static=True, default=True)
     contact_input: Float[Array, " n_tire"] | None = None
     contact_input_rate: Float[Array, " n_tire"] | None = None
+    contact_mode: Bool[Array, " n_tire"] | None = None
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
@@ -111,7 +115,21 @@ class RideSystem(AbstractLagrangianSystem):
         """Normal force of each tire on its wheel [N] (> 0 pushing up)."""
         delta, rate = deflection_rate(self.tire_compression, t, q, qd)
         v = self.vehicle
-        return tire_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
+        return tire_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact,
+                          self.contact_mode)  # fmt: skip
+
+    def contact_guards(self, t: ScalarLike, q: Coordinates, qd: Velocities) -> TireVector | None:
+        """Switching function of each unilateral tire [m] (`jaxhaul._force.tire.contact_guard`):
+        > 0 in contact; None for bilateral tires (nothing switches)."""
+        v = self.vehicle
+        if v.tire_contact != "unilateral":
+            return None
+        delta, rate = deflection_rate(self.tire_compression, t, q, qd)
+        return contact_guard(delta, rate, v.tire_rates(), v.tire_damping())
+
+    def with_contact_modes(self, mode) -> "RideSystem":
+        """This system with each tire's contact state held at `mode` (bool per tire)."""
+        return dataclasses.replace(self, contact_mode=mode)
 
     def kinetic_energy(self, t, q, qd):
         return self.vehicle.kinetic_energy(q, qd)
@@ -120,7 +138,7 @@ class RideSystem(AbstractLagrangianSystem):
         v = self.vehicle
         s = v.suspension_compression(q)
         delta = self.tire_compression(t, q)
-        tires = tire_elastic_energy(delta, v.tire_rates(), v.tire_contact)
+        tires = tire_elastic_energy(delta, v.tire_rates(), v.tire_contact, self.contact_mode)
         return v.gravity_potential(q, self.road.angle) + v.suspension_energy(s) + jnp.sum(tires)
 
     def dissipation(self, t, q, qd):
@@ -142,10 +160,12 @@ class RideSystem(AbstractLagrangianSystem):
         if v.tire_contact == "unilateral" or longitudinal:
             delta, ddt, J = deflection_jacobians(self.tire_compression, t, q)
             rate = ddt + J @ qd
-            force = tire_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
+            mode = self.contact_mode
+            force = tire_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact, mode)
             if v.tire_contact == "unilateral":
                 # the spring part c max(δ, 0) is in Π; the clamped damper acts by virtual work
-                damper = tire_damper_force(delta, rate, v.tire_rates(), v.tire_damping(), "unilateral")
+                damper = tire_damper_force(delta, rate, v.tire_rates(), v.tire_damping(),
+                                           "unilateral", mode)  # fmt: skip
                 Q = Q + virtual_work(J, damper)
             if longitudinal:
                 Q = Q + self._longitudinal_forces(qd, force)
