@@ -113,3 +113,74 @@ def test_gradient_of_speed_gain_wrt_gear_ratio_matches_finite_differences():
     # smooth in i_k (engine in the flat part of its curve): central differences to h² ~ 1e-6,
     # solver noise 1e-10 / h; 1e-4 relative covers both
     assert grad == pytest.approx(fd, rel=1e-4)
+
+
+CAR_CONFIG = """
+[vehicle]
+preset = "adaptive-car"
+[road]
+type = "bump"
+height = 0.06
+length = 0.5
+position = 5.0
+[scenario]
+speed = 20.0
+throttle = 0.12
+duration = 1.0
+save_every = 0.005
+[sweep]
+plan = "grid"
+[sweep.params]
+c_s1 = { range = [2000.0, 8000.0], points = 2 }
+"""
+
+
+def test_the_preset_is_the_documented_default_car():
+    config = jh.parse_config({"vehicle": {"preset": "adaptive-car"}})
+    assert config.model == "adaptive-car"
+    for f in dataclasses.fields(AdaptiveCar):
+        if f.name not in ("damper_law", "tire_contact"):
+            assert float(getattr(config.vehicle, f.name)) == float(getattr(CAR, f.name)), f.name
+
+
+def test_cli_simulates_and_sweeps_the_car_over_a_bump(tmp_path):
+    import xarray as xr
+
+    from jaxhaul._cli import main
+
+    path = tmp_path / "car.toml"
+    path.write_text(CAR_CONFIG)
+    assert main(["simulate", str(path), "--out", str(tmp_path / "car.nc")]) == 0
+    ds = xr.open_dataset(tmp_path / "car.nc")
+    assert list(ds["tire"].values) == ["front", "rear"]
+    assert list(ds["coordinate"].values) == list(AdaptiveCar.coordinate_names)
+    assert list(ds["constraint"].values) == list(AdaptiveCar.constraint_names)
+    # the road under the front wheel is the bump at X(t) + L1, from the profile's formula
+    x_front = ds["q"].sel(coordinate="X").values + float(CAR.L1)
+    u = np.clip((x_front - 5.0) / 0.5, 0.0, 1.0)
+    bump = 0.5 * 0.06 * (1.0 - np.cos(2 * np.pi * u))
+    np.testing.assert_allclose(ds["road_height"].sel(tire="front").values, bump, atol=1e-12)
+    # a 6 cm bump at 20 m/s throws the front wheel off the road: both separation criteria
+    # see it, after the bump is reached and within the run
+    assert float(ds["tire_force_min"]) == 0.0
+    assert 0.01 < float(ds["liftoff_time"]) < 0.5 and float(ds["separated_time_r0"]) > 0.01
+    reach = (5.0 - float(CAR.L1)) / 20.0
+    assert reach < float(ds["liftoff_onset"]) < 1.0
+    assert np.all(np.isfinite(ds["multipliers"].values))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "sweep.nc"), "--quiet"]) == 0
+    sweep = xr.open_dataset(tmp_path / "sweep.nc")
+    assert sweep.sizes["design"] == 2 and np.all(sweep["status"].values == 0)
+    # the single run is the sweep's first design (c_s1 = 2000 is not the preset's 4000)
+    assert float(sweep["body_acc_rms"][0]) != pytest.approx(float(ds["body_acc_rms"]), rel=1e-3)
+
+
+def test_car_config_errors_name_the_field():
+    base = {"vehicle": {"model": "adaptive-car"}}
+    with pytest.raises(jh.ConfigError, match=r"throttle must be in \[0, 1\]"):
+        jh.parse_config({**base, "scenario": {"throttle": 1.5}})
+    with pytest.raises(jh.ConfigError, match="drive_torque: the adaptive-car"):
+        jh.parse_config({**base, "scenario": {"drive_torque": 100.0}})
+    with pytest.raises(jh.ConfigError, match="kinematics"):
+        jh.parse_config({"vehicle": {"model": "adaptive-car", "kinematics": "exact"}})
+    with pytest.raises(jh.ConfigError, match="throttle drives the adaptive-car"):
+        jh.parse_config({"vehicle": {"model": "quarter-car"}, "scenario": {"throttle": 0.1}})

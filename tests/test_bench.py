@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+import xarray as xr
 from scipy.optimize import brentq
 
 import jaxhaul as jh
@@ -150,8 +151,37 @@ def test_config_errors_name_the_field():
         parse_bench_config({**base, "road": {"type": "flat"}})
     with pytest.raises(ConfigError, match="quarter-bench"):
         parse_bench_config({**base, "vehicle": {"model": "quarter-car"}})
-    with pytest.raises(ConfigError, match="jaxhaul bench"):
-        jh.parse_config({"vehicle": {"model": "quarter-bench"}})
+    one = {"vehicle": {"model": "quarter-bench"}, "scenario": {"amplitude": 0.05, "frequency": 9.0}}
+    with pytest.raises(ConfigError, match="remove the \\[road\\] table"):
+        jh.parse_config({**one, "road": {"type": "flat"}})
+    with pytest.raises(ConfigError, match="frequencies is for `jaxhaul bench`"):
+        jh.parse_config({**one, "scenario": base["scenario"]})
+    with pytest.raises(ConfigError, match="frequency must be > 0"):
+        jh.parse_config({**one, "scenario": {"amplitude": 0.05, "frequency": 0.0}})
+
+
+def test_simulate_and_sweep_run_the_bench_at_one_support_motion(tmp_path):
+    from jaxhaul._cli import main
+
+    config = tmp_path / "bench_run.toml"
+    config.write_text(
+        '[vehicle]\nmodel = "quarter-bench"\n'
+        '[scenario]\namplitude = 0.05\nfrequency = 9.0\nduration = 2.0\nsave_every = 0.002\n'
+        '[sweep]\nplan = "grid"\n[sweep.params]\nc_s = { range = [1000.0, 3000.0], points = 3 }\n'
+    )
+    assert main(["simulate", str(config), "--out", str(tmp_path / "run.nc")]) == 0
+    ds = xr.open_dataset(tmp_path / "run.nc")
+    t = ds["time"].values
+    # the support under the tire is the bench's motion A sin(2 pi f t)
+    np.testing.assert_allclose(ds["road_height"].values[:, 0], 0.05 * np.sin(2 * np.pi * 9.0 * t),
+                               atol=1e-12)  # fmt: skip
+    assert float(ds["tire_force"].min()) == 0.0  # 9 Hz is above the onset: the wheel separates
+    assert float(ds["liftoff_time"]) > 0.05 and float(ds["separated_time_r0"]) > 0.05
+    assert 0.0 < float(ds["liftoff_onset"]) < 2.0
+    assert main(["sweep", str(config), "--out", str(tmp_path / "sweep.nc"), "--quiet"]) == 0
+    sweep = xr.open_dataset(tmp_path / "sweep.nc")
+    assert sweep.sizes["design"] == 3 and np.all(sweep["status"].values == 0)
+    assert np.all(sweep["liftoff_time"].values > 0.0)
 
 
 def test_cli_prints_the_contract_json(tmp_path):

@@ -17,7 +17,9 @@ from ._road.iso8608 import ISO8608_GD_N0, iso8608_profile
 from ._road.profiles import CosineBump, FlatProfile, Harmonic, SumProfile
 from ._road.table import read_profile_table
 from ._simulate.settings import BATCH_STEPS, DRIVES, METHODS, Scenario, SolverSettings
-from ._vehicle.base import AbstractRideVehicle
+from ._vehicle.adaptive_car import AdaptiveCar
+from ._vehicle.kinds import AnyVehicle
+from ._vehicle.quarter_bench import bench_speed, bench_support
 from .presets import load_preset
 
 
@@ -30,7 +32,7 @@ class RunConfig:
     """A parsed config: the (possibly batched) vehicle and everything around it."""
 
     model: str
-    vehicle: AbstractRideVehicle
+    vehicle: AnyVehicle
     design_params: dict[str, np.ndarray]
     road: Road
     scenario: Scenario
@@ -96,13 +98,31 @@ def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
     if "vehicle" not in raw:
         raise ConfigError("[vehicle] table is required (model = \"quarter-car\" or preset = \"...\")")
     model, vehicle, design_params, n = build_vehicle(raw["vehicle"])
-    if model in BENCH_MODELS:
-        raise ConfigError(f"[vehicle] model {model!r} is the bench stand: run it with `jaxhaul "
-                          f"bench CONFIG.toml` ([scenario] amplitude and frequencies)")  # fmt: skip
-    road = build_road(raw.get("road", {"type": "flat"}), base_dir)
-    scenario = build_scenario(raw.get("scenario", {}), vehicle)
-    settings = build_solver(raw.get("solver", {}))
+    scenario_table = raw.get("scenario", {})
+    if model in BENCH_MODELS and {"amplitude", "frequency"} & set(scenario_table):
+        road, scenario_table = _bench_support(raw, scenario_table)
+    else:
+        road = build_road(raw.get("road", {"type": "flat"}), base_dir)
+    scenario = build_scenario(scenario_table, vehicle)
+    settings = build_solver(raw.get("solver", {}), contact_events=model in BENCH_MODELS)
     return RunConfig(model, vehicle, design_params, road, scenario, settings, raw, n)
+
+
+def _bench_support(raw: dict, table: dict):
+    """(road, scenario table) of a bench model run at one support motion: [scenario] amplitude
+    (m) and frequency (Hz) in place of a road and a speed."""
+    where = "scenario"
+    if "frequencies" in table:
+        raise ConfigError("[scenario] frequencies is for `jaxhaul bench` (a frequency sweep); "
+                          "simulate and sweep take one frequency = ... (Hz)")  # fmt: skip
+    for clash, fix in (("road", "remove the [road] table"), ("speed", "remove speed")):
+        if clash in raw or clash in table:
+            raise ConfigError(f"[scenario] amplitude and frequency set the bench support, which "
+                              f"is the road and its speed: {fix}")  # fmt: skip
+    amplitude = _number(table, "amplitude", where, nonnegative=True)
+    frequency = _number(table, "frequency", where, positive=True)
+    rest = {k: v for k, v in table.items() if k not in ("amplitude", "frequency")}
+    return bench_support(amplitude), {**rest, "speed": bench_speed(frequency)}
 
 
 def vehicle_parameters(table: dict) -> tuple[str, dict]:
@@ -156,16 +176,22 @@ def build_vehicle(table: dict):
             _number({name: item}, name, "vehicle.params", positive=name in positive,
                     nonnegative=True)  # fmt: skip
         values[name] = np.asarray(raw, dtype=float)
+    fields = {f.name for f in dataclasses.fields(cls)}
     structure = {
         "tire_contact": _choice(table, "tire_contact", "vehicle", ("unilateral", "bilateral"),
                                 "unilateral"),
         "kinematics": _choice(table, "kinematics", "vehicle", ("small-angle", "exact"),
                               "small-angle"),
     }  # fmt: skip
-    if "damper_law" in table or "damper_law" in {f.name for f in dataclasses.fields(cls)}:
-        if "damper_law" not in {f.name for f in dataclasses.fields(cls)}:
+    if "kinematics" not in fields:
+        if "kinematics" in table:
+            raise ConfigError(f"[vehicle] kinematics: model {model!r} is written small-angle "
+                              f"only (as its seed); remove the key")  # fmt: skip
+        del structure["kinematics"]
+    if "damper_law" in table or "damper_law" in fields:
+        if "damper_law" not in fields:
             raise ConfigError(f"[vehicle] damper_law: model {model!r} has linear dampers only "
-                              f"(adaptive dampers: quarter-bench)")  # fmt: skip
+                              f"(adaptive dampers: quarter-bench, adaptive-car)")  # fmt: skip
         structure["damper_law"] = _choice(table, "damper_law", "vehicle", DAMPER_LAWS, "passive")
     if n is None:
         vehicle = cls(**values, **structure)
@@ -271,8 +297,20 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
 def build_scenario(table: dict, vehicle=None) -> Scenario:
     """A Scenario from a [scenario] table."""
     where = "scenario"
-    _check_keys(table, ("speed", "x0", "duration", "save_every", "start", "drive", "drive_torque"),
-                where)  # fmt: skip
+    _check_keys(table, ("speed", "x0", "duration", "save_every", "start", "drive", "drive_torque",
+                        "throttle"), where)  # fmt: skip
+    car = isinstance(vehicle, AdaptiveCar)
+    if "throttle" in table and not car:
+        raise ConfigError("[scenario] throttle drives the adaptive-car's engine; ride models take "
+                          "speed, or drive = \"torque\" with drive_torque")  # fmt: skip
+    if car:
+        for key in ("drive", "drive_torque", "x0"):
+            if key in table:
+                raise ConfigError(f"[scenario] {key}: the adaptive-car starts at X = 0 rolling at "
+                                  f"speed and is driven by its engine at throttle; remove it")  # fmt: skip
+        throttle = _number(table, "throttle", where, 0.0, nonnegative=True)
+        if throttle > 1.0:
+            raise ConfigError(f"[scenario] throttle must be in [0, 1]; got {throttle}")
     _choice(table, "start", where, ("equilibrium",), "equilibrium")
     drive = _choice(table, "drive", where, DRIVES, "torque" if "drive_torque" in table else "speed")
     if drive == "torque" and vehicle is not None and vehicle.longitudinal is None:
@@ -292,6 +330,7 @@ def build_scenario(table: dict, vehicle=None) -> Scenario:
         save_every=save_every,
         drive=drive,
         drive_torque=_number(table, "drive_torque", where, 0.0),
+        throttle=_number(table, "throttle", where, 0.0),
     )
 
 

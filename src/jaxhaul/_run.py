@@ -10,12 +10,16 @@ import numpy as np
 
 from ._analysis.metrics import dissipated_energy, METRIC_UNITS, ride_metrics
 from ._config import RunConfig
+from ._simulate.car import car_ride_solution, simulate_car
 from ._simulate.dataset import to_dataset
+from ._vehicle.adaptive_car import AdaptiveCar
 from ._simulate.ride import simulate_ride, simulate_ride_batch
 
 
 def run_config(config: RunConfig, *, throw: bool = False) -> xr.Dataset:
     """Simulate the config's design(s); failures are flagged in `status`/`reason`."""
+    if isinstance(config.vehicle, AdaptiveCar):
+        return _run_car(config)
     if config.n_designs is None:
         solution = simulate_ride(
             config.vehicle, config.road, config.scenario, config.settings, throw=throw
@@ -28,6 +32,31 @@ def run_config(config: RunConfig, *, throw: bool = False) -> xr.Dataset:
              "drive": config.scenario.drive}  # fmt: skip
     ds = to_dataset(solution, config.vehicle, design_params=config.design_params, attrs=attrs)
     return add_metrics(ds, solution, config.vehicle, batched=config.n_designs is not None)
+
+
+def _run_car(config: RunConfig) -> xr.Dataset:
+    """The adaptive car's run(s): the ride variables, and its constraint multipliers and speed."""
+    car, road, scenario, settings = config.vehicle, config.road, config.scenario, config.settings
+
+    def one(c):
+        sol = simulate_car(c, road, scenario.speed, scenario.throttle, scenario.duration,
+                           scenario.save_every, settings)  # fmt: skip
+        return car_ride_solution(c, road, scenario, sol), sol
+
+    batched = config.n_designs is not None
+    ride, sol = eqx.filter_jit(eqx.filter_vmap(one) if batched else one)(car)
+    attrs = {"config": json.dumps(config.raw), "model_name": config.model,
+             "grade": float(road.grade), "speed": float(scenario.speed),
+             "throttle": float(scenario.throttle), "drive": "throttle"}  # fmt: skip
+    ds = to_dataset(ride, car, design_params=config.design_params, attrs=attrs)
+    lead = ("design",) if batched else ()
+    ds = ds.assign_coords(constraint=list(car.constraint_names))
+    ds["multipliers"] = xr.Variable(lead + ("time", "constraint"), np.asarray(sol.multipliers), {
+        "units": "N (slip_N1, slip_N2), N m (clutch, gearbox)",
+        "long_name": "constraint forces: tangential contact forces and the clutch and gearbox "
+                     "torques"})  # fmt: skip
+    ds["forward_speed"] = xr.Variable(lead + ("time",), np.asarray(sol.speed), {"units": "m/s"})
+    return add_metrics(ds, ride, car, batched=batched)
 
 
 def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Dataset:

@@ -29,10 +29,10 @@ from .._road.profiles import Harmonic
 from .._simulate.integrate import integrate
 from .._simulate.ride import _solution, _start
 from .._simulate.settings import Scenario, SolverSettings
+from .._vehicle.quarter_bench import bench_speed, bench_support, SUPPORT_WAVELENGTH  # noqa: F401
 from .._vehicle.quarter_car import QuarterCar
 from .linearize import linearize_ride
 
-SUPPORT_WAVELENGTH = 1.0  # [m]: the support as a road passed at f·λ m/s
 BENCH_SETTINGS = SolverSettings(contact_events=True)  # steps end at every landing and lift-off
 SETTLE_DECAY = 1e-6  # transients settle to this fraction of their start before measuring
 MIN_SETTLE_PERIODS = 3
@@ -81,7 +81,7 @@ def settle_time(car: QuarterCar) -> float:
     """
     if getattr(car, "damper_law", "passive") != "passive" or float(getattr(car, "friction", 0)):
         car = dataclasses.replace(car, damper_law="passive", friction=0.0)
-    lin = linearize_ride(car, make_road(Harmonic(0.0, SUPPORT_WAVELENGTH)), Scenario(speed=0.0))
+    lin = linearize_ride(car, bench_support(0.0), Scenario(speed=0.0))
     n = lin.M.shape[0]
     minv = np.linalg.inv(np.asarray(lin.M))
     state = np.block([[np.zeros((n, n)), np.eye(n)],
@@ -117,8 +117,8 @@ def bench_run(
     if settings.checkpoints is None:
         settings = dataclasses.replace(settings, checkpoints=settings.max_steps)
     frequency = jnp.asarray(frequency, dtype=float)
-    road = make_road(Harmonic(amplitude, SUPPORT_WAVELENGTH))
-    scenario = Scenario(speed=frequency * SUPPORT_WAVELENGTH)
+    road = bench_support(amplitude)
+    scenario = Scenario(speed=bench_speed(frequency))
     period = 1.0 / frequency
     t_settle = jnp.maximum(settle, MIN_SETTLE_PERIODS * period)
     n = periods * samples_per_period + 1

@@ -13,7 +13,7 @@ from jaxtyping import Array, Float, Int
 
 from .._custom_types import Scalar, ScalarLike
 from .._simulate.ride import RideSolution
-from .._vehicle.base import AbstractRideVehicle
+from .._vehicle.kinds import AnyVehicle
 from .iso2631 import _safe_root, time_integral, vibration_dose_value, weighted_rms
 
 
@@ -70,6 +70,13 @@ def any_liftoff_time(tire_force: Float[Array, "n_time n_tire"], dt: ScalarLike) 
     return time_integral(jnp.any(_off_ground(tire_force), axis=1).astype(float), dt, "trapezoid")
 
 
+def liftoff_onset(ts: Float[Array, " n_time"], tire_force: Float[Array, "n_time n_tire"]) -> Scalar:
+    """Time of the first sample at which any tire is off the ground (F ≤ 0) [s]; NaN if none.
+    Resolution: one save interval."""
+    off = jnp.any(_off_ground(tire_force), axis=1)
+    return jnp.where(jnp.any(off), ts[jnp.argmax(off)], jnp.nan)
+
+
 PerSuspension = Float[Array, " n_suspension"]
 
 
@@ -123,13 +130,13 @@ METRIC_UNITS = {
     "liftoff_time": "s", "liftoff_time_total": "s", "suspension_travel_max": "m",
     "suspension_compression_max": "m", "suspension_extension_max": "m", "energy_dissipated": "J",
     "energy_dissipated_suspension": "J", "energy_dissipated_tire": "J",
-    "power_dissipated_mean": "W",
+    "power_dissipated_mean": "W", "liftoff_onset": "s", "separated_time_r0": "s",
 }  # fmt: skip
 
 
 def ride_metrics(
     solution: RideSolution,
-    vehicle: AbstractRideVehicle,
+    vehicle: AnyVehicle,
     static_tire_forces: Float[Array, " n_tire"] | None = None,
 ) -> dict[str, Array]:
     """The ride metrics of one run, by name, each a scalar array (vmap over runs at the edge).
@@ -152,6 +159,10 @@ def ride_metrics(
     - `liftoff_count` (integer): contact-loss events, summed over the tires.
     - `liftoff_time` [s]: time during which at least one tire is off the ground (F ≤ 0);
       `liftoff_time_total` [s]: the sum over tires of each tire's time off the ground.
+    - `liftoff_onset` [s]: the first saved time with a tire off the ground (NaN: none).
+    - `separated_time_r0` [s]: time during which at least one wheel centre is farther from the
+      road than at rest, by the tire's free radius (δ < 0): the seed-002 criterion R > R0,
+      beside `liftoff_time` (which also counts a damped tire that would pull, δ > 0, F ≤ 0).
     - `suspension_travel_max` [m]: max |s − s_static| over suspensions and samples;
       `suspension_compression_max`, `suspension_extension_max` [m]: the largest each way.
     - `energy_dissipated` [J]: in all dampers (suspension and tire), Simpson over the samples;
@@ -178,6 +189,9 @@ def ride_metrics(
         "liftoff_count": jnp.sum(liftoff_count(force)),
         "liftoff_time": any_liftoff_time(force, dt),
         "liftoff_time_total": jnp.sum(liftoff_time(force, dt)),
+        "liftoff_onset": liftoff_onset(solution.ts, force),
+        "separated_time_r0": time_integral(
+            jnp.any(solution.tire_compression < 0.0, axis=1).astype(float), dt, "trapezoid"),
         "suspension_travel_max": jnp.max(travel),
         "suspension_compression_max": jnp.max(compression),
         "suspension_extension_max": jnp.max(extension),

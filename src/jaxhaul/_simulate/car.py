@@ -13,7 +13,8 @@ from .._mechanics.constraints import constrained_accelerations, constrained_norm
 from .._road.base import Road
 from .._vehicle.adaptive_car import AdaptiveCar, AdaptiveCarSystem
 from .fused_rk import FusedERK
-from .settings import SolverSettings
+from .ride import RideSolution, simulate_ride
+from .settings import Scenario, SolverSettings
 from .status import NO_EQUILIBRIUM, NON_FINITE, OK
 
 VERTICAL = slice(1, 5)  # Z, theta, eta1, eta2
@@ -105,3 +106,40 @@ def simulate_car(
                        NO_EQUILIBRIUM)  # fmt: skip
     return CarSolution(ts, q, qd, qdd, lam, normal, s, qd[:, 0], status,
                        sol.stats["num_accepted_steps"])  # fmt: skip
+
+
+def car_ride_solution(car: AdaptiveCar, road: Road, scenario: Scenario, sol: CarSolution) -> RideSolution:
+    """The car run as a `RideSolution` (tire forces, compressions, road under the wheels,
+    suspension travel, damper powers): what the ride metrics, sweeps and result files read."""
+    system = AdaptiveCarSystem(car, road, scenario.throttle)
+    delta = jax.vmap(system.tire_compression)(sol.ts, sol.q)
+    road_height = delta + sol.q[:, 3:5]  # δ = h − eta
+    suspension_power, tire_power = jax.vmap(system.damper_powers)(sol.ts, sol.q, sol.qd)
+    return RideSolution(sol.ts, sol.q, sol.qd, sol.qdd, sol.normal_force, delta, road_height,
+                        sol.suspension_compression, suspension_power, tire_power, sol.status,
+                        sol.num_steps)  # fmt: skip
+
+
+def simulate_car_ride(
+    car: AdaptiveCar,
+    road: Road,
+    scenario: Scenario,
+    settings: SolverSettings = SolverSettings(),
+    *,
+    throw: bool = False,
+) -> RideSolution:
+    """`simulate_car` from `scenario.speed` at `scenario.throttle` for `scenario.duration`, as a
+    `RideSolution` (`car_ride_solution`). Failures are in `status` (`throw` is accepted for the
+    ride runs' signature; the car never raises)."""
+    sol = simulate_car(car, road, scenario.speed, scenario.throttle, scenario.duration,
+                       scenario.save_every, settings)  # fmt: skip
+    return car_ride_solution(car, road, scenario, sol)
+
+
+def simulate_vehicle(vehicle, road: Road, scenario: Scenario, settings: SolverSettings = SolverSettings(),
+                     *, throw: bool = False) -> RideSolution:  # fmt: skip
+    """One run of any registered model as a `RideSolution`: `simulate_car_ride` for the
+    adaptive car, `simulate_ride` for the ride vehicles."""
+    if isinstance(vehicle, AdaptiveCar):
+        return simulate_car_ride(vehicle, road, scenario, settings)
+    return simulate_ride(vehicle, road, scenario, settings, throw=throw)

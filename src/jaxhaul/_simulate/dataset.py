@@ -4,14 +4,14 @@ import jax
 import numpy as np
 import xarray as xr
 
-from .._vehicle.base import AbstractRideVehicle
+from .._vehicle.kinds import AnyVehicle
 from .ride import RideSolution
 from .status import reasons
 
 
 def to_dataset(
     solution: RideSolution,
-    vehicle: AbstractRideVehicle,
+    vehicle: AnyVehicle,
     *,
     design_params: dict[str, np.ndarray] | None = None,
     attrs: dict | None = None,

@@ -32,6 +32,8 @@ class Scenario(eqx.Module):
     - `drive`: "speed" (X = x0 + speed t, X leaves the equations) or "torque" (X free under
       `drive_torque`, rolling resistance, drag and grade).
     - `drive_torque` [N m]: total torque at the driven wheels (drive "torque").
+    - `throttle` [-], in [0, 1]: the engine's constant throttle (`adaptive-car` only: it starts
+      rolling at `speed` and is driven through its drivetrain).
     """
 
     speed: Float[Array, ""] = eqx.field(converter=_f, default=10.0)
@@ -40,6 +42,7 @@ class Scenario(eqx.Module):
     save_every: float = eqx.field(static=True, default=0.01)
     drive: str = eqx.field(static=True, default="speed")
     drive_torque: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    throttle: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
 
     def __check_init__(self):
         if self.drive not in DRIVES:

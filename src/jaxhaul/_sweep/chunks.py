@@ -17,11 +17,13 @@ import numpy as np
 
 from .._analysis.metrics import ride_metrics
 from .._road.base import Road
-from .._simulate.ride import simulate_ride, simulate_ride_shared
+from .._simulate.car import simulate_vehicle
+from .._simulate.ride import simulate_ride_shared
+from .._vehicle.adaptive_car import AdaptiveCar
 from .._simulate.settings import Scenario, SolverSettings
 from .._simulate.status import INVALID_PARAMETERS, NON_FINITE, OK
 from .._simulate.status import reason as status_reason
-from .._vehicle.base import AbstractRideVehicle
+from .._vehicle.kinds import AnyVehicle
 from .schema import METRIC_NAMES
 
 _reason = functools.lru_cache(status_reason)
@@ -30,7 +32,7 @@ TRACES = {"solve_rows": 0}  # times `solve_rows` was traced (compiled): one per 
 
 @eqx.filter_jit
 def solve_rows(
-    base: AbstractRideVehicle,
+    base: AnyVehicle,
     names: tuple[str, ...],
     rows,
     road: Road,
@@ -49,11 +51,11 @@ def solve_rows(
         saved = {h: getattr(sol, h) for h in histories}
         return sol.status, sol.num_steps, ride_metrics(sol, vehicle_of(row)), saved
 
-    if settings.batch_steps == "shared":
+    if settings.batch_steps == "shared" and not isinstance(base, AdaptiveCar):
         sols = simulate_ride_shared(vehicle_of, rows, road, scenario, settings)
         return jax.vmap(outputs)(rows, sols)
     return jax.vmap(
-        lambda row: outputs(row, simulate_ride(vehicle_of(row), road, scenario, settings, throw=False))
+        lambda row: outputs(row, simulate_vehicle(vehicle_of(row), road, scenario, settings))
     )(rows)
 
 
@@ -84,7 +86,7 @@ def shard_rows(rows: np.ndarray, devices) -> jax.Array | np.ndarray:
 
 
 def solve_chunk(
-    base: AbstractRideVehicle,
+    base: AnyVehicle,
     names: tuple[str, ...],
     values: np.ndarray,
     invalid: np.ndarray,

@@ -11,7 +11,7 @@ import dataclasses
 import numpy as np
 
 from .._analysis.metrics import METRIC_UNITS
-from .._vehicle.base import AbstractRideVehicle
+from .._vehicle.kinds import AnyVehicle
 
 PENDING = -1
 PENDING_REASON = "not run yet"
@@ -63,7 +63,7 @@ METRIC_NAMES = tuple(METRIC_UNITS)
 
 
 def make_layout(
-    vehicle: AbstractRideVehicle,
+    vehicle: AnyVehicle,
     ts: np.ndarray,
     params: dict[str, np.ndarray],
     param_attrs: dict[str, dict],

@@ -7,13 +7,13 @@ The rules are the config's ([vehicle.params]): every parameter finite, those in
 
 import numpy as np
 
-from .._vehicle.base import AbstractRideVehicle
+from .._vehicle.kinds import AnyVehicle
 
 INVALID_PREFIX = "invalid parameters: "
 
 
 def invalid_reasons(
-    cls: type[AbstractRideVehicle], designs: dict[str, np.ndarray]
+    cls: type[AnyVehicle], designs: dict[str, np.ndarray]
 ) -> np.ndarray:
     """Per design: '' if valid, else 'invalid parameters: <name> = <value> (must be ...); ...'."""
     positive = set(cls().positive_parameters())

@@ -122,6 +122,16 @@ class AdaptiveCar(eqx.Module):
     )  # fmt: skip
     constraint_names: ClassVar[tuple[str, ...]] = ("slip_N1", "slip_N2", "clutch", "gearbox")
     tire_names: ClassVar[tuple[str, ...]] = ("front", "rear")
+    suspension_names: ClassVar[tuple[str, ...]] = ("front", "rear")
+    coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "m", "m") + ("rad",) * 7
+    body_heave: ClassVar[str] = "Z"
+    kinematics: ClassVar[str] = "small-angle"  # the seed's pitch-plane model, as it writes it
+
+    def positive_parameters(self):
+        """Parameters that must be > 0 (masses, inertias, lengths, tire stiffness, gear ratio)."""
+        names = ("M_p", "J_theta", "M1", "M2", "L1", "L2", "r", "k_t1", "k_t2", "J_dv", "J_sts",
+                 "J_kp", "J_g", "J_k1", "J_N1", "J_k2", "i_k", "control_width")  # fmt: skip
+        return {n: getattr(self, n) for n in names}
 
     def engine_torque(self, speed, throttle):
         """Engine torque [N m] at crankshaft speed `speed` [rad/s] and `throttle` in [0, 1]."""
@@ -199,6 +209,32 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         k_t, c_t = self._rates()
         return tire_force(delta, rate, k_t, c_t, self.car.tire_contact)
 
+    def suspension_forces(self, q, qd, s_rate):
+        """Adaptive part of the dampers (above c_si) and dry friction, per axle [N] (> 0 resisting
+        compression), at suspension rates `s_rate` [m/s]."""
+        c = self.car
+        extra = jnp.zeros(2)
+        if c.damper_law != "passive":
+            body = jnp.stack([qd[1] - c.L1 * qd[2], qd[1] + c.L2 * qd[2]])  # body at the axles
+            u = damper_control(c.damper_law, s_rate, body, jnp.stack([qd[3], qd[4]]),
+                               c.control_width)  # fmt: skip
+            c_extra = jnp.maximum(jnp.stack([c.c_max1 - c.c_s1, c.c_max2 - c.c_s2]), 0.0)
+            extra = adaptive_damper_force(s_rate, 0.0, c_extra, u)
+        return extra + dry_friction_force(s_rate, jnp.stack([c.friction_1, c.friction_2]),
+                                          SIGN_WIDTH)  # fmt: skip
+
+    def damper_powers(self, t, q, qd):
+        """Power dissipated in each axle's suspension (damper and friction) and each tire's
+        damping [W] (≥ 0); the driveline's dampers are not included."""
+        c = self.car
+        s_rate = jax.jvp(c.suspension_compression, (q,), (qd,))[1]
+        suspension = (jnp.stack([c.c_s1, c.c_s2]) * s_rate**2
+                      + self.suspension_forces(q, qd, s_rate) * s_rate)  # fmt: skip
+        delta, ddt, J_t = deflection_jacobians(self.tire_compression, t, q)
+        rate = ddt + J_t @ qd
+        k_t, c_t = self._rates()
+        return suspension, tire_damper_force(delta, rate, k_t, c_t, c.tire_contact) * rate
+
     def generalized_forces(self, t, q, qd):
         c = self.car
         Q = jnp.zeros_like(q)
@@ -209,16 +245,7 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         Q = Q + virtual_work(J_t, damper)
         # adaptive part of the dampers and dry friction, along the suspension deflections
         J_s = jax.jacfwd(c.suspension_compression)(q)
-        s_rate = J_s @ qd
-        extra = jnp.zeros(2)
-        if c.damper_law != "passive":
-            body = jnp.stack([qd[1] - c.L1 * qd[2], qd[1] + c.L2 * qd[2]])  # body at the axles
-            u = damper_control(c.damper_law, s_rate, body, jnp.stack([qd[3], qd[4]]),
-                               c.control_width)  # fmt: skip
-            c_extra = jnp.maximum(jnp.stack([c.c_max1 - c.c_s1, c.c_max2 - c.c_s2]), 0.0)
-            extra = adaptive_damper_force(s_rate, 0.0, c_extra, u)
-        friction = dry_friction_force(s_rate, jnp.stack([c.friction_1, c.friction_2]), SIGN_WIDTH)
-        Q = Q + virtual_work(J_s, extra + friction)
+        Q = Q + virtual_work(J_s, self.suspension_forces(q, qd, J_s @ qd))
         # engine, transmission friction, rolling resistance, drag
         sign = lambda v: jnp.tanh(v / SIGN_WIDTH)  # noqa: E731
         normal = self.normal_forces(t, q, qd)

@@ -4,6 +4,8 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from .._road.base import make_road, Road
+from .._road.profiles import Harmonic
 from .._force.suspension import (
     adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
     progressive_spring_energy,
@@ -12,6 +14,18 @@ from .quarter_car import QuarterCar
 
 
 NO_STOP = 10.0  # [m]: a clearance beyond any suspension travel (parameters must be finite)
+SUPPORT_WAVELENGTH = 1.0  # [m]: the bench support as a road passed at f·λ m/s
+
+
+def bench_support(amplitude) -> Road:
+    """The bench's support h(t) = A sin(2π f t) [m] as a road: a harmonic of wavelength
+    `SUPPORT_WAVELENGTH`, passed at speed f·λ (`bench_speed`)."""
+    return make_road(Harmonic(amplitude, SUPPORT_WAVELENGTH))
+
+
+def bench_speed(frequency):
+    """The travel speed [m/s] at which `bench_support` moves at `frequency` [Hz]."""
+    return frequency * SUPPORT_WAVELENGTH
 
 
 def _f(x):
