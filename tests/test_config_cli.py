@@ -60,7 +60,7 @@ def test_config_errors_name_the_field(table, values, message, tmp_path, capsys):
 
 
 def test_unknown_preset_and_missing_vehicle():
-    with pytest.raises(jh.ConfigError, match="known presets: passenger-car-corner"):
+    with pytest.raises(jh.ConfigError, match="known presets: adaptive-car, passenger-car-corner"):
         jh.parse_config({"vehicle": {"preset": "nope"}})
     with pytest.raises(jh.ConfigError, match=r"\[vehicle\] table is required"):
         jh.parse_config({"road": {"type": "flat"}})

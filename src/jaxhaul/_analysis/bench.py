@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
+from .._custom_types import ScalarLike
 from .._mechanics.virtual_work import deflection_rate
 from .._road.base import make_road
 from .._road.profiles import Harmonic
@@ -98,7 +99,7 @@ def bench_run(
     car: QuarterCar,
     amplitude,
     frequency,
-    settle: float,
+    settle: ScalarLike,
     periods: int = 5,
     samples_per_period: int = 200,
     settings: SolverSettings = BENCH_SETTINGS,
@@ -179,14 +180,16 @@ class BenchResult:
     notes: list[str]
 
     def report(self) -> dict:
-        """The interface contract's JSON object (plus the R > R0 fraction and the margin)."""
+        """The interface contract's JSON object (plus the R > R0 fraction and the margin); the
+        outputs of a frequency whose run failed (`status` != 0) are null."""
         r = self.runs
+        failed = np.asarray(r.status) != 0
 
-        def values(x):
-            return [float(v) for v in np.asarray(x)]
+        def values(x):  # a failed frequency's outputs are not results: null
+            return [None if bad else float(v) for v, bad in zip(np.asarray(x), failed)]
 
         return {
-            "frequencies_hz": values(self.frequencies),
+            "frequencies_hz": [float(f) for f in self.frequencies],
             "min_force_ratio": values(r.min_force_ratio),
             "separated_fraction": values(r.separated_fraction),
             "body_acc_amplitude": values(r.body_acc_amplitude),
@@ -201,9 +204,18 @@ class BenchResult:
         }
 
 
+@eqx.filter_jit
+def _bench_batch(car, amplitude, frequencies, settle, periods, samples, settings):
+    """`bench_run` vmapped over `frequencies`: one compilation per car structure and shapes
+    (the amplitude and settling time are traced, so a new design or amplitude reuses it)."""
+    return jax.vmap(lambda f: bench_run(car, amplitude, f, settle, periods, samples, settings))(
+        frequencies
+    )
+
+
 def _sweep_fn(car, amplitude, settle, periods, samples, settings):
-    run = jax.vmap(lambda f: bench_run(car, amplitude, f, settle, periods, samples, settings))
-    return eqx.filter_jit(run)
+    amplitude, settle = jnp.asarray(amplitude, dtype=float), jnp.asarray(settle, dtype=float)
+    return lambda fs: _bench_batch(car, amplitude, fs, settle, periods, samples, settings)
 
 
 def bench_sweep(

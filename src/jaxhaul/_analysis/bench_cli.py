@@ -27,6 +27,7 @@ from .._config import (
     _check_keys, _choice, _number, build_solver, build_vehicle, ConfigError, read_toml,
 )  # fmt: skip
 from .._models import BENCH_MODELS
+from .._simulate.status import reason as status_reason
 
 SCENARIO_KEYS = ("amplitude", "frequencies", "settle", "periods", "samples_per_period")
 
@@ -122,6 +123,9 @@ def format_bench_table(report: dict) -> str:
              f"{report['static_tire_force']:.1f} N, settled {report['settle_s']:.2f} s",
              "", "  f [Hz]   min F/F0   separated   R>R0   body acc amp [m/s2]   body disp amp [mm]"]  # fmt: skip
     for i, f in enumerate(report["frequencies_hz"]):
+        if report["status"][i] != 0:
+            lines.append(f"  {f:7.3f}   failed: {status_reason(report['status'][i])}")
+            continue
         lines.append(
             f"  {f:7.3f}   {report['min_force_ratio'][i]:8.3f}   "
             f"{report['separated_fraction'][i]:9.3f}   {report['separated_fraction_r0'][i]:5.3f}   "
