@@ -41,6 +41,12 @@ pitch-plane saloon, drivetrain, unilateral tires) driving over standard single i
    the ratio standard / adaptive of body_acc_peak (b), of the body displacement amplitude (c) is
    ≥ 2 at every speed. The min and max ratio over speeds are stated either way.
 
+Resolution: every metric is over the saved samples. Against --save-every 0.001 (standard and
+skyhook c_s x0.3, x0.6 with c_max x2, at 5 and 30 m/s, both irregularities) the default 0.005 s
+gives lift-off times within 0.002 s, body displacement and suspension travel within 1 %, but
+under-reads the body acceleration peak at 30 m/s by up to 18 % (the 0.5 m bump is crossed in
+0.017 s); at 5 m/s within 2 %. No verdict changed: the acceleration ratios stayed below 1.2.
+
 Usage:
     .venv/bin/python experiments/03_adaptive_car_bumps.py [--out DIR] [--speeds N] [--v-min V]
         [--v-max V] [--duration S] [--save-every S] [--laws skyhook groundhook factory]
@@ -49,8 +55,8 @@ Writes DIR (default out/03_adaptive_car_bumps)/summary.md (settings, the selecte
 their parameters, the grid's objectives, the tables, the verdicts), DIR/results.json (every run
 of every design) and one figure per irregularity, DIR/<irregularity>.png (body acceleration peak,
 lift-off time, body displacement amplitude and suspension travel against speed).
-Default settings take about 1 minute on a 2-core CPU (JIT compilation included: one
-compilation per damper law, about 10 s each; a compiled run of 8 speeds about 1 s).
+Default settings take about 55 s on a 2-core CPU (JIT compilation included: one compilation
+per damper law, about 12 s each; a compiled design over 8 speeds takes 0.1-0.2 s).
 """
 
 import argparse
@@ -94,7 +100,8 @@ COLORS = {"standard": "k", "skyhook": "C0", "groundhook": "C1", "factory": "C2"}
 def make_design(law, soft, hard):
     s1, s2 = STANDARD.c_s1.item(), STANDARD.c_s2.item()
     return dataclasses.replace(STANDARD, damper_law=law, c_s1=soft * s1, c_s2=soft * s2,
-                               c_max1=hard * s1, c_max2=hard * s2, control_width=CONTROL_WIDTH)  # fmt: skip
+                               c_max1=hard * s1, c_max2=hard * s2,
+                               control_width=CONTROL_WIDTH)  # fmt: skip
 
 
 def design_params(car):
@@ -172,12 +179,14 @@ def verdict(name, law, sel, std, speeds):
         return "HOLDS" if x else "does NOT hold"
 
     sep = lift_a > 0
-    sep_speeds = ("all" if sep.all() else ", ".join(f"{x:.2f}" for x in v[sep]) or "none")
+    sep_speeds = ("all speeds" if sep.all() else
+                  (", ".join(f"{x:.2f}" for x in v[sep]) + " m/s") if sep.any() else "no speed")
     vacuous = "" if std_sep.any() else " (the standard never separates: (a) is vacuous here)"
     lines = [
         f"- **{name}, {law}** (a) separation disappears: {yes(a)}. Standard separates at "
-        f"{int(std_sep.sum())} of {v.size} speeds (liftoff {lift_s.min():.3f}-{lift_s.max():.3f} s); "
-        f"{law} separates at {int((lift_a > 0).sum())} (at {sep_speeds} m/s; liftoff "
+        f"{int(std_sep.sum())} of {v.size} speeds "
+        f"(liftoff {lift_s.min():.3f}-{lift_s.max():.3f} s); "
+        f"{law} separates at {int((lift_a > 0).sum())} (at {sep_speeds}; liftoff "
         f"{lift_a.min():.3f}-{lift_a.max():.3f} s) and removes it at {removed} of the standard's "
         f"{int(std_sep.sum())}{note}{vacuous}.",
         f"- **{name}, {law}** (b) body acceleration falls > 2x: {yes(b)}. Ratio standard/{law} of "
@@ -243,7 +252,8 @@ def figure(path, name, speeds, std, selected, labels):
     panels = (("body_acc_peak", 1.0, "body acceleration peak [m/s²]"),
               ("liftoff_time", 1.0, "lift-off time (any wheel) [s]"),
               ("body_disp_amplitude", 1e3, "body displacement amplitude max|Z−Z0| [mm]"),
-              ("suspension_travel_max", 1e3, "suspension travel max |s−s_static| [mm]"))  # fmt: skip
+              ("suspension_travel_max", 1e3,
+               "suspension travel max |s−s_static| [mm]"))  # fmt: skip
     fig = Figure(figsize=(11, 8), layout="constrained")
     h, ell, x0 = IRREGULARITIES[name]
     fig.suptitle(f"adaptive-car over the {name}: H = {h * 1e3:+.0f} mm, ℓ = {ell:g} m "
@@ -333,7 +343,8 @@ def main():
                     n_failed, j = objective(r, std, args.duration)
                     members.append({"law": law, "soft": soft, "hard": hard,
                                     "params": design_params(car), "objective": j,
-                                    "n_failed": n_failed, "selected": False, "runs": r})  # fmt: skip
+                                    "n_failed": n_failed, "selected": False,
+                                    "runs": r})  # fmt: skip
                     failures += [(name, f"{law} x{soft:g}/x{hard:g}", v, s) for v, s, o in
                                  zip(speeds, r["status"], r["ok"]) if not o]  # fmt: skip
                     print(f"  {law:10s} c_s x{soft:g} c_max x{hard:g}: J = {j:.4f}, failed "
@@ -381,7 +392,8 @@ def main():
         "body vertical acceleration falls by more than 2x, (c) body vibration amplitude falls by "
         "more than 2x.", "",
         "## What was run", "",
-        f"- Car: `AdaptiveCar()` (model `adaptive-car`). Standard: passive, c_s1 = {sp['c_s1']:.0f}, "
+        "- Car: `AdaptiveCar()` (model `adaptive-car`). Standard: passive, "
+        f"c_s1 = {sp['c_s1']:.0f}, "
         f"c_s2 = {sp['c_s2']:.0f} N s/m; k_s1 = 5e4, k_s2 = 4.4e4 N/m; k_t = 4.6e5 N/m, "
         "c_t = 200 N s/m; M_p = 1350, M1 = 90, M2 = 80 kg; L1 = 1.05, L2 = 1.66 m.",
         "- Irregularities (`jh.CosineBump`, start 3.0 m; the front wheel starts at 1.05 m): "
@@ -400,6 +412,9 @@ def main():
         "- Verdicts: (a) the selected design's liftoff_time (any tire F ≤ 0) is 0 at every "
         "speed; (b), (c) the ratio standard/adaptive of body_acc_peak, of max|Z − Z0| is ≥ 2 at "
         "every speed. Failed runs are excluded and listed.",
+        "- Resolution: metrics are over the saved samples; at 0.005 s the body acceleration peak "
+        "at 30 m/s is under-read by up to about 18 % (see the script's docstring; "
+        "--save-every 0.001 resolves it).",
         f"- Wall time: {wall:.0f} s on this machine ({len(failures)} failed runs).", "",
         "## Verdicts", "",
     ]
@@ -419,8 +434,8 @@ def main():
         L += speed_table(speeds, block["standard"], sel)
     (args.out / "summary.md").write_text("\n".join(L) + "\n")
     (args.out / "results.json").write_text(json.dumps(_jsonable(results), indent=1))
-    print(f"\nwrote {args.out}/summary.md, results.json, "
-          f"{', '.join(f'{n}.png' for n in IRREGULARITIES)} ({wall:.0f} s)", flush=True)  # fmt: skip
+    figs = ", ".join(f"{n}.png" for n in IRREGULARITIES)
+    print(f"\nwrote {args.out}/summary.md, results.json, {figs} ({wall:.0f} s)", flush=True)
 
 
 if __name__ == "__main__":

@@ -167,6 +167,11 @@ def test_cli_simulates_and_sweeps_the_car_over_a_bump(tmp_path):
     reach = (5.0 - float(CAR.L1)) / 20.0
     assert reach < float(ds["liftoff_onset"]) < 1.0
     assert np.all(np.isfinite(ds["multipliers"].values))
+    # the intervals add up to the time off the ground (each to within one save interval)
+    durations = ds["separation_end"].values - ds["separation_start"].values
+    assert durations.size == int(ds["liftoff_count"])
+    assert float(durations.sum()) == pytest.approx(float(ds["liftoff_time_total"]),
+                                                   abs=0.005 * durations.size)  # fmt: skip
     assert main(["sweep", str(path), "--out", str(tmp_path / "sweep.nc"), "--quiet"]) == 0
     sweep = xr.open_dataset(tmp_path / "sweep.nc")
     assert sweep.sizes["design"] == 2 and np.all(sweep["status"].values == 0)

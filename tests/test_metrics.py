@@ -85,6 +85,9 @@ def test_gradients_of_every_float_metric_match_central_differences():
     plus = _float_metrics(c_s + h, SMALL_BUMP, SCENARIO)
     minus = _float_metrics(c_s - h, SMALL_BUMP, SCENARIO)
     for name, grad in grads.items():
+        if name == "liftoff_onset":  # NaN: nothing lifts off on this bump; its gradient is 0
+            assert np.isnan(float(plus[name])) and float(grad) == 0.0
+            continue
         fd = (float(plus[name]) - float(minus[name])) / (2 * h)
         # rtol 1e-4: central-difference truncation ~ (h/c_s)² = 4e-7 and solver noise
         # ~ 1e-10 / (2h/c_s) = 1e-7 lie well below it (worst measured: 8e-6, the energy). The
@@ -196,3 +199,17 @@ def test_non_uniform_save_times_are_refused():
         ride_metrics(_synthetic_solution(ts.at[5].add(1e-3)), jh.QuarterCar())
     with pytest.raises(ValueError, match="at least 3 saved times"):
         ride_metrics(_synthetic_solution(ts[:2]), jh.QuarterCar())
+
+
+def test_separation_intervals_onset_and_r0_time_on_a_known_record():
+    from jaxhaul._analysis.metrics import liftoff_onset, separation_intervals
+
+    ts = np.arange(8) * 0.1
+    force = np.array([[1, 1], [0, 1], [0, 1], [1, 0], [1, 0], [1, 1], [0, 1], [0, 1]], float)
+    # tire 0 off at samples 1-2 and 6-7 (open at the end), tire 1 at samples 3-4
+    intervals = separation_intervals(ts, force)
+    assert [i for i, _, _ in intervals] == [0, 1, 0]
+    np.testing.assert_allclose([(a, b) for _, a, b in intervals],
+                               [(0.1, 0.3), (0.3, 0.5), (0.6, 0.7)])  # fmt: skip
+    assert float(liftoff_onset(jnp.asarray(ts), jnp.asarray(force))) == pytest.approx(0.1)
+    assert np.isnan(float(liftoff_onset(jnp.asarray(ts), jnp.ones((8, 2)))))

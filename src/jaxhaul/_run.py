@@ -8,7 +8,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from ._analysis.metrics import dissipated_energy, METRIC_UNITS, ride_metrics
+from ._analysis.metrics import dissipated_energy, METRIC_UNITS, ride_metrics, separation_intervals
 from ._config import RunConfig
 from ._simulate.car import car_ride_solution, simulate_car
 from ._simulate.dataset import to_dataset
@@ -60,7 +60,17 @@ def _run_car(config: RunConfig) -> xr.Dataset:
 
 
 def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Dataset:
-    """The per-run ride metrics (`ride_metrics`) and per-damper energies as Dataset variables."""
+    """The per-run ride metrics (`ride_metrics`) and per-damper energies as Dataset variables;
+    for a single run also its separation intervals (`separation_intervals`, dim `separation`)."""
+    if not batched:
+        intervals = separation_intervals(solution.ts, solution.tire_force)
+        tires = [vehicle.tire_names[i] for i, _, _ in intervals]
+        ds = ds.assign_coords(separation=np.arange(len(intervals)))
+        ds["separation_tire"] = xr.Variable(("separation",), np.array(tires, dtype=str))
+        for j, name in ((1, "separation_start"), (2, "separation_end")):
+            ds[name] = xr.Variable(("separation",), np.array([iv[j] for iv in intervals]),
+                                   {"units": "s", "long_name": "interval with the tire off the "
+                                    "ground (resolution: save_every)"})  # fmt: skip
 
     def per_run(sol):
         dt = sol.ts[1] - sol.ts[0]

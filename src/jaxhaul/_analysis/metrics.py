@@ -9,6 +9,7 @@ gradients of the others. Samples must be uniform in time (as `Scenario.save_time
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float, Int
 
 from .._custom_types import Scalar, ScalarLike
@@ -75,6 +76,19 @@ def liftoff_onset(ts: Float[Array, " n_time"], tire_force: Float[Array, "n_time 
     Resolution: one save interval."""
     off = jnp.any(_off_ground(tire_force), axis=1)
     return jnp.where(jnp.any(off), ts[jnp.argmax(off)], jnp.nan)
+
+
+def separation_intervals(ts, tire_force) -> list[tuple[int, float, float]]:
+    """(tire index, start, end) [s] of every interval a tire is off the ground (F ≤ 0), in
+    order of start; numpy, after a run. Resolution: one save interval (start: the first sample
+    off the ground; end: the first sample back on it, or the record's end)."""
+    ts, off = np.asarray(ts), np.asarray(tire_force) <= 0.0
+    intervals = []
+    for tire in range(off.shape[1]):
+        edges = np.diff(np.concatenate([[0], off[:, tire].astype(np.int8), [0]]))
+        for start, stop in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):
+            intervals.append((tire, float(ts[start]), float(ts[min(stop, ts.size - 1)])))
+    return sorted(intervals, key=lambda item: (item[1], item[0]))
 
 
 PerSuspension = Float[Array, " n_suspension"]
