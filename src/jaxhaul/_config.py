@@ -2,6 +2,7 @@
 
 import dataclasses
 import difflib
+import sys
 import tomllib
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import jax.random as jr
 import numpy as np
 
 from ._force.suspension import DAMPER_LAWS
-from ._models import BENCH_MODELS, MODELS, parameter_defaults
+from ._models import BENCH_MODELS, parameter_defaults, resolve_model
 from ._road.base import make_road, Road
 from ._road.iso8608 import ISO8608_GD_N0, iso8608_profile
 from ._road.profiles import CosineBump, FlatProfile, Harmonic, SumProfile
@@ -97,6 +98,11 @@ def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
                 "top level")  # fmt: skip
     if "vehicle" not in raw:
         raise ConfigError("[vehicle] table is required (model = \"quarter-car\" or preset = \"...\")")
+    model_path = raw["vehicle"].get("model", "") if isinstance(raw["vehicle"], dict) else ""
+    if isinstance(model_path, str) and ":" in model_path:
+        folder = str(Path(base_dir).resolve())  # a user's model module may sit beside the config
+        if folder not in sys.path:
+            sys.path.insert(0, folder)
     model, vehicle, design_params, n = build_vehicle(raw["vehicle"])
     scenario_table = raw.get("scenario", {})
     if model in BENCH_MODELS and {"amplitude", "frequency"} & set(scenario_table):
@@ -146,8 +152,10 @@ def vehicle_parameters(table: dict) -> tuple[str, dict]:
         model = table["model"]
     else:
         raise ConfigError("[vehicle] needs model = \"...\" or preset = \"...\"")
-    if model not in MODELS:
-        raise ConfigError(f"[vehicle] model must be one of {list(MODELS)}; got {model!r}")
+    try:
+        resolve_model(model)
+    except ValueError as e:
+        raise ConfigError(f"[vehicle] {e}") from e
     overrides = table.get("params", {})
     if not isinstance(overrides, dict):
         raise ConfigError(f"[vehicle.params] must be a table of parameter = value; got {overrides!r}")
@@ -158,7 +166,7 @@ def vehicle_parameters(table: dict) -> tuple[str, dict]:
 def build_vehicle(table: dict):
     """(model, vehicle, design_params, n_designs) from a [vehicle] table; lists make a batch."""
     model, params = vehicle_parameters(table)
-    cls = MODELS[model]
+    cls = resolve_model(model)
     defaults = parameter_defaults(cls)
     if "alpha" in params:
         raise ConfigError("[vehicle.params] alpha: the grade belongs to the road; set [road] grade")

@@ -1,8 +1,10 @@
 """The registry of model names (interface contract) and their vehicle classes."""
 
 import dataclasses
+import importlib
 
 from ._vehicle.adaptive_car import AdaptiveCar
+from ._vehicle.base import AbstractRideVehicle
 from ._vehicle.kinds import AnyVehicle
 from ._vehicle.planar_truck import PlanarDumpTruck
 from ._vehicle.quarter_bench import QuarterBench
@@ -32,8 +34,37 @@ def parameter_defaults(cls: type[AnyVehicle]) -> dict[str, float]:
     }
 
 
+def resolve_model(name: str) -> type[AnyVehicle]:
+    """The vehicle class of a registered model name, or of a user's model given by import path,
+    "package.module:ClassName" (an `AbstractRideVehicle` subclass whose fields all have
+    defaults). Raises ValueError naming what is wrong."""
+    if name in MODELS:
+        return MODELS[name]
+    if ":" not in name:
+        raise ValueError(f"model must be one of {list(MODELS)} or an import path "
+                         f"'package.module:ClassName'; got {name!r}")  # fmt: skip
+    module_name, _, attr = name.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as e:
+        raise ValueError(f"model {name!r}: cannot import {module_name!r} ({e}); is it installed "
+                         f"or on PYTHONPATH (the config's folder is searched too)?") from e  # fmt: skip
+    cls = getattr(module, attr, None)
+    if not (isinstance(cls, type) and issubclass(cls, AbstractRideVehicle)):
+        raise ValueError(f"model {name!r}: {module_name}.{attr} is not a jaxhaul vehicle class "
+                         f"(a subclass of jaxhaul.AbstractRideVehicle)")  # fmt: skip
+    missing = [f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING
+               and f.default_factory is dataclasses.MISSING]  # fmt: skip
+    if missing:
+        raise ValueError(f"model {name!r}: every field needs a default (the documented "
+                         f"representative vehicle); {', '.join(missing)} have none")  # fmt: skip
+    return cls
+
+
 def model_name(vehicle: AnyVehicle) -> str:
     for name, cls in MODELS.items():
         if type(vehicle) is cls:
             return name
+    if not type(vehicle).__module__.startswith("jaxhaul."):
+        return f"{type(vehicle).__module__}:{type(vehicle).__qualname__}"
     raise ValueError(f"not a registered model: {type(vehicle).__name__}")

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .._config import _check_keys, _choice, ConfigError, parse_config, read_toml, RunConfig
-from .._models import MODELS, parameter_defaults
+from .._models import parameter_defaults, resolve_model
 
 PLANS = ("grid", "lhs", "sobol")
 SPACINGS = ("linear", "log")
@@ -177,7 +177,7 @@ def parse_sweep(table, base: dict[str, float]) -> SweepSpec:
 
 def base_parameters(config: RunConfig) -> dict[str, float]:
     """The base design of a single-design RunConfig: parameter name -> value."""
-    names = parameter_defaults(MODELS[config.model])
+    names = parameter_defaults(resolve_model(config.model))
     return {name: float(getattr(config.vehicle, name)) for name in names}
 
 

@@ -17,7 +17,7 @@ import xarray as xr
 from tqdm import tqdm
 
 from .._config import ConfigError, RunConfig
-from .._models import MODELS
+from .._models import resolve_model
 from .chunks import solve_chunk
 from .config import (
     base_parameters,
@@ -209,7 +209,7 @@ def _run_chunks(run: RunConfig, table, store, size: int, histories, progress: bo
     names = tuple(table)
     values = np.stack([table[k] for k in names], axis=1)
     n = len(values)
-    invalid = invalid_reasons(MODELS[run.model], table)
+    invalid = invalid_reasons(resolve_model(run.model), table)
     done = store.done()
     starts = [s for s in range(0, n, size) if not done[s : s + size].all()]
     bar = tqdm(total=n, initial=int(done.sum()), unit="design", desc="sweep", file=sys.stderr,
