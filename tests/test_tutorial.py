@@ -1,0 +1,81 @@
+"""docs/your_own_vehicle.md runs as written, as a new user would run it: in an empty directory,
+file blocks written, Python blocks executed in order, console commands run and checked."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).parents[1]
+TUTORIAL = ROOT / "docs" / "your_own_vehicle.md"
+FENCE = re.compile(r"```(\w+)\n(.*?)```", re.S)
+
+
+def _blocks():
+    return [(kind, text) for kind, text in FENCE.findall(TUTORIAL.read_text())]
+
+
+def _run(command: str, cwd: Path) -> str:
+    program, *args = command.split()
+    argv = [sys.executable, "-m", program, *args]
+    env = {**os.environ, "PYTHONPATH": str(cwd)}
+    out = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=600, env=env)
+    assert out.returncode == 0, f"$ {command}\n{out.stdout}\n{out.stderr}"
+    return out.stdout
+
+
+def test_the_tutorial_runs_from_an_empty_directory(tmp_path, monkeypatch, capsys):
+    # the trailer-truck block runs from a checkout's root: give it the example's module
+    (tmp_path / "experiments" / "trailer_truck").mkdir(parents=True)
+    shutil.copy(ROOT / "experiments" / "trailer_truck" / "trailer_truck.py",
+                tmp_path / "experiments" / "trailer_truck")  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    namespace: dict = {}
+    outputs = []
+    for kind, text in _blocks():
+        first = text.splitlines()[0]
+        if first.startswith("# file: "):
+            (tmp_path / first.removeprefix("# file: ").strip()).write_text(text)
+        elif kind == "python":
+            exec(compile(text, str(TUTORIAL), "exec"), namespace)
+        elif kind == "console":
+            for line in text.splitlines():
+                if line.startswith("$ "):
+                    outputs.append(_run(line[2:], tmp_path))
+    printed = capsys.readouterr().out
+    assert "seated quarter car: equations match sympy" in printed
+    assert "trailer truck: equations match sympy" in printed
+    assert "batch status: [0, 0, 0]" in printed
+    modes, *_, tests = outputs
+    assert "wheel hop" in modes and "4118.79" in modes  # (80 + 300 + 40) kg x g, as the text says
+    assert re.search(r"\b4 passed\b", tests), tests
+    assert (tmp_path / "seat.nc").exists() and (tmp_path / "seat_sweep.nc").exists()
+
+
+def test_the_sympy_check_of_the_tutorial_fails_for_a_wrong_lagrangian():
+    import sympy as sp
+
+    import jaxhaul as jh
+    from jaxhaul.testing import assert_equations_match_sympy
+
+    # the tutorial's vehicle, with the seat spring doubled in the sympy V only
+    sys.path.insert(0, str(ROOT / "tests" / "data"))
+    try:
+        from seat_car_vehicle import SeatedQuarterCar
+    finally:
+        sys.path.pop(0)
+    zp, zs, zu, vp, vs, vu = sp.symbols("z_p z_s z_u v_p v_s v_u")
+    car = SeatedQuarterCar(tire_contact="bilateral")
+    g = float(jh.GRAVITY)
+    T = (80.0 * vp**2 + 300.0 * vs**2 + 40.0 * vu**2) / 2
+    V = (g * (80.0 * zp + 300.0 * zs + 40.0 * zu)
+         + (2 * 8.0e3 * (zs - zp) ** 2 + 2.0e4 * (zu - zs) ** 2 + 2.0e5 * zu**2) / 2)  # fmt: skip
+    D = (400.0 * (vs - vp) ** 2 + 1.5e3 * (vu - vs) ** 2) / 2
+    system = jh.ride_system(car, jh.make_road(jh.FlatProfile()), jh.Scenario(speed=0.0))
+    import pytest
+
+    with pytest.raises(AssertionError, match=r"q̈\[z_p\] differs from the sympy"):
+        assert_equations_match_sympy(system, T, V, D, [zp, zs, zu], [vp, vs, vu])
