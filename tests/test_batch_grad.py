@@ -9,6 +9,8 @@ import numpy as np
 
 import jaxhaul as jh
 
+from jaxhaul.testing import assert_batch_equals_single, assert_grad_matches_fd
+
 from .helpers import finite_difference_grad
 
 SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
@@ -24,19 +26,11 @@ def test_batch_equals_single_runs_and_has_batch_shapes():
     factors = jnp.array([0.5, 1.0, 1.7])
     batch = jh.simulate_ride_batch(_planar_batch(factors), road, scenario, SETTINGS)
     assert batch.q.shape == (3, 101, 5) and batch.tire_force.shape == (3, 101, 2)
-    assert batch.status.shape == (3,)
-    for i, f in enumerate(factors):
-        single = jh.simulate_ride(
-            jh.PlanarDumpTruck(c_s1=1.2e6 * f, mu_s2=1.2e5 / f), road, scenario, SETTINGS
-        )
-        one = jax.tree_util.tree_map(lambda x: x[i], batch)
-        assert int(one.status) == int(single.status) == 0
-        # vmap fuses ops differently; rounding then flips a few step accept/reject decisions
-        # (1140 vs 1150 steps seen), so the two agree to the solver tolerance, not bitwise:
-        # 1e-7 of each output's scale covers rtol 1e-10 accumulated over ~1000 steps.
-        for name in ("q", "qd", "qdd", "tire_force", "suspension_power"):
-            a, b = np.asarray(getattr(one, name)), np.asarray(getattr(single, name))
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * np.abs(b).max(), err_msg=name)
+    assert batch.status.shape == (3,) and np.all(np.asarray(batch.status) == 0)
+    # vmap fuses ops differently; rounding then flips a few step accept/reject decisions
+    # (1140 vs 1150 steps seen), so the two agree to the solver tolerance, not bitwise:
+    # 1e-7 of each output's scale covers rtol 1e-10 accumulated over ~1000 steps.
+    assert_batch_equals_single(_planar_batch(factors), road, scenario, SETTINGS, rtol=1e-7)
 
 
 def test_failed_design_is_flagged_and_does_not_disturb_the_others():
@@ -63,10 +57,8 @@ def _rms_body_acc(c_s, contact="unilateral", bump=0.02):
 
 def test_gradient_through_simulation_matches_central_differences():
     # a 2 cm bump: the tire stays in contact, so the metric is smooth in c_s
-    grad = jax.grad(_rms_body_acc)(1500.0)
-    fd = finite_difference_grad(lambda c: float(_rms_body_acc(c)), 1500.0, 1.0)
     # 1e-4: central-difference truncation (h²) and solver noise (1e-10 / h) are both below it
-    np.testing.assert_allclose(grad, fd, rtol=1e-4)
+    assert_grad_matches_fd(_rms_body_acc, 1500.0, rtol=1e-4, h=1.0)
 
 
 def test_gradient_with_respect_to_the_whole_vehicle():
