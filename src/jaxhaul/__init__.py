@@ -42,6 +42,10 @@ from ._analysis.iso2631 import (
     weighting_response as weighting_response,
     WK as ISO2631_WK,
 )
+from ._analysis.lipschitz import (
+    lipschitz_constants as lipschitz_constants,
+    LipschitzResult as LipschitzResult,
+)
 from ._analysis.linearize import (
     linear_ride_system as linear_ride_system,
     linearize as linearize,

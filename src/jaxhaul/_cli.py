@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from ._analysis.bench_cli import add_bench_parser
+from ._analysis.lipschitz_cli import add_lipschitz_parser
 from ._sweep.cli import add_sweep_parser
 
 
@@ -105,6 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     modes.set_defaults(func=_cmd_modes)
     add_sweep_parser(sub)
     add_bench_parser(sub)
+    add_lipschitz_parser(sub)
     return parser
 
 

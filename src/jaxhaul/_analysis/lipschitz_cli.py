@@ -1,0 +1,157 @@
+"""`jaxhaul lipschitz CONFIG.toml [--json]`: Lipschitz constants of the normal form over a box
+(interface contract; docs/lipschitz.md).
+
+```toml
+[vehicle]
+model = "quarter-car"
+[road]
+type = "flat"
+[scenario]
+duration = 2.0                   # t is sampled in [0, duration]
+[lipschitz]
+samples = 2048                   # uniform samples of the box
+state_box = { z_u = [-0.1, 0.05], z_s_dot = [-2.0, 2.0] }   # others: default box (stated)
+param_box = { k_s = [1.5e4, 3.0e4], c_s = [1000.0, 3000.0] }
+# ascent_steps = 200             # projected adam steps from the best samples
+# seed = 0
+# bootstrap = 200                # refits for the extreme-value upper estimate
+```
+"""
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from .._config import _check_keys, ConfigError, parse_config, read_toml
+from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
+
+LIPSCHITZ_KEYS = ("samples", "state_box", "param_box", "ascent_steps", "seed", "bootstrap")
+
+
+@dataclasses.dataclass
+class LipschitzConfig:
+    """A parsed lipschitz config: the run config's vehicle, road and scenario and the box."""
+
+    model: str
+    vehicle: object
+    road: object
+    scenario: object
+    state_box: dict
+    param_box: dict
+    samples: int
+    ascent_steps: int
+    seed: int
+    bootstrap: int
+
+
+def _int(table, key, default, minimum):
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"[lipschitz] {key} must be an integer >= {minimum}; got {value!r}")
+    return value
+
+
+def _interval(value, where, name):
+    if (not isinstance(value, list) or len(value) != 2
+            or not all(isinstance(b, int | float) and not isinstance(b, bool) for b in value)):
+        raise ConfigError(f"[{where}] {name} must be [lo, hi] (two numbers); got {value!r}")
+    lo, hi = float(value[0]), float(value[1])
+    if not lo < hi:
+        raise ConfigError(f"[{where}] {name} must satisfy lo < hi; got [{lo:g}, {hi:g}]")
+    return lo, hi
+
+
+def parse_lipschitz_config(raw: dict, base_dir: Path = Path(".")) -> LipschitzConfig:
+    """Validate a lipschitz config dict (see the module docstring)."""
+    from .._simulate.ride import ride_system
+
+    run = parse_config(raw, base_dir)
+    if run.n_designs is not None:
+        raise ConfigError("[vehicle.params] lists several designs; `jaxhaul lipschitz` takes one "
+                          "design and a [lipschitz] param_box (give single values)")  # fmt: skip
+    if run.model in CAR_MODELS:
+        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul lipschitz` analyses the ride "
+                          f"models' normal form; the constrained car is not supported")  # fmt: skip
+    table = raw.get("lipschitz", {})
+    _check_keys(table, LIPSCHITZ_KEYS, "lipschitz")
+    names = ride_system(run.vehicle, run.road, run.scenario).coordinate_names
+    allowed = list(names) + [f"{n}_dot" for n in names]
+    state_box = {}
+    sb = table.get("state_box", {})
+    _check_keys(sb, allowed, "lipschitz.state_box")
+    for name, value in sb.items():
+        state_box[name] = _interval(value, "lipschitz.state_box", name)
+    params = [k for k in parameter_defaults(type(run.vehicle)) if k not in STRUCTURAL_FIELDS]
+    pb = table.get("param_box", {})
+    _check_keys(pb, params, "lipschitz.param_box")
+    param_box = {k: _interval(v, "lipschitz.param_box", k) for k, v in pb.items()}
+    return LipschitzConfig(
+        model=run.model, vehicle=run.vehicle, road=run.road, scenario=run.scenario,
+        state_box=state_box, param_box=param_box,
+        samples=_int(table, "samples", 2048, 1), ascent_steps=_int(table, "ascent_steps", 200, 0),
+        seed=_int(table, "seed", 0, 0), bootstrap=_int(table, "bootstrap", 200, 1),
+    )  # fmt: skip
+
+
+def load_lipschitz_config(path: str | Path) -> LipschitzConfig:
+    return parse_lipschitz_config(read_toml(path), base_dir=Path(path).parent)
+
+
+def run_lipschitz_config(config: LipschitzConfig):
+    import jax
+
+    from .lipschitz import lipschitz_constants
+
+    return lipschitz_constants(
+        config.vehicle, config.road, config.scenario, config.state_box, config.param_box,
+        samples=config.samples, key=jax.random.PRNGKey(config.seed),
+        ascent_steps=config.ascent_steps, bootstrap=config.bootstrap,
+    )  # fmt: skip
+
+
+def _fmt(v):
+    return "none claimed" if v is None else f"{v:.6g}"
+
+
+def format_lipschitz_table(report: dict) -> str:
+    lines = [f"Lipschitz constants of x' = F(t, x; p), induced {report['norm']}-norm, "
+             f"{report['samples']} samples, t in [0, {report['time_box'][1]:g}] s", ""]  # fmt: skip
+    for label, key in (("L_x (state)", "state"), ("L_p (parameters)", "parameters")):
+        r = report[key]
+        lines.append(f"  {label:18s} lower {_fmt(r['lower'])}   upper {_fmt(r['upper'])}")
+        lines.append(f"  {'':18s} {r['method']}")
+    lines += ["", "state box:"]
+    for n, b in report["state_box"].items():
+        tag = "  (default)" if b["default"] else ""
+        lines.append(f"  {n:12s} [{b['lo']:.6g}, {b['hi']:.6g}]{tag}")
+    if report["param_box"]:
+        lines += ["parameter box:"] + [f"  {k:12s} [{a:.6g}, {b:.6g}]"
+                                       for k, (a, b) in report["param_box"].items()]  # fmt: skip
+    if report["terms"]:
+        lines += ["", "share of ||dF/dx|| at its maximiser:"]
+        lines += [f"  {e:28s} {s:6.3f}" for e, s in report["terms"].items()]
+    return "\n".join(lines)
+
+
+def cmd_lipschitz(args) -> int:
+    config = load_lipschitz_config(args.config)
+    result = run_lipschitz_config(config)
+    report = result.report()
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_lipschitz_table(report))
+    for note in result.notes:
+        print(f"note: {note}", file=sys.stderr)
+    return 0
+
+
+def add_lipschitz_parser(subparsers):
+    parser = subparsers.add_parser(
+        "lipschitz", help="Lipschitz constants of the normal form over a box of states and designs"
+    )
+    parser.add_argument("config", help="CONFIG.toml with a [lipschitz] table")
+    parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    parser.set_defaults(func=cmd_lipschitz)
+    return parser
