@@ -90,3 +90,9 @@ def test_gradient_across_lift_off(contact_events):
         # the saltation at the damped landing is missing when a step crosses it: 2.4e-3
         # measured, so the test above can fail
         assert error > 5e-4
+
+
+def test_contact_events_with_shared_steps_is_a_clear_error():
+    with pytest.raises(jh.ConfigError, match=r"\[solver\] contact_events needs batch_steps"):
+        jh.parse_config({"vehicle": {"model": "quarter-car"},
+                         "solver": {"contact_events": True, "batch_steps": "shared"}})  # fmt: skip

@@ -356,14 +356,19 @@ def build_solver(table: dict, *, contact_events: bool = False) -> SolverSettings
                         "contact_events", "checkpoints"), where)  # fmt: skip
     dtmax = table.get("dtmax")
     checkpoints = table.get("checkpoints")
-    return SolverSettings(
-        rtol=_number(table, "rtol", where, 1e-8, positive=True),
-        atol=_number(table, "atol", where, 1e-9, positive=True),
-        method=_choice(table, "method", where, tuple(METHODS), "tsit5"),
-        dtmax=None if dtmax is None else _number(table, "dtmax", where, positive=True),
-        max_steps=int(_number(table, "max_steps", where, 200_000, positive=True)),
-        batch_steps=_choice(table, "batch_steps", where, BATCH_STEPS, "independent"),
-        contact_events=_flag(table, "contact_events", where, contact_events),
-        checkpoints=None if checkpoints is None else int(
-            _number(table, "checkpoints", where, positive=True)),
-    )
+    try:
+        return SolverSettings(
+            rtol=_number(table, "rtol", where, 1e-8, positive=True),
+            atol=_number(table, "atol", where, 1e-9, positive=True),
+            method=_choice(table, "method", where, tuple(METHODS), "tsit5"),
+            dtmax=None if dtmax is None else _number(table, "dtmax", where, positive=True),
+            max_steps=int(_number(table, "max_steps", where, 200_000, positive=True)),
+            batch_steps=_choice(table, "batch_steps", where, BATCH_STEPS, "independent"),
+            contact_events=_flag(table, "contact_events", where, contact_events),
+            checkpoints=None if checkpoints is None else int(
+                _number(table, "checkpoints", where, positive=True)),
+        )
+    except ConfigError:
+        raise
+    except ValueError as e:  # a combination SolverSettings refuses
+        raise ConfigError(f"[solver] {str(e).removeprefix('solver.')}") from e

@@ -103,6 +103,9 @@ class SolverSettings(eqx.Module):
         if self.batch_steps not in BATCH_STEPS:
             raise ValueError(f"solver.batch_steps must be one of {BATCH_STEPS}; "
                              f"got {self.batch_steps!r}")  # fmt: skip
+        if self.contact_events and self.batch_steps == "shared":
+            raise ValueError("solver.contact_events needs batch_steps = \"independent\" (shared "
+                             "steps do not end at each design's contact changes)")  # fmt: skip
         if not (self.rtol > 0 and self.atol > 0):
             raise ValueError(f"solver.rtol and solver.atol must be > 0; got {self.rtol}, {self.atol}")
 
