@@ -81,3 +81,21 @@ def test_a_bad_import_path_is_a_clear_config_error(project):
         jh.parse_config({**base, "vehicle": {"model": "json:JSONDecoder"}}, project)
     with pytest.raises(jh.ConfigError, match="or an import path"):
         jh.parse_config({**base, "vehicle": {"model": "seat-car"}}, project)
+
+
+def test_lipschitz_terms_of_a_users_vehicle_from_its_element_map(project):
+    import sys
+
+    sys.path.insert(0, str(project))
+    try:
+        from seat_car_vehicle import SeatedQuarterCar
+    finally:
+        sys.path.remove(str(project))
+    road = jh.make_road(jh.FlatProfile())
+    result = jh.lipschitz_constants(SeatedQuarterCar(tire_contact="bilateral"), road,
+                                    jh.Scenario(speed=0.0, duration=1.0), samples=64,
+                                    ascent_steps=5)  # fmt: skip
+    terms = result.report()["terms"]
+    assert set(terms) >= set(SeatedQuarterCar.force_elements)
+    assert sum(terms.values()) == pytest.approx(1.0, abs=1e-12)  # shares of one sum
+    assert max(terms, key=terms.get) == "tire spring"  # k_t/m_u dominates ||dF/dx||

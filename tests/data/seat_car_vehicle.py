@@ -28,6 +28,9 @@ class SeatedQuarterCar(jh.AbstractRideVehicle):
     tire_sides: ClassVar = (0,)
     body_heave: ClassVar = "z_s"
     longitudinal: ClassVar = None
+    force_elements: ClassVar = {"seat spring": ("k_p",), "seat damper": ("c_p",),
+                                "suspension spring": ("k_s",), "suspension damper": ("c_s",),
+                                "tire spring": ("k_t",), "tire damper": ("c_t",)}
 
     def kinetic_energy(self, q, qd):
         return 0.5 * (self.m_p * qd[0] ** 2 + self.m_s * qd[1] ** 2 + self.m_u * qd[2] ** 2)

@@ -170,9 +170,11 @@ def _evt_upper(values, lower, *, confidence, bootstrap, rng):
 
 def _terms(vehicle, road, scenario, param_names, t, x, p):
     """Share of each force element in dF/dx at (t, x, p); see `lipschitz_constants`."""
-    elements = ELEMENTS.get(type(vehicle).__name__)
+    # a user's vehicle may declare its own map: force_elements = {"seat spring": ("k_p",), ...}
+    elements = ELEMENTS.get(type(vehicle).__name__) or getattr(vehicle, "force_elements", None)
     if elements is None:
-        return {}, [f"no force-element map for {type(vehicle).__name__}: terms not attributed"]
+        return {}, [f"no force-element map for {type(vehicle).__name__}: terms not attributed "
+                    f"(give the class a force_elements = {{element: (parameter, ...)}} ClassVar)"]
     v = dataclasses.replace(vehicle, **{k: p[i] for i, k in enumerate(param_names)})
     present = {e: ks for e, ks in elements.items() if any(hasattr(v, k) for k in ks)}
 

@@ -1,0 +1,250 @@
+"""`jaxhaul calibrate CONFIG.toml DATA.csv [--json] [--plot DIR]`: fit vehicle parameters to
+measured time series (docs/calibration.md).
+
+```toml
+[vehicle]
+model = "quarter-car"            # its parameters: the fixed values and the default start
+[road]
+type = "bump"
+height = 0.05
+length = 1.0
+position = 2.0
+[scenario]
+speed = 10.0
+duration = 1.5                   # must cover the data's last time (+ time_shift)
+save_every = 0.005               # finer than the data: the model is interpolated onto it
+[calibrate]
+params = ["c_s", "k_s"]          # vehicle parameters; "time_shift" adds a clock offset [s]
+initial = { c_s = 1000.0 }       # start values (default: the [vehicle] values, time_shift 0)
+outputs = ["qdd:z_s"]            # CSV columns used (default: all but time)
+noise = { "qdd:z_s" = 0.2 }      # σ per column (default: the column's standard deviation)
+# max_steps = 64                 # Levenberg-Marquardt steps
+```
+
+DATA.csv: a header row with a `time` column [s] (strictly increasing) and output columns named
+`q:<coord>`, `qd:<coord>`, `qdd:<coord>`, `tire_force:<tire>`, `suspension_compression:<name>`
+or `body_acc`.
+"""
+
+import csv
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .._config import _check_keys, _number, ConfigError, parse_config, read_toml
+from .._models import CAR_MODELS, parameter_defaults
+from .calibrate import CalibrationProblem, output_names, TIME_SHIFT
+
+CALIBRATE_KEYS = ("params", "initial", "outputs", "noise", "max_steps")
+
+
+@dataclasses.dataclass
+class CalibrateConfig:
+    """A parsed calibrate config: the model, what to fit, and the data."""
+
+    model: str
+    vehicle: object
+    road: object
+    scenario: object
+    settings: object
+    params: list
+    initial: dict
+    outputs: list
+    noise: dict
+    max_steps: int
+    times: np.ndarray
+    data: np.ndarray  # (n_time, n_outputs)
+
+
+def read_data_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Column name -> values of a CSV with a header row; ConfigError naming what is wrong."""
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"data file not found: {path}")
+    with path.open(newline="") as f:
+        rows = [row for row in csv.reader(f) if row and any(c.strip() for c in row)]
+    if len(rows) < 2:
+        raise ConfigError(f"{path}: needs a header row and at least one data row")
+    header = [h.strip() for h in rows[0]]
+    if len(set(header)) != len(header):
+        raise ConfigError(f"{path}: duplicate column names in {header}")
+    columns = {h: [] for h in header}
+    for n, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise ConfigError(f"{path} line {n}: {len(row)} fields, the header has {len(header)}")
+        for h, cell in zip(header, row):
+            try:
+                columns[h].append(float(cell))
+            except ValueError:
+                raise ConfigError(f"{path} line {n}, column {h!r}: not a number: {cell!r}") from None
+    out = {h: np.array(v) for h, v in columns.items()}
+    for h, v in out.items():
+        if not np.all(np.isfinite(v)):
+            raise ConfigError(f"{path}: column {h!r} has non-finite values (drop those rows)")
+    return out
+
+
+def parse_calibrate_config(raw: dict, columns: dict, base_dir: Path = Path("."),
+                           data_name: str = "data") -> CalibrateConfig:  # fmt: skip
+    """Validate the config dict (the [calibrate] table and the run tables) against the data."""
+    where = "calibrate"
+    if where not in raw:
+        raise ConfigError('[calibrate] table is required (params = ["c_s", ...])')
+    table = raw[where]
+    _check_keys(table, CALIBRATE_KEYS, where)
+    run = parse_config({k: v for k, v in raw.items() if k != where}, base_dir)
+    if run.n_designs is not None:
+        raise ConfigError("[vehicle.params] lists several designs; `jaxhaul calibrate` fits one "
+                          "design (give single values; the start values go in [calibrate] initial)")  # fmt: skip
+    if run.model in CAR_MODELS:
+        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul calibrate` fits the ride "
+                          f"models; the constrained car is not supported")  # fmt: skip
+    allowed = list(parameter_defaults(type(run.vehicle))) + [TIME_SHIFT]
+    params = table.get("params")
+    if not isinstance(params, list) or not params or not all(isinstance(p, str) for p in params):
+        raise ConfigError(f'[calibrate] params must be a non-empty list of names, e.g. ["c_s"]; got {params!r}')
+    _check_keys({p: None for p in params}, allowed, "calibrate.params")
+    if len(set(params)) != len(params):
+        raise ConfigError(f"[calibrate] params lists a name twice: {params}")
+    initial = table.get("initial", {})
+    _check_keys(initial, params, "calibrate.initial")
+    initial = {k: _number(initial, k, "calibrate.initial") for k in initial}
+    if "time" not in columns:
+        raise ConfigError(f"{data_name}: no 'time' column (header: {', '.join(columns)})")
+    times = columns["time"]
+    if len(times) < 2 or not np.all(np.diff(times) > 0):
+        i = int(np.argmax(np.diff(times) <= 0)) + 2 if len(times) > 1 else 1
+        raise ConfigError(f"{data_name}: column 'time' must be strictly increasing "
+                          f"(fails at data row {i})")  # fmt: skip
+    available = [c for c in columns if c != "time"]
+    outputs = table.get("outputs", available)
+    if not isinstance(outputs, list) or not outputs or not all(isinstance(o, str) for o in outputs):
+        raise ConfigError(f"[calibrate] outputs must be a non-empty list of column names; got {outputs!r}")
+    known = output_names(run.vehicle)
+    for o in outputs:
+        if o not in columns:
+            raise ConfigError(f"[calibrate] outputs: column {o!r} missing in {data_name} "
+                              f"(columns: {', '.join(available)})")  # fmt: skip
+        if o not in known:
+            raise ConfigError(f"[calibrate] outputs: {o!r} is not an output of {run.model} "
+                              f"(known: {', '.join(known)})")  # fmt: skip
+    noise = table.get("noise", {})
+    _check_keys(noise, outputs, "calibrate.noise")
+    noise = {k: _number(noise, k, "calibrate.noise", positive=True) for k in noise}
+    max_steps = table.get("max_steps", 64)
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise ConfigError(f"[calibrate] max_steps must be an integer >= 1; got {max_steps!r}")
+    for name, value in initial.items():
+        if name in run.vehicle.positive_parameters() and value <= 0:
+            raise ConfigError(f"[calibrate.initial] {name} must be > 0; got {value!r}")
+    duration = float(run.scenario.save_times()[-1])
+    if times[0] < 0 or times[-1] > duration + 1e-9:
+        raise ConfigError(f"{data_name}: times [{times[0]:g}, {times[-1]:g}] s lie outside the "
+                          f"simulated [0, {duration:g}] s: set [scenario] duration >= "
+                          f"{times[-1]:g}")  # fmt: skip
+    return CalibrateConfig(
+        model=run.model, vehicle=run.vehicle, road=run.road, scenario=run.scenario,
+        settings=run.settings, params=list(params), initial=initial, outputs=list(outputs),
+        noise=noise, max_steps=max_steps, times=times,
+        data=np.stack([columns[o] for o in outputs], axis=1),
+    )  # fmt: skip
+
+
+def load_calibrate_config(config_path, data_path) -> CalibrateConfig:
+    return parse_calibrate_config(read_toml(config_path), read_data_csv(data_path),
+                                  Path(config_path).parent, str(data_path))  # fmt: skip
+
+
+def run_calibrate_config(config: CalibrateConfig):
+    problem = CalibrationProblem(config.vehicle, config.road, config.scenario, config.settings,
+                                 params=config.params, outputs=config.outputs,
+                                 max_steps=config.max_steps)  # fmt: skip
+    return problem.fit(config.times, config.data, noise=config.noise, initial=config.initial)
+
+
+def format_calibrate_table(report: dict) -> str:
+    lines = [f"calibration: {len(report['params'])} parameter(s) from "
+             f"{', '.join(report['outputs'])} ({report['n_residuals']} residuals)", "",
+             f"  {'parameter':14s} {'initial':>13s} {'estimate':>13s} {'std error':>11s}"]  # fmt: skip
+
+    def f(v, w):
+        return f"{'n/a':>{w}s}" if v is None else f"{v:{w}.6g}"
+
+    for p in report["params"]:
+        space = " (log)" if report["log_space"][p] else ""
+        lines.append(f"  {p:14s} {f(report['initial'][p], 13)} {f(report['estimates'][p], 13)} "
+                     f"{f(report['std_errors'][p], 11)}{space}")  # fmt: skip
+    if len(report["params"]) > 1:
+        lines += ["", "correlation:"]
+        for p, row in zip(report["params"], report["correlation"]):
+            lines.append(f"  {p:14s} " + " ".join(f(v, 8) for v in row))
+    lines += ["", f"cond(scaled JᵀJ) {f(report['condition_number'], 0)}   cost {f(report['cost'], 0)}"
+              f"   s² {f(report['residual_variance'], 0)}   LM steps {report['num_steps']}"
+              f"{'' if report['converged'] else ' (not converged)'}"]  # fmt: skip
+    lines += [f"rms residual {o}: {f(v, 0)} (σ {f(report['noise'][o], 0)}, "
+              f"{report['noise_source'][o]})" for o, v in report["rms_residual"].items()]  # fmt: skip
+    return "\n".join(lines)
+
+
+def plot_calibration(result, out_dir: str | Path) -> list[Path]:
+    """Write calibration_fit.png (data and model per output) and calibration_residuals.png."""
+    from matplotlib.figure import Figure
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    n = len(result.outputs)
+    paths = []
+    for kind in ("fit", "residuals"):
+        fig = Figure(figsize=(8, 2.4 * n + 0.6), layout="constrained")
+        axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
+        for j, (ax, name) in enumerate(zip(axes, result.outputs)):
+            if kind == "fit":
+                ax.plot(result.times, result.data[:, j], ".", ms=3, color="0.5", label="data")
+                ax.plot(result.times, result.fitted[:, j], "-", color="C0", label="model (fit)")
+                ax.legend(loc="best", fontsize=8)
+            else:
+                ax.plot(result.times, result.residuals[:, j], ".", ms=3, color="C3")
+                ax.axhline(0.0, color="k", lw=0.8)
+                sigma = result.noise[name]
+                for s in (-sigma, sigma):
+                    ax.axhline(s, color="0.6", lw=0.8, ls="--")
+            ax.set_ylabel(name if kind == "fit" else f"{name}\ndata − model")
+        axes[-1].set_xlabel("time [s]")
+        est = ", ".join(f"{k}={v:.4g}" for k, v in result.estimates.items())
+        fig.suptitle(f"calibration {kind}: {est}", fontsize=9)
+        path = out_dir / f"calibration_{kind}.png"
+        fig.savefig(path, dpi=110)
+        paths.append(path)
+    return paths
+
+
+def cmd_calibrate(args) -> int:
+    config = load_calibrate_config(args.config, args.data)
+    result = run_calibrate_config(config)
+    report = result.report()
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_calibrate_table(report))
+    for w in result.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if args.plot:
+        paths = plot_calibration(result, args.plot)
+        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr if args.json else sys.stdout)
+    return 0 if result.status == 0 and math.isfinite(report["cost"] or math.nan) else 3
+
+
+def add_calibrate_parser(subparsers):
+    parser = subparsers.add_parser(
+        "calibrate", help="fit vehicle parameters to measured time series (least squares)"
+    )
+    parser.add_argument("config", help="CONFIG.toml with a [calibrate] table")
+    parser.add_argument("data", help="DATA.csv: a time column [s] and output columns")
+    parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    parser.add_argument("--plot", metavar="DIR", help="write fit and residual plots to DIR")
+    parser.set_defaults(func=cmd_calibrate)
+    return parser

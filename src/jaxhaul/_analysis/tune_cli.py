@@ -1,0 +1,286 @@
+"""`jaxhaul tune CONFIG.toml [--json] [--out RESULT.json] [--plot DIR]`: gradient-based tuning
+of design parameters over a family of members (docs/tuning.md).
+
+```toml
+[vehicle]
+model = "quarter-car"
+[road]
+type = "bump"
+height = 0.05
+length = 1.0
+position = 2.0
+[scenario]
+duration = 2.0                 # one duration for every member
+save_every = 0.005
+[tune]
+params = { c_s = [500.0, 5000.0], k_s = [1e4, 4e4] }   # bounds [lo, hi]
+log = ["c_s"]                  # tuned on a log scale (optional)
+objective = "iso2631_wk_rms"   # any ride_metrics key
+aggregate = "mean"             # "mean" | "worst" (smooth max) | "cvar"
+# cvar_fraction = 0.25         # "cvar": the mean of the worst fraction of the members
+# temperature = 0.05           # "worst": τ = temperature · the baseline's mean metric
+members = { speed = [5.0, 10.0, 15.0], m_s = [250.0, 350.0] }   # a grid
+held_out = { speed = [12.5], m_s = [300.0] }                     # checked, not tuned on
+constraints = { tire_force_ratio_min = 0.1, suspension_travel_max = 0.08 }
+iterations = 100
+learning_rate = 0.1
+penalty = 100.0
+# roads = [{ type = "bump", height = 0.03, length = 1.0, position = 2.0 }]  # replaces [road]
+```
+"""
+
+import dataclasses
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .._config import _check_keys, _number, build_road, ConfigError, parse_config, read_toml
+from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
+from .metrics import ride_metrics  # noqa: F401  (the objective's keys are checked below)
+from .tune import AGGREGATES, CONSTRAINTS, TuneProblem
+
+TUNE_KEYS = ("params", "log", "objective", "aggregate", "cvar_fraction", "temperature",
+             "members", "held_out", "constraints", "iterations", "learning_rate", "penalty",
+             "roads")  # fmt: skip
+
+# ride_metrics keys (float-valued; liftoff_count is an integer, without gradient)
+METRIC_KEYS = ("body_acc_rms", "body_acc_peak", "iso2631_wk_rms", "iso2631_wk_vdv",
+               "tire_force_min", "tire_force_max", "tire_force_ratio_min",
+               "dynamic_load_coefficient", "liftoff_time", "liftoff_time_total",
+               "separated_time_r0", "suspension_travel_max", "suspension_compression_max",
+               "suspension_extension_max", "energy_dissipated", "energy_dissipated_suspension",
+               "energy_dissipated_tire", "power_dissipated_mean")  # fmt: skip
+
+
+@dataclasses.dataclass
+class TuneConfig:
+    model: str
+    problem: TuneProblem
+    iterations: int
+    learning_rate: float
+
+
+def _is_num(x):
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _bounds(value, name):
+    if not isinstance(value, list) or len(value) != 2 or not all(_is_num(b) for b in value):
+        raise ConfigError(f"[tune] params.{name} must be [lo, hi] (two numbers); got {value!r}")
+    lo, hi = float(value[0]), float(value[1])
+    if not lo < hi:
+        raise ConfigError(f"[tune] params.{name} must satisfy lo < hi; got [{lo:g}, {hi:g}]")
+    return lo, hi
+
+
+def _grid(table, where, allowed):
+    _check_keys(table, allowed, where)
+    out = {}
+    for name, values in table.items():
+        values = values if isinstance(values, list) else [values]
+        if not values or not all(_is_num(v) for v in values):
+            raise ConfigError(f"[{where}] {name} must be a number or a list of numbers; "
+                              f"got {table[name]!r}")  # fmt: skip
+        if name == "speed" and any(v < 0 for v in values):
+            raise ConfigError(f"[{where}] speed must be >= 0 m/s; got {values!r}")
+        out[name] = [float(v) for v in values]
+    return out
+
+
+def _int(table, key, default, minimum):
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"[tune] {key} must be an integer >= {minimum}; got {value!r}")
+    return value
+
+
+def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
+    """Validate a tune config dict (see the module docstring)."""
+    if "tune" not in raw:
+        raise ConfigError("[tune] table is required (params = { c_s = [lo, hi] }, ...)")
+    table = raw["tune"]
+    _check_keys(table, TUNE_KEYS, "tune")
+    run = parse_config({k: v for k, v in raw.items() if k != "tune"}, base_dir)
+    if run.n_designs is not None:
+        raise ConfigError("[vehicle.params] lists several designs; `jaxhaul tune` starts from one "
+                          "design (give single values; vary variants in [tune] members)")  # fmt: skip
+    if run.model in CAR_MODELS:
+        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul tune` runs the ride models; "
+                          f"the constrained car is not supported")  # fmt: skip
+    names = [k for k in parameter_defaults(type(run.vehicle)) if k not in STRUCTURAL_FIELDS]
+    if "params" not in table:
+        raise ConfigError("[tune] params is required: { name = [lo, hi], ... }")
+    _check_keys(table["params"], names, "tune.params")
+    if not table["params"]:
+        raise ConfigError("[tune] params must name at least one design parameter")
+    params = {k: _bounds(v, k) for k, v in table["params"].items()}
+    log = table.get("log", [])
+    if not isinstance(log, list) or not all(isinstance(x, str) for x in log):
+        raise ConfigError(f"[tune] log must be a list of parameter names; got {log!r}")
+    for name in log:
+        if name not in params:
+            raise ConfigError(f"[tune] log: {name!r} is not one of params {list(params)}")
+        if params[name][0] <= 0:
+            raise ConfigError(f"[tune] log: {name!r} needs lo > 0; got {params[name][0]:g}")
+    objective = table.get("objective", "iso2631_wk_rms")
+    if objective not in METRIC_KEYS:
+        raise ConfigError(f"[tune] objective must be a ride metric, one of {list(METRIC_KEYS)}; "
+                          f"got {objective!r}")  # fmt: skip
+    agg = table.get("aggregate", "mean")
+    if agg not in AGGREGATES:
+        raise ConfigError(f"[tune] aggregate must be one of {list(AGGREGATES)}; got {agg!r}")
+    cvar = _number(table, "cvar_fraction", "tune", 0.25, positive=True)
+    if cvar > 1:
+        raise ConfigError(f"[tune] cvar_fraction must be in (0, 1]; got {cvar!r}")
+    temperature = _number(table, "temperature", "tune", 0.05, positive=True)
+    member_keys = ["speed", *names]
+    members = _grid(table.get("members", {}), "tune.members", member_keys)
+    held = _grid(table.get("held_out", {}), "tune.held_out", member_keys)
+    for where, grid in (("members", members), ("held_out", held)):
+        for name in grid:
+            if name in params:
+                raise ConfigError(f"[tune] {where}.{name}: {name} is a design parameter "
+                                  f"(in params); it cannot also vary over the family")  # fmt: skip
+    constraints = table.get("constraints", {})
+    _check_keys(constraints, tuple(CONSTRAINTS), "tune.constraints")
+    constraints = {k: _number(constraints, k, "tune.constraints") for k in constraints}
+    roads = [run.road]
+    if "roads" in table:
+        if "road" in raw:
+            raise ConfigError("[tune] roads replaces the [road] table: give one or the other")
+        if not isinstance(table["roads"], list) or not table["roads"]:
+            raise ConfigError(f"[tune] roads must be a non-empty list of road tables; "
+                              f"got {table['roads']!r}")  # fmt: skip
+        roads = [build_road(r, base_dir) for r in table["roads"]]
+    problem = TuneProblem(
+        vehicle=run.vehicle, roads=roads, params=params, scenario=run.scenario,
+        settings=run.settings, log=tuple(log), objective=objective, aggregate=agg,
+        cvar_fraction=cvar, temperature=temperature, members=members, held_out=held,
+        constraints=constraints, penalty=_number(table, "penalty", "tune", 100.0, nonnegative=True),
+    )  # fmt: skip
+    return TuneConfig(model=run.model, problem=problem,
+                      iterations=_int(table, "iterations", 100, 0),
+                      learning_rate=_number(table, "learning_rate", "tune", 0.1, positive=True))  # fmt: skip
+
+
+def load_tune_config(path: str | Path) -> TuneConfig:
+    return parse_tune_config(read_toml(path), base_dir=Path(path).parent)
+
+
+def run_tune_config(config: TuneConfig, callback=None):
+    from .tune import tune
+
+    return tune(config.problem, iterations=config.iterations,
+                learning_rate=config.learning_rate, callback=callback)  # fmt: skip
+
+
+def _label(row, grid_keys):
+    parts = [f"{k}={row[k]:g}" for k in grid_keys]
+    if "road" in row:
+        parts.append(f"road {row['road']}")
+    return ", ".join(parts) or "design"
+
+
+def plot_tune(report: dict, out_dir: Path) -> list[Path]:
+    """tune_history.png (objective and loss per iteration) and tune_members.png (the objective
+    per member, baseline beside tuned, held-out members hatched)."""
+    from matplotlib.figure import Figure
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    obj = report["objective"]
+    fig = Figure(figsize=(8, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    it = np.arange(len(report["objective_history"]))
+    f = lambda xs: np.array([np.nan if x is None else x for x in xs], float)  # noqa: E731
+    ax.plot(it, f(report["objective_history"]), label=f"{report['aggregate']} {obj}")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel(obj)
+    ax2 = ax.twinx()
+    ax2.plot(it, f(report["loss_history"]), color="C1", ls="--", label="loss (normalised + penalty)")
+    ax2.set_ylabel("loss [-]")
+    ax.axvline(report["best_iteration"], color="0.6", lw=0.8)
+    fig.legend(loc="outside upper center", ncols=2)
+    paths = [out_dir / "tune_history.png"]
+    fig.savefig(paths[0], dpi=110)
+
+    rows = [(r, False) for r in zip(report["baseline"]["members"], report["tuned"]["members"])]
+    if report["held_out"]:
+        rows += [(r, True) for r in zip(report["held_out"]["baseline"]["members"],
+                                        report["held_out"]["tuned"]["members"])]  # fmt: skip
+    keys = [k for k in rows[0][0][0] if k not in (obj, "status", "road")
+            and k not in report["constraints"]]  # fmt: skip
+    fig = Figure(figsize=(max(6, 0.9 * len(rows) + 2), 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    x = np.arange(len(rows))
+    before = [np.nan if b[obj] is None else b[obj] for (b, _), _h in rows]
+    after = [np.nan if a[obj] is None else a[obj] for (_, a), _h in rows]
+    hatch = ["//" if h else "" for _, h in rows]
+    for i in range(len(rows)):
+        ax.bar(x[i] - 0.2, before[i], 0.4, color="C0", hatch=hatch[i],
+               label="baseline" if i == 0 else None)  # fmt: skip
+        ax.bar(x[i] + 0.2, after[i], 0.4, color="C2", hatch=hatch[i],
+               label="tuned" if i == 0 else None)  # fmt: skip
+    ax.set_xticks(x, [_label(b, keys) + (" (held out)" if h else "") for (b, _), h in rows],
+                  rotation=30, ha="right")  # fmt: skip
+    ax.set_ylabel(obj)
+    ax.legend()
+    paths.append(out_dir / "tune_members.png")
+    fig.savefig(paths[1], dpi=110)
+    return paths
+
+
+def format_tune_table(report: dict) -> str:
+    obj = report["objective"]
+    b, t = report["baseline"], report["tuned"]
+    fmt = lambda v: "n/a" if v is None else f"{v:.6g}"  # noqa: E731
+    lines = [f"tuning {', '.join(report['params'])}: {report['aggregate']} {obj} over "
+             f"{len(b['members'])} member(s), best at iteration {report['best_iteration']}", ""]
+    lines.append(f"  {'':10s} {'objective':>12s}  feasible  design")
+    for name, side in (("baseline", b), ("tuned", t)):
+        design = ", ".join(f"{k}={v:.6g}" for k, v in side["design"].items())
+        lines.append(f"  {name:10s} {fmt(side['objective']):>12s}  {str(side['feasible']):8s}  {design}")
+    if report["improvement"] is not None:
+        lines.append(f"  improvement {100 * report['improvement']:.2f} %")
+    if report["held_out"]:
+        hb, ht = report["held_out"]["baseline"], report["held_out"]["tuned"]
+        lines += ["", f"held out ({len(hb['members'])} member(s)): baseline {fmt(hb['objective'])}"
+                      f" -> tuned {fmt(ht['objective'])} (feasible: {hb['feasible']} -> "
+                      f"{ht['feasible']})"]  # fmt: skip
+    return "\n".join(lines)
+
+
+def cmd_tune(args) -> int:
+    config = load_tune_config(args.config)
+    result = run_tune_config(config)
+    report = result.report()
+    out = Path(args.out) if args.out else Path(args.config).with_suffix(".tune.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1))
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_tune_table(report))
+        print(f"wrote {out}")
+    if args.plot:
+        paths = plot_tune(report, Path(args.plot))
+        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr if args.json else sys.stdout)
+    if report["tuned"]["objective"] is None:
+        return 3
+    return 0
+
+
+def add_tune_parser(subparsers):
+    parser = subparsers.add_parser(
+        "tune", help="gradient-based tuning of design parameters over a family of members"
+    )
+    parser.add_argument("config", help="CONFIG.toml with a [tune] table")
+    parser.add_argument("--json", action="store_true", help="print the results JSON object")
+    parser.add_argument("--out", metavar="RESULT.json",
+                        help="results file (default: CONFIG.tune.json beside the config)")  # fmt: skip
+    parser.add_argument("--plot", metavar="DIR", help="write the history and per-member plots")
+    parser.set_defaults(func=cmd_tune)
+    return parser

@@ -1,0 +1,183 @@
+"""Calibration (`jaxhaul._analysis.calibrate`, `jaxhaul calibrate`): round trip on synthetic
+data, coverage of the Gauss-Newton standard errors, identifiability warnings, CLI and config."""
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+import jaxhaul as jh
+from jaxhaul._analysis.calibrate import (
+    CalibrationProblem, gauss_newton_statistics, identifiability_warnings,
+)  # fmt: skip
+from jaxhaul._analysis.calibrate_cli import (
+    add_calibrate_parser, parse_calibrate_config, read_data_csv,
+)  # fmt: skip
+from jaxhaul._config import ConfigError
+
+TRUE = {"c_s": 1500.0, "k_s": 2.0e4}
+SIGMA = np.array([0.2, 100.0])  # body acc [m/s²] ~10% of its std (2.0), tire force [N] ~11% (900)
+OUTPUTS = ["body_acc", "tire_force:tire"]
+
+
+@pytest.fixture(scope="module")
+def truth():
+    car = jh.QuarterCar(**TRUE)
+    road = jh.make_road(jh.CosineBump(0.05, 1.0, 2.0))
+    scenario = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
+    sol = jh.simulate_ride(car, road, scenario)
+    ts = np.asarray(sol.ts)[::2]  # data every 0.01 s: the model grid is twice as fine
+    clean = np.stack([np.asarray(sol.qdd)[::2, 0], np.asarray(sol.tire_force)[::2, 0]], axis=1)
+    problem = CalibrationProblem(car, road, scenario, params=["c_s", "k_s"], outputs=OUTPUTS)
+    return {"car": car, "road": road, "scenario": scenario, "ts": ts, "clean": clean,
+            "problem": problem}  # fmt: skip
+
+
+def _noisy(truth, seed):
+    rng = np.random.default_rng(seed)
+    return truth["clean"] + rng.normal(size=truth["clean"].shape) * SIGMA
+
+
+def test_round_trip(truth):
+    result = truth["problem"].fit(truth["ts"], _noisy(truth, 0), noise=SIGMA,
+                                  initial={"c_s": 1000.0, "k_s": 3.0e4})  # fmt: skip
+    assert result.converged and result.status == 0
+    for name, value in TRUE.items():
+        # 3 se: a correct estimator with correct se misses this in ~0.3% of seeds
+        assert abs(result.estimates[name] - value) <= 3 * result.std_errors[name], name
+        assert result.std_errors[name] < 0.05 * value  # informative data: a few % at most
+    # s² ~ χ²_ν/ν with ν = 300: sd 0.08, so [0.75, 1.3] is > 3 sd either side
+    assert 0.75 < result.residual_variance < 1.3
+    assert result.warnings == []  # well-posed: must not warn
+    assert result.condition_number < 1e3  # two well-separated parameters (≈ 2 here)
+    report = result.report()
+    json.dumps(report)  # JSON-ready
+    assert report["log_space"] == {"c_s": True, "k_s": True}
+
+
+def test_coverage(truth):
+    # 20 noise draws; each |est - true| <= 1.96 se is Bernoulli(0.95) if the se are right:
+    # P(≤ 15 of 20) = 0.3%, so the band [0.8, 1] fails rarely for correct se, while se too
+    # small by half (coverage ~0.68) fails with probability ~0.9. Start at the truth: the
+    # well-conditioned optimum does not depend on the start, and it saves LM steps.
+    hits = {n: 0 for n in TRUE}
+    draws = 20
+    for seed in range(1, draws + 1):
+        r = truth["problem"].fit(truth["ts"], _noisy(truth, seed), noise=SIGMA)
+        assert r.converged
+        for n, v in TRUE.items():
+            hits[n] += abs(r.estimates[n] - v) <= 1.96 * r.std_errors[n]
+    for n in TRUE:
+        assert 0.8 <= hits[n] / draws <= 1.0, (n, hits[n])
+
+
+def test_identifiability_warns_on_scaling_symmetry(truth):
+    # Scaling every mass, stiffness and damper of the quarter car by λ leaves its motion (and
+    # the static deflections m g / k) unchanged: body acceleration alone cannot determine all
+    # five, J has an exact null direction (all log-parameters +1). Statistics only (no fit).
+    params = ["m_s", "m_u", "k_s", "k_t", "c_s"]
+    problem = CalibrationProblem(truth["car"], truth["road"], truth["scenario"], params=params,
+                                 outputs=["body_acc"])  # fmt: skip
+    r = problem.fit(truth["ts"], truth["clean"][:, :1], noise=[0.2], solve=False)
+    assert r.condition_number > 1e8  # exact symmetry: only solver rounding keeps it finite
+    assert any("ill-conditioned" in w for w in r.warnings)
+
+
+def test_correlation_warning_and_statistics():
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=200)
+    b = a + 0.02 * rng.normal(size=200)  # nearly collinear columns: corr ≈ -0.9998
+    J = np.stack([a, b, rng.normal(size=200)], axis=1)
+    r = rng.normal(size=200)
+    st = gauss_newton_statistics(J, r, dp_dtheta=np.array([2.0, 1.0, 1.0]))
+    assert st["condition_number"] < 1e8  # ill-posed by correlation, not by cond alone
+    w = identifiability_warnings(["a", "b", "c"], st["condition_number"], st["correlation"])
+    assert w == [w_ for w_ in w if "a and b are not separately identifiable" in w_] and len(w) == 1
+    # the chain rule: covariance in p = D C_θ D; same as inverting the normal matrix directly
+    s2 = r @ r / (200 - 3)
+    cov_theta = s2 * np.linalg.inv(J.T @ J)
+    D = np.diag([2.0, 1.0, 1.0])
+    np.testing.assert_allclose(st["covariance"], D @ cov_theta @ D, rtol=1e-8)  # float64 inverse
+    # a zero column (a parameter the outputs do not see) is singular: infinite cond, no cov
+    st0 = gauss_newton_statistics(np.stack([a, 0 * a], axis=1), r, np.ones(2))
+    assert st0["condition_number"] == np.inf and np.isnan(st0["covariance"]).all()
+
+
+CONFIG = """
+[vehicle]
+model = "quarter-car"
+[road]
+type = "bump"
+height = 0.05
+length = 1.0
+position = 2.0
+[scenario]
+speed = 10.0
+duration = 0.8
+save_every = 0.005
+[calibrate]
+params = {params}
+initial = {{ c_s = 1200.0 }}
+outputs = ["qdd:z_s"]
+noise = {{ "qdd:z_s" = 0.2 }}
+"""
+
+
+def _write(tmp_path, ts, acc, params='["c_s"]'):
+    cfg = tmp_path / "cal.toml"
+    cfg.write_text(CONFIG.format(params=params))
+    csv = tmp_path / "data.csv"
+    csv.write_text("time,qdd:z_s\n" + "".join(f"{t:.6f},{a:.9g}\n" for t, a in zip(ts, acc)))
+    return cfg, csv
+
+
+def test_cli(truth, tmp_path, capsys):
+    sol = jh.simulate_ride(truth["car"], truth["road"],
+                           jh.Scenario(speed=10.0, duration=0.8, save_every=0.005))  # fmt: skip
+    ts = np.asarray(sol.ts)[::4]  # data every 0.02 s
+    acc = np.asarray(sol.qdd)[::4, 0] + np.random.default_rng(7).normal(size=len(ts)) * 0.2
+    cfg, csv = _write(tmp_path, ts, acc)
+    parser = argparse.ArgumentParser()
+    add_calibrate_parser(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["calibrate", str(cfg), str(csv), "--json",
+                              "--plot", str(tmp_path / "plots")])  # fmt: skip
+    assert args.func(args) == 0
+    report = json.loads(capsys.readouterr().out)
+    for key in ("estimates", "std_errors", "correlation", "condition_number", "warnings", "cost"):
+        assert key in report
+    c_s, se = report["estimates"]["c_s"], report["std_errors"]["c_s"]
+    assert abs(c_s - TRUE["c_s"]) <= 3 * se  # 3 se: see test_round_trip
+    assert report["warnings"] == [] and report["noise_source"] == {"qdd:z_s": "given"}
+    for name in ("calibration_fit.png", "calibration_residuals.png"):
+        assert (tmp_path / "plots" / name).stat().st_size > 0
+
+
+def test_config_errors(tmp_path):
+    ts = np.linspace(0.0, 0.8, 41)
+    cfg, csv = _write(tmp_path, ts, np.sin(ts))
+    from jaxhaul._config import read_toml
+
+    raw = read_toml(cfg)
+    columns = read_data_csv(csv)
+    assert parse_calibrate_config(raw, columns).params == ["c_s"]
+
+    bad = {**raw, "calibrate": {**raw["calibrate"], "params": ["c_z"]}}
+    with pytest.raises(ConfigError, match=r"calibrate.params.*'c_z'.*'c_s'"):
+        parse_calibrate_config(bad, columns)
+    bad = {**raw, "calibrate": {**raw["calibrate"], "outputs": ["tire_force:tire"]}}
+    with pytest.raises(ConfigError, match=r"outputs: column 'tire_force:tire' missing"):
+        parse_calibrate_config(bad, columns)
+    bad = {**raw, "calibrate": {**raw["calibrate"], "noise": {"qdd:z_u": 1.0}}}
+    with pytest.raises(ConfigError, match=r"calibrate.noise"):
+        parse_calibrate_config(bad, columns)
+    with pytest.raises(ConfigError, match=r"strictly increasing"):
+        parse_calibrate_config(raw, {**columns, "time": columns["time"][::-1]})
+    with pytest.raises(ConfigError, match=r"no 'time' column"):
+        parse_calibrate_config(raw, {"qdd:z_s": columns["qdd:z_s"]})
+    long = {**columns, "time": columns["time"] * 2}
+    with pytest.raises(ConfigError, match=r"duration >= 1.6"):
+        parse_calibrate_config(raw, long)
+    (tmp_path / "bad.csv").write_text("time,qdd:z_s\n0.0,abc\n")
+    with pytest.raises(ConfigError, match=r"column 'qdd:z_s': not a number"):
+        read_data_csv(tmp_path / "bad.csv")
