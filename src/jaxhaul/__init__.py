@@ -46,6 +46,11 @@ from ._analysis.lipschitz import (
     lipschitz_constants as lipschitz_constants,
     LipschitzResult as LipschitzResult,
 )
+from ._analysis.tune import (
+    TuneProblem as TuneProblem,
+    TuneResult as TuneResult,
+    tune as tune,
+)
 from ._analysis.linearize import (
     linear_ride_system as linear_ride_system,
     linearize as linearize,

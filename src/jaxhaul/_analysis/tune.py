@@ -46,8 +46,10 @@ def to_design(u, lo, hi, log=False):
     `log` exp(log lo + (log hi − log lo)·σ(u)) (needs lo > 0). Differentiable, any real `u`."""
     s = jax.nn.sigmoid(u)
     if log:
-        return jnp.exp(math.log(lo) + (math.log(hi) - math.log(lo)) * s)
-    return lo + (hi - lo) * s
+        x = jnp.exp(math.log(lo) + (math.log(hi) - math.log(lo)) * s)
+    else:
+        x = lo + (hi - lo) * s
+    return jnp.clip(x, lo, hi)  # exp(log hi) may round one ulp past hi
 
 
 def to_unconstrained(x, lo, hi, log=False, eps=1e-6):

@@ -39,7 +39,6 @@ import numpy as np
 
 from .._config import _check_keys, _number, build_road, ConfigError, parse_config, read_toml
 from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
-from .metrics import ride_metrics  # noqa: F401  (the objective's keys are checked below)
 from .tune import AGGREGATES, CONSTRAINTS, TuneProblem
 
 TUNE_KEYS = ("params", "log", "objective", "aggregate", "cvar_fraction", "temperature",
