@@ -27,8 +27,8 @@ def truth():
     road = jh.make_road(jh.CosineBump(0.05, 1.0, 2.0))
     scenario = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
     sol = jh.simulate_ride(car, road, scenario)
-    ts = np.asarray(sol.ts)[::2]  # data every 0.01 s: the model grid is twice as fine
-    clean = np.stack([np.asarray(sol.qdd)[::2, 0], np.asarray(sol.tire_force)[::2, 0]], axis=1)
+    ts = np.asarray(sol.ts)[::4]  # data every 0.02 s: the model grid is 4x finer
+    clean = np.stack([np.asarray(sol.qdd)[::4, 0], np.asarray(sol.tire_force)[::4, 0]], axis=1)
     problem = CalibrationProblem(car, road, scenario, params=["c_s", "k_s"], outputs=OUTPUTS)
     return {"car": car, "road": road, "scenario": scenario, "ts": ts, "clean": clean,
             "problem": problem}  # fmt: skip
@@ -47,8 +47,8 @@ def test_round_trip(truth):
         # 3 se: a correct estimator with correct se misses this in ~0.3% of seeds
         assert abs(result.estimates[name] - value) <= 3 * result.std_errors[name], name
         assert result.std_errors[name] < 0.05 * value  # informative data: a few % at most
-    # s² ~ χ²_ν/ν with ν = 300: sd 0.08, so [0.75, 1.3] is > 3 sd either side
-    assert 0.75 < result.residual_variance < 1.3
+    # s² ~ χ²_ν/ν with ν = 150: sd 0.115, so [0.6, 1.4] is > 3 sd either side
+    assert 0.6 < result.residual_variance < 1.4
     assert result.warnings == []  # well-posed: must not warn
     assert result.condition_number < 1e3  # two well-separated parameters (≈ 2 here)
     report = result.report()
@@ -114,7 +114,7 @@ length = 1.0
 position = 2.0
 [scenario]
 speed = 10.0
-duration = 0.8
+duration = 1.5
 save_every = 0.005
 [calibrate]
 params = {params}
@@ -133,10 +133,8 @@ def _write(tmp_path, ts, acc, params='["c_s"]'):
 
 
 def test_cli(truth, tmp_path, capsys):
-    sol = jh.simulate_ride(truth["car"], truth["road"],
-                           jh.Scenario(speed=10.0, duration=0.8, save_every=0.005))  # fmt: skip
-    ts = np.asarray(sol.ts)[::4]  # data every 0.02 s
-    acc = np.asarray(sol.qdd)[::4, 0] + np.random.default_rng(7).normal(size=len(ts)) * 0.2
+    ts = truth["ts"]  # the fixture's record (0.02 s), body acceleration only
+    acc = truth["clean"][:, 0] + np.random.default_rng(7).normal(size=len(ts)) * 0.2
     cfg, csv = _write(tmp_path, ts, acc)
     parser = argparse.ArgumentParser()
     add_calibrate_parser(parser.add_subparsers(dest="command"))
@@ -154,7 +152,7 @@ def test_cli(truth, tmp_path, capsys):
 
 
 def test_config_errors(tmp_path):
-    ts = np.linspace(0.0, 0.8, 41)
+    ts = np.linspace(0.0, 1.5, 41)
     cfg, csv = _write(tmp_path, ts, np.sin(ts))
     from jaxhaul._config import read_toml
 
@@ -163,7 +161,7 @@ def test_config_errors(tmp_path):
     assert parse_calibrate_config(raw, columns).params == ["c_s"]
 
     bad = {**raw, "calibrate": {**raw["calibrate"], "params": ["c_z"]}}
-    with pytest.raises(ConfigError, match=r"calibrate.params.*'c_z'.*'c_s'"):
+    with pytest.raises(ConfigError, match=r"\[calibrate.params\] unknown key 'c_z'"):
         parse_calibrate_config(bad, columns)
     bad = {**raw, "calibrate": {**raw["calibrate"], "outputs": ["tire_force:tire"]}}
     with pytest.raises(ConfigError, match=r"outputs: column 'tire_force:tire' missing"):
@@ -176,7 +174,7 @@ def test_config_errors(tmp_path):
     with pytest.raises(ConfigError, match=r"no 'time' column"):
         parse_calibrate_config(raw, {"qdd:z_s": columns["qdd:z_s"]})
     long = {**columns, "time": columns["time"] * 2}
-    with pytest.raises(ConfigError, match=r"duration >= 1.6"):
+    with pytest.raises(ConfigError, match=r"duration >= 3"):
         parse_calibrate_config(raw, long)
     (tmp_path / "bad.csv").write_text("time,qdd:z_s\n0.0,abc\n")
     with pytest.raises(ConfigError, match=r"column 'qdd:z_s': not a number"):

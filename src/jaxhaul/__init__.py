@@ -46,6 +46,11 @@ from ._analysis.lipschitz import (
     lipschitz_constants as lipschitz_constants,
     LipschitzResult as LipschitzResult,
 )
+from ._analysis.calibrate import (
+    calibrate as calibrate,
+    CalibrationProblem as CalibrationProblem,
+    CalibrationResult as CalibrationResult,
+)
 from ._analysis.tune import (
     TuneProblem as TuneProblem,
     TuneResult as TuneResult,

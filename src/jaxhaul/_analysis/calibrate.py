@@ -157,8 +157,8 @@ class CalibrationProblem:
     """
 
     def __init__(self, vehicle, road, scenario: Scenario, settings: SolverSettings = SolverSettings(),
-                 *, params: Sequence[str], outputs: Sequence[str], rtol: float = 1e-7,
-                 atol: float = 1e-7, max_steps: int = 64):  # fmt: skip
+                 *, params: Sequence[str], outputs: Sequence[str], rtol: float = 1e-6,
+                 atol: float = 1e-6, max_steps: int = 64):  # fmt: skip
         fields = {f.name for f in dataclasses.fields(vehicle)}
         params = list(params)
         if not params:
