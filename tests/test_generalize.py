@@ -7,7 +7,7 @@ from scipy.stats import qmc
 
 import jaxhaul as jh
 from jaxhaul._analysis.generalize import (
-    adapt_designs, check_bound, gronwall_factor, metric_bound,
+    check_bound, gronwall_factor, metric_bound,
 )  # fmt: skip
 from jaxhaul._analysis.metrics import ride_metrics
 
@@ -51,14 +51,86 @@ def test_the_bound_fails_for_a_metric_that_jumps():
     assert not bound.consistent  # the designs already refute the constant (zero gradients)
 
 
-def test_adaptive_designs_shrink_the_gap():
-    metric = _metric("body_acc_rms", 0.02)
-    bound, history = adapt_designs(metric, _designs(4, 0), LO, HI, tolerance=0.0, budget=6,
-                                   dense=1024, safety=1.5)  # fmt: skip
-    assert len(bound.designs) == 10 and history[-1] < 0.7 * history[0]
-
-
 def test_gronwall_is_vacuous_for_stiff_tires():
     assert gronwall_factor(1.0, 1.0) == pytest.approx(np.e - 1.0, rel=1e-12)
     assert gronwall_factor(5800.0, 1.0) == float("inf")  # L_x of a quarter car's tire: useless
     assert gronwall_factor(5800.0, 1e-3) > 50 * 1e-3  # even over a millisecond: e^5.8 - 1
+
+
+BOUND_CONFIG = """
+[vehicle]
+model = "quarter-car"
+[road]
+type = "bump"
+height = 0.02
+length = 1.0
+position = 2.0
+[scenario]
+speed = 10.0
+duration = 1.5
+save_every = 0.005
+[bound]
+metric = "body_acc_rms"
+param_box = { c_s = [1000.0, 3000.0], k_s = [1.5e4, 3.0e4] }
+designs = 4
+budget = 6
+check = 8
+dense = 1024
+safety = 1.5
+"""
+
+
+def _main(argv):
+    import argparse
+
+    from jaxhaul._analysis.bound_cli import add_bound_parser
+
+    parser = argparse.ArgumentParser(prog="jaxhaul")
+    add_bound_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_bound_cli_states_the_bound_and_checks_it(tmp_path, capsys):
+    import json
+
+    path = tmp_path / "bound.toml"
+    path.write_text(BOUND_CONFIG)
+    assert _main(["bound", str(path), "--json", "--plot", str(tmp_path / "plots")]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert json.loads((tmp_path / "bound.bound.json").read_text()) == report
+    # adaptive designs: 6 added to 4 Sobol ones (tolerance 0: the whole budget) shrink the
+    # largest gap by more than 30 % (measured 0.678 -> 0.395 m/s²). Not monotone: an added
+    # design with a steeper gradient raises L for all (0.625 -> 0.642 at the 4th)
+    assert report["designs"] == 10 and report["adaptive"]["added"] == 6
+    gaps = report["adaptive"]["gap_history"]
+    assert len(gaps) == 7 and gaps[-1] < 0.7 * gaps[0]
+    c = report["check"]
+    # the bound at each independent point brackets the value computed there (smooth metric)
+    assert c["points"] == 8 and c["holds"] and report["consistent"], report["statement"]
+    for s in c["samples"]:
+        assert s["lower"] <= s["value"] <= s["upper"]
+        assert report["lower"] <= s["value"] <= report["upper"]
+    assert "holds at all 8 independent points" in report["statement"]
+    assert 0 < report["covering_radius"] < 0.5
+    for name in ("bound_check.png", "bound_gap.png"):
+        assert (tmp_path / "plots" / name).stat().st_size > 10_000, name
+
+
+@pytest.mark.parametrize("table, field", [
+    ("metric = \"liftoff_count\"\nparam_box = { c_s = [1.0, 2.0] }", "metric"),
+    ("param_box = { c_z = [1.0, 2.0] }", "c_z"),
+    ("param_box = { c_s = [2.0, 1.0] }", "c_s"),
+    ("param_box = {}", "param_box"),
+    ("param_box = { c_s = [1.0, 2.0] }\ndesigns = 1", "designs"),
+    ("param_box = { c_s = [1.0, 2.0] }\nsafety = 0", "safety"),
+])  # fmt: skip
+def test_bound_config_errors_name_the_field(table, field):
+    import tomllib
+
+    from jaxhaul._analysis.bound_cli import parse_bound_config
+    from jaxhaul._config import ConfigError
+
+    raw = tomllib.loads(f"[vehicle]\nmodel = \"quarter-car\"\n[bound]\n{table}\n")
+    with pytest.raises(ConfigError, match=field):
+        parse_bound_config(raw)

@@ -95,8 +95,11 @@ def _main(argv):
 def test_cli_prints_contract_json(tmp_path, capsys):
     path = tmp_path / "lip.toml"
     path.write_text(CONFIG)
-    assert _main(["lipschitz", str(path), "--json"]) == 0
+    assert _main(["lipschitz", str(path), "--json", "--plot", str(tmp_path / "plots")]) == 0
     report = json.loads(capsys.readouterr().out)
+    assert json.loads((tmp_path / "lip.lipschitz.json").read_text()) == report  # results file
+    for name in ("lipschitz_norms.png", "lipschitz_terms.png"):
+        assert (tmp_path / "plots" / name).stat().st_size > 10_000, name
     assert report["norm"] == "2"
     for key in ("state", "parameters"):
         assert set(report[key]) >= {"lower", "upper"}

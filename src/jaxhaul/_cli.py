@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from ._analysis.bench_cli import add_bench_parser
+from ._analysis.bound_cli import add_bound_parser
 from ._analysis.calibrate_cli import add_calibrate_parser
 from ._analysis.lipschitz_cli import add_lipschitz_parser
 from ._analysis.tune_cli import add_tune_parser
@@ -109,6 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_sweep_parser(sub)
     add_bench_parser(sub)
     add_lipschitz_parser(sub)
+    add_bound_parser(sub)
     add_tune_parser(sub)
     add_calibrate_parser(sub)
     return parser

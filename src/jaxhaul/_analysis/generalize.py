@@ -75,6 +75,28 @@ def evaluate_designs(metric: Callable, designs):
     return np.asarray(values), np.asarray(grads)
 
 
+def designs_evaluator(metric: Callable, chunk: int) -> Callable:
+    """`points (n, n_p) -> (values, gradients)` compiled once: the points go through a jitted
+    vmapped `jax.value_and_grad` in chunks of `chunk`, the last one padded by repeating its
+    final point. Designs added one at a time (`adapt_designs`) and check points then reuse the
+    one compilation instead of compiling per batch size."""
+    batched = jax.jit(jax.vmap(jax.value_and_grad(metric)))
+
+    def evaluate(points):
+        points = np.asarray(points, dtype=float)
+        values, grads = [], []
+        for i in range(0, len(points), chunk):
+            part = points[i : i + chunk]
+            n = len(part)
+            part = np.vstack([part, np.repeat(part[-1:], chunk - n, axis=0)])
+            v, g = batched(jnp.asarray(part))
+            values.append(np.asarray(v)[:n])
+            grads.append(np.asarray(g)[:n])
+        return np.concatenate(values), np.concatenate(grads)
+
+    return evaluate
+
+
 def metric_bound(
     metric: Callable | None,
     designs,
@@ -110,10 +132,14 @@ def metric_bound(
     return bound
 
 
-def check_bound(bound: MetricBound, metric: Callable, points, lo, hi) -> dict:
+def check_bound(bound: MetricBound, metric: Callable, points, lo, hi, *, evaluate=None) -> dict:
     """The bound against the metric computed at independent `points` (n, n_p): the number of
-    points outside [lower, upper] there, and the worst excess (> 0: the bound fails)."""
-    values = np.asarray(jax.vmap(metric)(jnp.asarray(points, dtype=float)))
+    points outside [lower, upper] there, and the worst excess (> 0: the bound fails).
+    `evaluate`: a `designs_evaluator` to reuse (its values only); default one vmap of `metric`."""
+    if evaluate is not None:
+        values = evaluate(points)[0]
+    else:
+        values = np.asarray(jax.vmap(metric)(jnp.asarray(points, dtype=float)))
     low, up = local_bounds(bound, np.asarray(points, dtype=float), lo, hi)
     excess = np.maximum(values - up, low - values)
     return {"points": int(len(values)), "violations": int(np.sum(excess > 0)),
@@ -122,13 +148,16 @@ def check_bound(bound: MetricBound, metric: Callable, points, lo, hi) -> dict:
 
 
 def adapt_designs(metric, designs, lo, hi, *, tolerance: float, budget: int, dense=4096,
-                  seed=0, safety=1.0):  # fmt: skip
+                  seed=0, safety=1.0, evaluate=None):  # fmt: skip
     """Add, one at a time, the dense box point where upper − lower is largest, until the gap is
-    at most `tolerance` or `budget` designs were added. Returns (bound, history of gaps)."""
+    at most `tolerance` or `budget` designs were added. Returns (bound, history of gaps).
+    `evaluate`: a `designs_evaluator` (default: one with chunks of min(n, 8) designs)."""
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     points = lo + (hi - lo) * np.random.default_rng(seed + 1).uniform(size=(dense, lo.size))
     designs = np.asarray(designs, dtype=float)
-    values, grads = evaluate_designs(metric, designs)
+    if evaluate is None:
+        evaluate = designs_evaluator(metric, min(len(designs), 8))
+    values, grads = evaluate(designs)
     bound = metric_bound(None, designs, lo, hi, dense=dense, seed=seed, safety=safety,
                          evaluated=(values, grads))  # fmt: skip
     history = [bound.gap]
@@ -137,7 +166,7 @@ def adapt_designs(metric, designs, lo, hi, *, tolerance: float, budget: int, den
             break
         low, up = local_bounds(bound, points, lo, hi)
         new = points[np.argmax(up - low)][None]
-        v, g = evaluate_designs(metric, new)  # one design at a time: one compilation
+        v, g = evaluate(new)
         designs, values, grads = np.vstack([designs, new]), np.concatenate([values, v]), np.vstack([grads, g])
         bound = metric_bound(None, designs, lo, hi, dense=dense, seed=seed, safety=safety,
                              evaluated=(values, grads))  # fmt: skip

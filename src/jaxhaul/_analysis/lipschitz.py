@@ -63,7 +63,8 @@ class LipschitzResult:
       when no upper estimate is claimed.
     - `terms`: force element -> its share of ||dF/dx|| at the maximiser (shares sum to 1).
     - `state_box`: state name -> {"lo", "hi", "default"}; `param_box`: parameter -> [lo, hi].
-    - `samples`, `notes`.
+    - `samples`, `notes`; `sampled_norms` (samples, 2): ||dF/dx|| and ||dF/dp|| at each sample
+      (not in `report()`; the histogram of `jaxhaul lipschitz --plot`).
     """
 
     state: dict
@@ -74,6 +75,7 @@ class LipschitzResult:
     samples: int
     duration: float
     notes: list
+    sampled_norms: np.ndarray | None = None
 
     def report(self) -> dict:
         return {
@@ -323,5 +325,5 @@ def lipschitz_constants(
         state=state_res, parameters=param_res, terms=terms,
         state_box={n: {"lo": b[0], "hi": b[1], "default": b[2]} for n, b in box.items()},
         param_box={k: [float(a), float(b)] for k, (a, b) in param_box.items()},
-        samples=samples, duration=float(scenario.duration), notes=notes,
+        samples=samples, duration=float(scenario.duration), notes=notes, sampled_norms=vals,
     )  # fmt: skip

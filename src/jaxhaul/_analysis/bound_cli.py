@@ -1,0 +1,307 @@
+"""`jaxhaul bound CONFIG.toml [--json] [--out RESULT.json] [--plot DIR]`: the designer's
+statement, a bound on a ride metric over a box of design parameters from N computed designs and
+their gradients through the solver, checked on independent points (docs/lipschitz.md).
+
+```toml
+[vehicle]
+model = "quarter-car"
+[road]
+type = "bump"
+height = 0.02
+length = 1.0
+position = 2.0
+[scenario]
+speed = 10.0
+duration = 1.5
+save_every = 0.005
+[bound]
+metric = "body_acc_rms"                                  # a float ride_metrics key
+param_box = { c_s = [1000.0, 3000.0], k_s = [1.5e4, 3.0e4] }
+designs = 16       # Sobol designs in the box (scrambled with `seed`)
+check = 64         # independent Sobol points (another scramble) the bound is checked at; 0: none
+dense = 4096       # random box points for the covering radius and the box-wide extremes
+safety = 1.5       # L = safety x the designs' largest gradient norm
+# tolerance = 0.1  # adaptive: add designs where the bound is loosest until gap <= tolerance
+# budget = 8       #   or this many designs were added (default 0: no adaptive designs)
+# seed = 0
+```
+"""
+
+import dataclasses
+import json
+import math
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+
+from .._config import _check_keys, _number, ConfigError, parse_config, read_toml
+from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
+from .lipschitz_cli import _interval
+from .metrics import METRIC_UNITS
+from .tune_cli import METRIC_KEYS
+
+CHUNK = 8  # designs per compiled batch (the last one padded); added designs reuse it
+
+BOUND_KEYS = ("metric", "param_box", "designs", "check", "dense", "safety", "tolerance",
+              "budget", "seed")  # fmt: skip
+
+
+@dataclasses.dataclass
+class BoundConfig:
+    """A parsed bound config: the run config's vehicle, road, scenario and settings, the box."""
+
+    model: str
+    vehicle: object
+    road: object
+    scenario: object
+    settings: object
+    metric: str
+    param_box: dict
+    designs: int
+    check: int
+    dense: int
+    safety: float
+    tolerance: float | None
+    budget: int
+    seed: int
+
+
+def _int(table, key, default, minimum):
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"[bound] {key} must be an integer >= {minimum}; got {value!r}")
+    return value
+
+
+def parse_bound_config(raw: dict, base_dir: Path = Path(".")) -> BoundConfig:
+    """Validate a bound config dict (see the module docstring)."""
+    if "bound" not in raw:
+        raise ConfigError("[bound] table is required (metric = ..., param_box = { c_s = [lo, hi] })")
+    table = raw["bound"]
+    _check_keys(table, BOUND_KEYS, "bound")
+    run = parse_config({k: v for k, v in raw.items() if k != "bound"}, base_dir)
+    if run.n_designs is not None:
+        raise ConfigError("[vehicle.params] lists several designs; `jaxhaul bound` chooses its "
+                          "designs in [bound] param_box (give single values)")  # fmt: skip
+    if run.model in CAR_MODELS:
+        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul bound` runs the ride models; "
+                          f"the constrained car is not supported")  # fmt: skip
+    metric = table.get("metric", "body_acc_rms")
+    if metric not in METRIC_KEYS:
+        raise ConfigError(f"[bound] metric must be a ride metric, one of {list(METRIC_KEYS)}; "
+                          f"got {metric!r}")  # fmt: skip
+    names = [k for k in parameter_defaults(type(run.vehicle)) if k not in STRUCTURAL_FIELDS]
+    box = table.get("param_box", {})
+    _check_keys(box, names, "bound.param_box")
+    if not box:
+        raise ConfigError("[bound] param_box must name at least one parameter: { k_s = [lo, hi] }")
+    tolerance = table.get("tolerance")
+    if tolerance is not None:
+        tolerance = _number(table, "tolerance", "bound", nonnegative=True)
+    return BoundConfig(
+        model=run.model, vehicle=run.vehicle, road=run.road, scenario=run.scenario,
+        settings=run.settings, metric=metric,
+        param_box={k: _interval(v, "bound.param_box", k) for k, v in box.items()},
+        designs=_int(table, "designs", 16, 2), check=_int(table, "check", 64, 0),
+        dense=_int(table, "dense", 4096, 16),
+        safety=_number(table, "safety", "bound", 1.5, positive=True), tolerance=tolerance,
+        budget=_int(table, "budget", 0, 0), seed=_int(table, "seed", 0, 0),
+    )  # fmt: skip
+
+
+def load_bound_config(path: str | Path) -> BoundConfig:
+    return parse_bound_config(read_toml(path), base_dir=Path(path).parent)
+
+
+def bound_metric(config: BoundConfig):
+    """p (n_p,) in SI, `param_box` order -> the metric of that design (NaN for a failed run)."""
+    from .tune import family_metrics
+
+    names = list(config.param_box)
+
+    def metric(p):
+        design = {k: p[i] for i, k in enumerate(names)}
+        m = family_metrics(config.vehicle, [config.road], config.scenario, config.settings,
+                           design, {})  # fmt: skip
+        return m[config.metric][0]
+
+    return metric
+
+
+def _sobol(n, lo, hi, seed):
+    from scipy.stats import qmc
+
+    # n need not be a power of 2: the balance warning is about integration weights, not covering
+    sampler = qmc.Sobol(len(lo), seed=seed)
+    return qmc.scale(sampler.random_base2(math.ceil(math.log2(n)))[:n], lo, hi)
+
+
+def run_bound_config(config: BoundConfig) -> dict:
+    """Compute the bound (and the check, and adaptive designs) and return the results dict."""
+    from .generalize import adapt_designs, check_bound, designs_evaluator, local_bounds, metric_bound
+
+    lo = np.array([b[0] for b in config.param_box.values()])
+    hi = np.array([b[1] for b in config.param_box.values()])
+    metric = bound_metric(config)
+    designs = _sobol(config.designs, lo, hi, config.seed)
+    evaluate = designs_evaluator(metric, min(config.designs, CHUNK))  # one compilation for all
+    history = None
+    if config.budget > 0:
+        tol = 0.0 if config.tolerance is None else config.tolerance
+        bound, history = adapt_designs(metric, designs, lo, hi, tolerance=tol,
+                                       budget=config.budget, dense=config.dense,
+                                       seed=config.seed, safety=config.safety,
+                                       evaluate=evaluate)  # fmt: skip
+    else:
+        bound = metric_bound(None, designs, lo, hi, dense=config.dense, seed=config.seed,
+                             safety=config.safety, evaluated=evaluate(designs))  # fmt: skip
+    names = list(config.param_box)
+    unit = METRIC_UNITS.get(config.metric, "")
+    finite = bool(np.all(np.isfinite(bound.values)) and np.all(np.isfinite(bound.gradient_norms)))
+    report = {
+        "metric": config.metric, "units": unit, "norm": "2 (box scaled to [0, 1] per parameter)",
+        "param_box": {k: list(v) for k, v in config.param_box.items()},
+        **bound.report(), "finite": finite,
+        "design_points": [{**{k: float(d[i]) for i, k in enumerate(names)},
+                           config.metric: _num(v), "gradient_norm": _num(g)}
+                          for d, v, g in zip(bound.designs, bound.values, bound.gradient_norms)],
+        "adaptive": None if history is None else {
+            "tolerance": config.tolerance, "budget": config.budget,
+            "added": len(bound.designs) - config.designs, "gap_history": history},
+        "check": None,
+    }  # fmt: skip
+    if config.check:
+        points = _sobol(config.check, lo, hi, config.seed + 1000)
+        c = check_bound(bound, metric, points, lo, hi, evaluate=evaluate)
+        low, up = local_bounds(bound, points, lo, hi)
+        report["check"] = {
+            "points": c["points"], "violations": c["violations"], "holds": c["holds"],
+            "worst_excess": _num(c["worst_excess"]),
+            "min": _num(np.min(c["values"])), "max": _num(np.max(c["values"])),
+            "samples": [{**{k: float(p[i]) for i, k in enumerate(names)}, "value": _num(v),
+                         "lower": _num(a), "upper": _num(b)}
+                        for p, v, a, b in zip(points, c["values"], low, up)],
+        }  # fmt: skip
+    report["statement"] = statement(report)
+    return report
+
+
+def _num(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def statement(report: dict) -> str:
+    """The designer's statement in one plain sentence, with its verdict."""
+    m, u = report["metric"], report["units"]
+    box = ", ".join(f"{k} in [{a:g}, {b:g}]" for k, (a, b) in report["param_box"].items())
+    if not report["finite"]:
+        return (f"no bound: a design failed (NaN {m} or gradient); see design_points")
+    head = (f"over {box}, {m} lies in [{report['lower']:.6g}, {report['upper']:.6g}] {u}, from "
+            f"{report['designs']} designs with L = {report['lipschitz']:.4g} {u} per box width "
+            f"(safety {report['safety']:g}) and covering radius {report['covering_radius']:.3g}")
+    verdicts = []
+    if not report["consistent"]:
+        verdicts.append("the designs themselves violate L (the metric jumps or its gradient "
+                        "misses its variation): the bound is not valid")  # fmt: skip
+    c = report["check"]
+    if c is not None:
+        verdicts.append(f"holds at all {c['points']} independent points" if c["holds"] else
+                        f"FAILS at {c['violations']} of {c['points']} independent points "
+                        f"(worst excess {c['worst_excess']:.3g} {u})")  # fmt: skip
+    return head + ("; " + "; ".join(verdicts) if verdicts else "")
+
+
+def plot_bound(report: dict, out_dir: Path) -> list[Path]:
+    """bound_check.png: the metric at the independent points, sorted, inside its [lower, upper]
+    from the designs (violations in red); bound_gap.png: the gap per adaptive design, if any."""
+    from matplotlib.figure import Figure
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    c = report["check"]
+    m, u = report["metric"], report["units"]
+    if c is not None:
+        f = lambda xs: np.array([np.nan if x is None else x for x in xs], float)  # noqa: E731
+        v, lo, hi = (f([s[k] for s in c["samples"]]) for k in ("value", "lower", "upper"))
+        order = np.argsort(v)
+        v, lo, hi = v[order], lo[order], hi[order]
+        x = np.arange(len(v))
+        bad = (v > hi) | (v < lo)
+        fig = Figure(figsize=(8, 4.5), layout="constrained")
+        ax = fig.add_subplot()
+        ax.fill_between(x, lo, hi, color="C0", alpha=0.25, step="mid",
+                        label=f"bound from {report['designs']} designs")  # fmt: skip
+        ax.plot(x[~bad], v[~bad], "o", ms=3, color="C0", label="computed, inside")
+        if bad.any():
+            ax.plot(x[bad], v[bad], "o", ms=4, color="C3", label="computed, outside (bound fails)")
+        ax.axhline(report["upper"], color="0.4", lw=0.8, ls="--", label="box-wide extremes")
+        ax.axhline(report["lower"], color="0.4", lw=0.8, ls="--")
+        ax.set_xlabel("independent check point (sorted by value)")
+        ax.set_ylabel(f"{m} [{u}]")
+        ax.set_title("\n".join(textwrap.wrap(report["statement"], 120)), fontsize=7)
+        ax.legend(fontsize=8)
+        paths.append(out_dir / "bound_check.png")
+        fig.savefig(paths[-1], dpi=110)
+    if report["adaptive"]:
+        fig = Figure(figsize=(6, 4), layout="constrained")
+        ax = fig.add_subplot()
+        gaps = report["adaptive"]["gap_history"]
+        ax.plot(report["designs"] - len(gaps) + 1 + np.arange(len(gaps)), gaps, "o-")
+        if report["adaptive"]["tolerance"] is not None:
+            ax.axhline(report["adaptive"]["tolerance"], color="C3", ls="--", label="tolerance")
+            ax.legend()
+        ax.set_xlabel("designs")
+        ax.set_ylabel(f"largest gap upper - lower [{u}]")
+        paths.append(out_dir / "bound_gap.png")
+        fig.savefig(paths[-1], dpi=110)
+    return paths
+
+
+def format_bound_table(report: dict) -> str:
+    lines = [report["statement"], ""]
+    lines.append(f"  sampled at the designs: [{report['sampled_min']:.6g}, "
+                 f"{report['sampled_max']:.6g}] {report['units']}; largest gap {report['gap']:.4g}")
+    if report["adaptive"]:
+        a = report["adaptive"]
+        lines.append(f"  adaptive: {a['added']} design(s) added, gap "
+                     + " -> ".join(f"{g:.4g}" for g in a["gap_history"]))
+    c = report["check"]
+    if c is not None:
+        lines.append(f"  independent points: range [{c['min']:.6g}, {c['max']:.6g}], "
+                     f"{c['violations']} outside the bound")
+    return "\n".join(lines)
+
+
+def cmd_bound(args) -> int:
+    config = load_bound_config(args.config)
+    report = run_bound_config(config)
+    out = Path(args.out) if args.out else Path(args.config).with_suffix(".bound.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1))
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(format_bound_table(report))
+        print(f"wrote {out}")
+    if args.plot:
+        paths = plot_bound(report, Path(args.plot))
+        print(f"wrote {len(paths)} plot(s) to {args.plot}",
+              file=sys.stderr if args.json else sys.stdout)  # fmt: skip
+    return 0 if report["finite"] else 3
+
+
+def add_bound_parser(subparsers):
+    parser = subparsers.add_parser(
+        "bound", help="bound a ride metric over a box of designs from N computed designs"
+    )
+    parser.add_argument("config", help="CONFIG.toml with a [bound] table")
+    parser.add_argument("--json", action="store_true", help="print the results JSON object")
+    parser.add_argument("--out", metavar="RESULT.json",
+                        help="results file (default: CONFIG.bound.json beside the config)")  # fmt: skip
+    parser.add_argument("--plot", metavar="DIR", help="write the check and adaptive-gap plots")
+    parser.set_defaults(func=cmd_bound)
+    return parser
