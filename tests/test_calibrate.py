@@ -133,19 +133,26 @@ def _write(tmp_path, ts, acc, params='["c_s"]'):
 
 
 def test_cli(truth, tmp_path, capsys):
-    ts = truth["ts"]  # the fixture's record (0.02 s), body acceleration only
+    # the fixture's record (0.02 s), body acceleration only, on a data clock running TAU ahead
+    # of the model's (data time = model time + TAU): c_s and the offset are fitted together
+    tau = 0.013  # [s], between two model save points (0.005 s): found by interpolation
+    ts = truth["ts"] + tau
     acc = truth["clean"][:, 0] + np.random.default_rng(7).normal(size=len(ts)) * 0.2
-    cfg, csv = _write(tmp_path, ts, acc)
+    keep = ts <= truth["scenario"].duration  # the data must lie inside the simulated span
+    cfg, csv = _write(tmp_path, ts[keep], acc[keep], params='["c_s", "time_shift"]')
     parser = argparse.ArgumentParser()
     add_calibrate_parser(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["calibrate", str(cfg), str(csv), "--json",
                               "--plot", str(tmp_path / "plots")])  # fmt: skip
     assert args.func(args) == 0
     report = json.loads(capsys.readouterr().out)
+    assert json.loads((tmp_path / "cal.calibrate.json").read_text()) == report  # results file
     for key in ("estimates", "std_errors", "correlation", "condition_number", "warnings", "cost"):
         assert key in report
-    c_s, se = report["estimates"]["c_s"], report["std_errors"]["c_s"]
-    assert abs(c_s - TRUE["c_s"]) <= 3 * se  # 3 se: see test_round_trip
+    for name, value in (("c_s", TRUE["c_s"]), ("time_shift", tau)):
+        est, se = report["estimates"][name], report["std_errors"][name]
+        assert abs(est - value) <= 3 * se, (name, est, se)  # 3 se: see test_round_trip
+    assert report["std_errors"]["time_shift"] < 2e-3  # the bump's edges fix the clock to ms
     assert report["warnings"] == [] and report["noise_source"] == {"qdd:z_s": "given"}
     for name in ("calibration_fit.png", "calibration_residuals.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 0

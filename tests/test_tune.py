@@ -149,6 +149,7 @@ def test_cli_writes_results_and_plots(tmp_path, capsys):
     assert report["tuned"]["objective"] <= report["baseline"]["objective"]  # the best iterate
     assert (tmp_path / "p" / "tune_history.png").stat().st_size > 0
     assert (tmp_path / "p" / "tune_members.png").stat().st_size > 0
+    assert (tmp_path / "p" / "tune_response.png").stat().st_size > 10_000  # two traces drawn
 
 
 @pytest.mark.parametrize("patch, field", [

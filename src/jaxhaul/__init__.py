@@ -46,6 +46,14 @@ from ._analysis.lipschitz import (
     lipschitz_constants as lipschitz_constants,
     LipschitzResult as LipschitzResult,
 )
+from ._analysis.generalize import (
+    adapt_designs as adapt_designs,
+    check_bound as check_bound,
+    designs_evaluator as designs_evaluator,
+    gronwall_factor as gronwall_factor,
+    metric_bound as metric_bound,
+    MetricBound as MetricBound,
+)
 from ._analysis.calibrate import (
     calibrate as calibrate,
     CalibrationProblem as CalibrationProblem,

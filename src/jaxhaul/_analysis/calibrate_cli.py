@@ -226,10 +226,14 @@ def cmd_calibrate(args) -> int:
     config = load_calibrate_config(args.config, args.data)
     result = run_calibrate_config(config)
     report = result.report()
+    out = Path(args.out) if args.out else Path(args.config).with_suffix(".calibrate.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1))
     if args.json:
         print(json.dumps(report))
     else:
         print(format_calibrate_table(report))
+        print(f"wrote {out}")
     for w in result.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.plot:
@@ -245,6 +249,8 @@ def add_calibrate_parser(subparsers):
     parser.add_argument("config", help="CONFIG.toml with a [calibrate] table")
     parser.add_argument("data", help="DATA.csv: a time column [s] and output columns")
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    parser.add_argument("--out", metavar="RESULT.json",
+                        help="results file (default: CONFIG.calibrate.json beside the config)")
     parser.add_argument("--plot", metavar="DIR", help="write fit and residual plots to DIR")
     parser.set_defaults(func=cmd_calibrate)
     return parser

@@ -232,6 +232,41 @@ def plot_tune(report: dict, out_dir: Path) -> list[Path]:
     return paths
 
 
+def plot_tune_response(problem: TuneProblem, report: dict, out_dir: Path) -> Path:
+    """tune_response.png: body acceleration and tire forces over time, baseline and tuned, at
+    the member with the largest baseline objective (the one the tuning had most to gain on)."""
+    from matplotlib.figure import Figure
+
+    from .._simulate.ride import simulate_ride
+
+    obj = report["objective"]
+    rows = report["baseline"]["members"]
+    worst = int(np.argmax([-np.inf if r[obj] is None else r[obj] for r in rows]))
+    member = {k: rows[worst][k] for k in problem.members}
+    road = problem.roads[rows[worst].get("road", 0)]
+    scenario = problem.scenario
+    if "speed" in member:
+        scenario = dataclasses.replace(scenario, speed=member.pop("speed"))
+    fig = Figure(figsize=(9, 5.5), layout="constrained")
+    ax_acc, ax_tire = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2, sharex=None)
+    for color, side in (("C0", "baseline"), ("C2", "tuned")):
+        vehicle = dataclasses.replace(problem.vehicle, **report[side]["design"], **member)
+        sol = simulate_ride(vehicle, road, scenario, problem.settings, throw=False)
+        heave = vehicle.coordinate_names.index(vehicle.body_heave)
+        ts = np.asarray(sol.ts)
+        ax_acc.plot(ts, np.asarray(sol.qdd)[:, heave], color=color, lw=0.9, label=side)
+        ax_tire.plot(ts, np.asarray(sol.tire_force) / 1e3, color=color, lw=0.8)
+    ax_acc.set_ylabel(f"body acceleration ({vehicle.body_heave}) [m/s²]")
+    ax_tire.set_ylabel("tire forces [kN]")
+    ax_tire.set_xlabel("time [s]")
+    ax_acc.legend()
+    label = _label(rows[worst], [k for k in rows[worst] if k in problem.members])
+    ax_acc.set_title(f"member with the largest baseline {obj}: {label}", fontsize=9)
+    path = Path(out_dir) / "tune_response.png"
+    fig.savefig(path, dpi=110)
+    return path
+
+
 def format_tune_table(report: dict) -> str:
     obj = report["objective"]
     b, t = report["baseline"], report["tuned"]
@@ -266,6 +301,7 @@ def cmd_tune(args) -> int:
         print(f"wrote {out}")
     if args.plot:
         paths = plot_tune(report, Path(args.plot))
+        paths.append(plot_tune_response(config.problem, report, Path(args.plot)))
         print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr if args.json else sys.stdout)
     if report["tuned"]["objective"] is None:
         return 3
