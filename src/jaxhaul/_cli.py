@@ -36,6 +36,11 @@ def _cmd_list(args) -> int:
     for name in preset_names():
         preset = load_preset(name)
         print(f"  {name:28s} {preset['model']:20s} {preset.get('description', '')}")
+    from ._fleet import fleet_listing
+
+    print("\nUnderground fleet presets (seed 003 Tables 1-7 in SI; operating weight, gross power, "
+          "weight basis assumed, flags; derived values: docs/underground_fleet.md):")  # fmt: skip
+    print("\n".join(fleet_listing()))
     return 0
 
 
