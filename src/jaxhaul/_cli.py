@@ -12,6 +12,7 @@ from ._analysis.bound_cli import add_bound_parser
 from ._analysis.calibrate_cli import add_calibrate_parser
 from ._analysis.lipschitz_cli import add_lipschitz_parser
 from ._analysis.tune_cli import add_tune_parser
+from ._fleet.stop_cli import add_stop_parser
 from ._sweep.cli import add_sweep_parser
 
 
@@ -118,6 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_bound_parser(sub)
     add_tune_parser(sub)
     add_calibrate_parser(sub)
+    add_stop_parser(sub)
     return parser
 
 

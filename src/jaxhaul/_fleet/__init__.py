@@ -10,3 +10,10 @@ from .vehicle import category_assumptions as category_assumptions
 from .vehicle import fleet_listing as fleet_listing
 from .vehicle import fleet_names as fleet_names
 from .vehicle import fleet_vehicle as fleet_vehicle
+from .stopping import closed_form_stop as closed_form_stop
+from .stopping import friction_brake_force as friction_brake_force
+from .stopping import LongitudinalMachine as LongitudinalMachine
+from .stopping import msha_limit_m as msha_limit_m
+from .stopping import msha_rule_table_ft as msha_rule_table_ft
+from .stopping import stop_batch as stop_batch
+from .stopping import time_to_close as time_to_close

@@ -1,0 +1,376 @@
+"""`jaxhaul stop CONFIG.toml [--json] [--out RESULT.json] [--plot DIR]`: straight-line stops of
+the underground fleet presets (models-underground.md, interface), batched over a family.
+
+```toml
+[vehicle]
+preset = "lhd/cat-cl215"            # or presets = ["lhd/cat-cl215", "haul-truck/mean"]
+load = "loaded"                     # "loaded" | "empty", or a list of both
+# [vehicle.overrides]               # fleet_vehicle overrides (assumptions, derived values)
+# [vehicle.params]
+# m_r = 0.0                         # kg, rotating inertias' equivalent mass (presets: 0)
+[scenario]
+speed = [2.0, 4.4704, 6.0]          # m/s; a number or a list
+[road]
+grade = [-0.125, 0.0, 0.125]        # rise over run in the travel direction, negative downhill
+[brake]
+delay = "msha"                      # s (number or list), or "msha": the M-1 class response + 1 s
+mu = 0.6                            # friction-limited braking on all wheels (default: preset's)
+# deceleration = 3.0                # m/s^2, prescribed brake deceleration, instead of mu
+rolling_resistance = 0.03           # default: the preset's
+# [proximity]
+# detection_distance = 12.0         # m: does the machine stop short of a person detected there?
+# [sweep.params]                    # another way to give the family (a grid with the lists):
+# speed = { range = [1.0, 6.0], points = 6, spacing = "linear" }
+```
+The family is the Cartesian product of every listed value; one compiled, vmapped call runs it.
+"""
+
+import dataclasses
+import itertools
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .._config import ConfigError, _check_keys, _choice, read_toml
+from .stopping import (
+    MPH, MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
+    msha_response_time_s, stop_batch, time_to_close,
+)  # fmt: skip
+from .vehicle import fleet_names, fleet_vehicle
+
+LOADS = ("loaded", "empty")
+SWEEPABLE = ("speed", "grade", "delay", "mu", "deceleration", "rolling_resistance", "m_r")
+
+
+@dataclasses.dataclass
+class StopConfig:
+    """A parsed stop config: the members of the family (one dict per member, inputs in SI) and
+    the options."""
+
+    members: list[dict]
+    axes: dict[str, list]
+    braking: str  # "friction" | "deceleration"
+    detection_distance: float | None
+
+
+def _number_value(value, where: str, key: str, *, positive=False, nonnegative=False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigError(f"[{where}] {key} must be a finite number; got {value!r}")
+    if positive and value <= 0:
+        raise ConfigError(f"[{where}] {key} must be > 0; got {value!r}")
+    if nonnegative and value < 0:
+        raise ConfigError(f"[{where}] {key} must be >= 0; got {value!r}")
+    return float(value)
+
+
+def _values(table: dict, key: str, where: str, default, **checks) -> list:
+    """A number or a non-empty list of numbers -> list of floats; a missing key: [default]."""
+    if key not in table:
+        if default is None:
+            raise ConfigError(f"[{where}] {key} is required")
+        return [default]
+    value = table[key]
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise ConfigError(f"[{where}] {key} must be a number or a non-empty list of numbers")
+    return [_number_value(v, where, key, **checks) for v in items]
+
+
+def _sweep_values(spec, key: str) -> list[float]:
+    where = f"sweep.params.{key}"
+    if not isinstance(spec, dict):
+        raise ConfigError(f"[{where}] must be a table {{ range = [lo, hi], points = N }} or "
+                          f"{{ values = [...] }}; got {spec!r}")  # fmt: skip
+    _check_keys(spec, ("range", "points", "spacing", "values"), where)
+    if "values" in spec:
+        return _values(spec, "values", where, None)
+    bounds = spec.get("range")
+    if not isinstance(bounds, list) or len(bounds) != 2:
+        raise ConfigError(f"[{where}] range must be [lo, hi]; got {bounds!r}")
+    lo, hi = (_number_value(b, where, "range") for b in bounds)
+    points = spec.get("points", 5)
+    if isinstance(points, bool) or not isinstance(points, int) or points < 1:
+        raise ConfigError(f"[{where}] points must be an integer >= 1; got {points!r}")
+    spacing = _choice(spec, "spacing", where, ("linear", "log"), "linear")
+    if spacing == "log":
+        if not 0 < lo <= hi:
+            raise ConfigError(f"[{where}] a log spacing needs 0 < lo <= hi; got [{lo}, {hi}]")
+        return [float(x) for x in np.geomspace(lo, hi, points)]
+    return [float(x) for x in np.linspace(lo, hi, points)]
+
+
+def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
+    _check_keys(table, ("preset", "presets", "load", "overrides", "params"), "vehicle")
+    if ("preset" in table) == ("presets" in table):
+        raise ConfigError("[vehicle] give exactly one of preset = \"<category>/<model>\" or "
+                          "presets = [...] (see `jaxhaul list`)")  # fmt: skip
+    key = "preset" if "preset" in table else "presets"
+    names = table[key] if isinstance(table[key], list) else [table[key]]
+    known = fleet_names()
+    for name in names:
+        if name not in known:
+            raise ConfigError(f"[vehicle] {key}: unknown underground fleet preset {name!r}; "
+                              f"known: {', '.join(known)}")  # fmt: skip
+    loads = table.get("load", "loaded")
+    loads = loads if isinstance(loads, list) else [loads]
+    for load in loads:
+        if load not in LOADS:
+            raise ConfigError(f"[vehicle] load must be one of {list(LOADS)} or a list of them; "
+                              f"got {load!r}")  # fmt: skip
+    overrides = table.get("overrides", {})
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"[vehicle.overrides] must be a table; got {overrides!r}")
+    params = table.get("params", {})
+    _check_keys(params, ("m_r",), "vehicle.params")
+    m_r = _values(params, "m_r", "vehicle.params", 0.0, nonnegative=True)
+    return names, loads, overrides, m_r
+
+
+def parse_stop_config(raw: dict) -> StopConfig:
+    """Validate a stop config dict (see the module docstring); ConfigError names the field."""
+    _check_keys(raw, ("vehicle", "scenario", "road", "brake", "proximity", "sweep"), "top level")
+    if "vehicle" not in raw:
+        raise ConfigError("[vehicle] table is required (preset = \"<category>/<model>\")")
+    names, loads, overrides, m_r = _vehicles(raw["vehicle"])
+    scenario = raw.get("scenario", {})
+    _check_keys(scenario, ("speed", "grade"), "scenario")
+    road = raw.get("road", {})
+    _check_keys(road, ("grade", "type"), "road")
+    if road.get("type", "flat") != "flat":
+        raise ConfigError(f"[road] type must be \"flat\" for `jaxhaul stop` (a straight graded "
+                          f"road); got {road.get('type')!r}")  # fmt: skip
+    if "grade" in scenario and "grade" in road:
+        raise ConfigError("grade is given in both [scenario] and [road]; give it once")
+    grade_table, grade_where = (scenario, "scenario") if "grade" in scenario else (road, "road")
+    axes = {
+        "speed": _values(scenario, "speed", "scenario", None, positive=True),
+        "grade": _values(grade_table, "grade", grade_where, 0.0),
+        "m_r": m_r,
+    }
+    brake = raw.get("brake", {})
+    _check_keys(brake, ("delay", "mu", "deceleration", "rolling_resistance"), "brake")
+    if "mu" in brake and "deceleration" in brake:
+        raise ConfigError("[brake] give either mu (friction-limited braking) or deceleration "
+                          "(prescribed, m/s^2), not both")  # fmt: skip
+    braking = "deceleration" if "deceleration" in brake else "friction"
+    if braking == "deceleration":
+        axes["deceleration"] = _values(brake, "deceleration", "brake", None, positive=True)
+    else:
+        axes["mu"] = _values(brake, "mu", "brake", math.nan, positive=True) if "mu" in brake \
+            else [None]  # fmt: skip
+    if brake.get("delay") == "msha":
+        axes["delay"] = ["msha"]
+    elif isinstance(brake.get("delay"), str):
+        raise ConfigError(f"[brake] delay must be a number [s], a list, or \"msha\"; got "
+                          f"{brake['delay']!r}")  # fmt: skip
+    else:
+        axes["delay"] = _values(brake, "delay", "brake", 0.0, nonnegative=True)
+    axes["rolling_resistance"] = (
+        _values(brake, "rolling_resistance", "brake", None, nonnegative=True)
+        if "rolling_resistance" in brake else [None]
+    )  # fmt: skip
+    sweep = raw.get("sweep", {})
+    _check_keys(sweep, ("plan", "params"), "sweep")
+    _choice(sweep, "plan", "sweep", ("grid",), "grid")
+    sweep_params = sweep.get("params", {})
+    _check_keys(sweep_params, SWEEPABLE, "sweep.params")
+    for key, spec in sweep_params.items():
+        if (key, braking) in (("mu", "deceleration"), ("deceleration", "friction")):
+            raise ConfigError(f"[sweep.params] {key}: the [brake] table uses "
+                              f"{braking!r} braking")  # fmt: skip
+        axes[key] = _sweep_values(spec, key)
+    proximity = raw.get("proximity", {})
+    _check_keys(proximity, ("detection_distance",), "proximity")
+    detection = proximity.get("detection_distance")
+    if detection is not None:
+        detection = _number_value(detection, "proximity", "detection_distance", positive=True)
+    members = _members(names, loads, overrides, axes, braking)
+    return StopConfig(members, {"preset": names, "load": loads, **axes}, braking, detection)
+
+
+def _members(names, loads, overrides, axes, braking) -> list[dict]:
+    vehicles = {}
+    for name in names:
+        try:
+            vehicles[name] = fleet_vehicle(name, overrides)
+        except (TypeError, ValueError) as e:
+            raise ConfigError(f"[vehicle.overrides] {e}") from e
+    keys = list(axes)
+    members = []
+    for name, load in itertools.product(names, loads):
+        v = vehicles[name]
+        d, asm = v["derived"], v["assumptions"]
+        for combo in itertools.product(*(axes[k] for k in keys)):
+            p = dict(zip(keys, combo, strict=True))
+            m = d[f"m_{load}"]
+            delay = msha_response_time_s(d["m_loaded"]) if p["delay"] == "msha" else p["delay"]
+            rr = asm["rolling_resistance"] if p["rolling_resistance"] is None \
+                else p["rolling_resistance"]  # fmt: skip
+            member = {"preset": name, "load": load, "m": m, "m_r": p["m_r"], "grade": p["grade"],
+                      "speed": p["speed"], "delay": float(delay), "rolling_resistance": rr,
+                      "L": d["L"], "a": d[f"a_{load}"], "h_cg": d["h_cg"],
+                      "gross_mass": d["m_loaded"]}  # fmt: skip
+            if braking == "friction":
+                mu = asm["mu"] if p["mu"] is None else p["mu"]
+                member["mu"] = mu
+                member["brake_force"] = float(friction_brake_force(m, p["grade"], mu))
+            else:
+                member["deceleration"] = p["deceleration"]
+                member["brake_force"] = (m + p["m_r"]) * p["deceleration"]
+            members.append(member)
+    return members
+
+
+def load_stop_config(path: str | Path) -> StopConfig:
+    return parse_stop_config(read_toml(path))
+
+
+INPUT_KEYS = ("m", "m_r", "grade", "rolling_resistance", "speed", "delay", "brake_force", "L",
+              "a", "h_cg")  # fmt: skip
+
+
+def run_stop_config(config: StopConfig) -> dict:
+    """The family's stops and checks: a dict of per-member lists (JSON-ready, NaN -> None)."""
+    inputs = {k: np.array([mem[k] for mem in config.members]) for k in INPUT_KEYS}
+    out = {k: np.asarray(v) for k, v in stop_batch(**inputs).items()}
+    limits = [msha_limit_m(mem["gross_mass"], mem["speed"]) for mem in config.members]
+    report = {k: out[k].tolist() for k in out}
+    report["status"] = [int(s) for s in out["status"]]
+    report["reason"] = [STOP_REASONS[s] for s in report["status"]]
+    report["msha_limit_m"] = [lim for lim, _, _ in limits]
+    report["msha_weight_class"] = [MSHA_CLASS_LABELS[k] + " lb" for _, k, _ in limits]
+    report["msha_limit_printed"] = [printed for _, _, printed in limits]
+    report["msha_within_limit"] = [
+        None if not np.isfinite(d) else bool(d <= lim)
+        for d, (lim, _, _) in zip(out["distance_m"], limits, strict=True)
+    ]
+    if config.detection_distance is not None:
+        margin = np.asarray(gap_margin(out["distance_m"], config.detection_distance))
+        report["detection_distance_m"] = config.detection_distance
+        report["gap_margin_m"] = margin.tolist()
+        report["stops_short"] = [None if not np.isfinite(x) else bool(x > 0) for x in margin]
+        report["time_to_close_unbraked_s"] = time_to_close(
+            inputs["speed"], inputs["grade"], inputs["rolling_resistance"], inputs["m"],
+            inputs["m_r"], config.detection_distance).tolist()  # fmt: skip
+    member_keys = ("preset", "load", "speed", "grade", "delay", "rolling_resistance", "m_r", "m",
+                   "mu" if config.braking == "friction" else "deceleration")  # fmt: skip
+    report["members"] = {k: [mem[k] for mem in config.members] for k in member_keys}
+    report["braking"] = config.braking
+    report["units"] = {"distance_m": "m", "time_s": "s", "dead_travel_m": "m",
+                       "peak_deceleration": "m/s^2", "mean_deceleration": "m/s^2",
+                       "axle_load_front_N": "N", "speed": "m/s", "grade": "rise over run",
+                       "delay": "s", "m": "kg"}  # fmt: skip
+    return _json_ready(report)
+
+
+def _json_ready(x):
+    if isinstance(x, dict):
+        return {k: _json_ready(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_json_ready(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def single_member(report: dict) -> dict:
+    """A one-member report with scalars instead of one-element lists."""
+    return {k: (v[0] if isinstance(v, list) and len(v) == 1 else
+                single_member(v) if isinstance(v, dict) and k == "members" else v)
+            for k, v in report.items()}  # fmt: skip
+
+
+def format_stop_table(report: dict) -> str:
+    mem = report["members"]
+    lines = ["  preset                               load    v [m/s] grade  delay  stop [m]  "
+             "time [s]  dead [m]  limit [m]  ok"]  # fmt: skip
+    for i, name in enumerate(mem["preset"]):
+        d = report["distance_m"][i]
+        ok = report["msha_within_limit"][i]
+        dist = f"{d:8.2f}" if d is not None else "    none"
+        t = f"{report['time_s'][i]:8.2f}" if report["time_s"][i] is not None else "    none"
+        flag = {True: "yes", False: "NO", None: report["reason"][i]}[ok]
+        lines.append(f"  {name:36s} {mem['load'][i]:7s} {mem['speed'][i]:7.3f} "
+                     f"{mem['grade'][i]:6.3f} "
+                     f"{mem['delay'][i]:5.2f}  {dist}  {t}  {report['dead_travel_m'][i]:8.2f}  "
+                     f"{report['msha_limit_m'][i]:9.2f}  {flag}")  # fmt: skip
+    return "\n".join(lines)
+
+
+def plot_stop(report: dict, directory: Path) -> list[Path]:
+    """Stopping distance vs speed, one line per grade, one figure per (preset, load, delay), with
+    the 30 CFR 57.14101 Table M-1 limit of the preset's weight class (printed points and the
+    rule's curve)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .stopping import MSHA_TABLE_M1_PRINTED_FT, MSHA_SPEEDS_MPH, FT, msha_rule_distance_ft
+
+    directory.mkdir(parents=True, exist_ok=True)
+    mem = report["members"]
+    n = len(mem["preset"])
+    groups: dict = {}
+    for i in range(n):
+        groups.setdefault((mem["preset"][i], mem["load"][i], mem["delay"][i]), []).append(i)
+    paths = []
+    for (name, load, delay), idx in groups.items():
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        grades = sorted({mem["grade"][i] for i in idx})
+        for g in grades:
+            sel = sorted((i for i in idx if mem["grade"][i] == g), key=lambda i: mem["speed"][i])
+            ax.plot([mem["speed"][i] for i in sel], [report["distance_m"][i] for i in sel],
+                    "o-", label=f"grade {g:+.3f}")  # fmt: skip
+        k = MSHA_CLASS_LABELS.index(report["msha_weight_class"][idx[0]].removesuffix(" lb"))
+        speeds = np.linspace(min(mem["speed"][i] for i in idx), max(mem["speed"][i] for i in idx))
+        ax.plot(speeds, [msha_rule_distance_ft(k, s / MPH) * FT for s in speeds], "k--",
+                label=f"30 CFR 57.14101 M-1 rule ({MSHA_CLASS_LABELS[k]} lb)")  # fmt: skip
+        ax.plot([s * MPH for s in MSHA_SPEEDS_MPH],
+                [d * FT for d in MSHA_TABLE_M1_PRINTED_FT[k]], "ks", ms=3, label="M-1 printed")
+        ax.set_xlim(speeds[0] * 0.9, speeds[-1] * 1.05)
+        ax.set_xlabel("initial speed [m/s]")
+        ax.set_ylabel("stopping distance [m]")
+        ax.set_title(f"{name} ({load}), dead time {delay:g} s", fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        path = directory / f"stop_{name.replace('/', '_')}_{load}_delay{delay:g}.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def cmd_stop(args) -> int:
+    config = load_stop_config(args.config)
+    report = run_stop_config(config)
+    shown = single_member(report) if len(config.members) == 1 else report
+    if args.json:
+        print(json.dumps(shown))
+    else:
+        print(format_stop_table(report))
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(shown, indent=1))
+    if args.plot:
+        paths = plot_stop(report, Path(args.plot))
+        import sys
+
+        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
+    return 0 if all(s == 0 for s in report["status"]) else 3
+
+
+def add_stop_parser(subparsers):
+    parser = subparsers.add_parser(
+        "stop", help="straight-line stopping distance and time of the underground fleet presets"
+    )
+    parser.add_argument("config", help="CONFIG.toml ([vehicle] preset, [scenario] speed, [brake])")
+    parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    parser.add_argument("--out", metavar="RESULT.json", help="also write the JSON to a file")
+    parser.add_argument("--plot", metavar="DIR", help="stopping distance vs speed per grade")
+    parser.set_defaults(func=cmd_stop)
+    return parser
