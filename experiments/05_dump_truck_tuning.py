@@ -43,12 +43,12 @@ import numpy as np
 
 import jaxhaul as jh
 from jaxhaul._analysis.tune import aggregate, member_grid  # not public
-from jaxhaul._analysis.tune_cli import (  # not public: the CLI's own parser, table and plots
+from jaxhaul._analysis.tune_cli import (  # not public: the CLI's own parser, table and runs
     format_tune_table,
     load_tune_config,
-    plot_tune,
-    plot_tune_response,
+    tune_response_runs,
 )
+from jaxhaul.plotting import plot_tune, plot_tune_response
 
 CONFIG = Path(__file__).resolve().parent / "configs" / "spatial_truck_tune.toml"
 COMPONENTS = 32  # as the tuning roads: every held-out road has the same structure (one compile)
@@ -237,7 +237,7 @@ def main(argv=None) -> int:
         "held_out_roads_s": t_end - t_tuned,
     }
     paths = plot_tune(report, out)
-    paths.append(plot_tune_response(problem, report, out))
+    paths.append(plot_tune_response(tune_response_runs(problem, report), out))
     walls["plots_s"] = time.perf_counter() - t_end
     walls["total_s"] = time.perf_counter() - t_start
     results = {**report, "held_out_roads": held, "wall_time": walls,

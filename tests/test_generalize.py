@@ -1,6 +1,5 @@
 """The designer's bound: from N computed designs to the whole box, checked on a dense sample."""
 
-import jax.numpy as jnp
 import numpy as np
 import pytest
 from scipy.stats import qmc

@@ -191,3 +191,28 @@ def test_config_family_and_msha_delay(batch):
         distance, _, _ = closed_form_stop(m, 0.0, mem["grade"], 0.03, mem["speed"], 2.0, brake)
         assert report["distance_m"][i] == pytest.approx(float(distance), rel=RTOL)
         assert report["stops_short"][i] == (distance < 12.0)
+
+
+def test_cli_json_and_plots(tmp_path, capsys):
+    """`jaxhaul stop` end to end: the JSON on stdout equals the results file, one figure per
+    (preset, load, dead time), and the 10 mph distance is the closed form's."""
+    import json
+
+    from jaxhaul._cli import main
+
+    config = tmp_path / "stop.toml"
+    config.write_text('[vehicle]\npreset = "lhd/cat-cl215"\n[scenario]\nspeed = [2.0, 4.4704]\n'
+                      '[road]\ngrade = [0.0, -0.1]\n[brake]\ndelay = 2.0\n')  # fmt: skip
+    out = tmp_path / "r.json"
+    argv = ["stop", str(config), "--json", "--out", str(out), "--plot", str(tmp_path / "p")]
+    assert main(argv, process=False) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report == json.loads(out.read_text())
+    pngs = sorted((tmp_path / "p").glob("stop_*.png"))
+    assert len(pngs) == 1 and pngs[0].stat().st_size > 10_000
+    m = parse_stop_config(_config()).members[0]["m"]
+    brake = float(friction_brake_force(m, 0.0, 0.6))
+    distance, _, _ = closed_form_stop(m, 0.0, 0.0, 0.03, 4.4704, 2.0, brake)
+    i = [k for k, (v, g) in enumerate(zip(report["members"]["speed"], report["members"]["grade"]))
+         if v == 4.4704 and g == 0.0][0]  # fmt: skip
+    assert report["distance_m"][i] == pytest.approx(float(distance), rel=RTOL)

@@ -31,7 +31,6 @@ import dataclasses
 import json
 import math
 import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -214,53 +213,6 @@ def statement(report: dict) -> str:
     return head + ("; " + "; ".join(verdicts) if verdicts else "")
 
 
-def plot_bound(report: dict, out_dir: Path) -> list[Path]:
-    """bound_check.png: the metric at the independent points, sorted, inside its [lower, upper]
-    from the designs (violations in red); bound_gap.png: the gap per adaptive design, if any."""
-    from matplotlib.figure import Figure
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    c = report["check"]
-    m, u = report["metric"], report["units"]
-    if c is not None:
-        f = lambda xs: np.array([np.nan if x is None else x for x in xs], float)  # noqa: E731
-        v, lo, hi = (f([s[k] for s in c["samples"]]) for k in ("value", "lower", "upper"))
-        order = np.argsort(v)
-        v, lo, hi = v[order], lo[order], hi[order]
-        x = np.arange(len(v))
-        bad = (v > hi) | (v < lo)
-        fig = Figure(figsize=(8, 4.5), layout="constrained")
-        ax = fig.add_subplot()
-        ax.fill_between(x, lo, hi, color="C0", alpha=0.25, step="mid",
-                        label=f"bound from {report['designs']} designs")  # fmt: skip
-        ax.plot(x[~bad], v[~bad], "o", ms=3, color="C0", label="computed, inside")
-        if bad.any():
-            ax.plot(x[bad], v[bad], "o", ms=4, color="C3", label="computed, outside (bound fails)")
-        ax.axhline(report["upper"], color="0.4", lw=0.8, ls="--", label="box-wide extremes")
-        ax.axhline(report["lower"], color="0.4", lw=0.8, ls="--")
-        ax.set_xlabel("independent check point (sorted by value)")
-        ax.set_ylabel(f"{m} [{u}]")
-        ax.set_title("\n".join(textwrap.wrap(report["statement"], 120)), fontsize=7)
-        ax.legend(fontsize=8)
-        paths.append(out_dir / "bound_check.png")
-        fig.savefig(paths[-1], dpi=110)
-    if report["adaptive"]:
-        fig = Figure(figsize=(6, 4), layout="constrained")
-        ax = fig.add_subplot()
-        gaps = report["adaptive"]["gap_history"]
-        ax.plot(report["designs"] - len(gaps) + 1 + np.arange(len(gaps)), gaps, "o-")
-        if report["adaptive"]["tolerance"] is not None:
-            ax.axhline(report["adaptive"]["tolerance"], color="C3", ls="--", label="tolerance")
-            ax.legend()
-        ax.set_xlabel("designs")
-        ax.set_ylabel(f"largest gap upper - lower [{u}]")
-        paths.append(out_dir / "bound_gap.png")
-        fig.savefig(paths[-1], dpi=110)
-    return paths
-
-
 def format_bound_table(report: dict) -> str:
     lines = [report["statement"], ""]
     lines.append(f"  sampled at the designs: [{report['sampled_min']:.6g}, "
@@ -288,6 +240,8 @@ def cmd_bound(args) -> int:
         print(format_bound_table(report))
         print(f"wrote {out}")
     if args.plot:
+        from ..plotting import plot_bound
+
         paths = plot_bound(report, Path(args.plot))
         print(f"wrote {len(paths)} plot(s) to {args.plot}",
               file=sys.stderr if args.json else sys.stdout)  # fmt: skip

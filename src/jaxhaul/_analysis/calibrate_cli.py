@@ -190,38 +190,6 @@ def format_calibrate_table(report: dict) -> str:
     return "\n".join(lines)
 
 
-def plot_calibration(result, out_dir: str | Path) -> list[Path]:
-    """Write calibration_fit.png (data and model per output) and calibration_residuals.png."""
-    from matplotlib.figure import Figure
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    n = len(result.outputs)
-    paths = []
-    for kind in ("fit", "residuals"):
-        fig = Figure(figsize=(8, 2.4 * n + 0.6), layout="constrained")
-        axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
-        for j, (ax, name) in enumerate(zip(axes, result.outputs)):
-            if kind == "fit":
-                ax.plot(result.times, result.data[:, j], ".", ms=3, color="0.5", label="data")
-                ax.plot(result.times, result.fitted[:, j], "-", color="C0", label="model (fit)")
-                ax.legend(loc="best", fontsize=8)
-            else:
-                ax.plot(result.times, result.residuals[:, j], ".", ms=3, color="C3")
-                ax.axhline(0.0, color="k", lw=0.8)
-                sigma = result.noise[name]
-                for s in (-sigma, sigma):
-                    ax.axhline(s, color="0.6", lw=0.8, ls="--")
-            ax.set_ylabel(name if kind == "fit" else f"{name}\ndata − model")
-        axes[-1].set_xlabel("time [s]")
-        est = ", ".join(f"{k}={v:.4g}" for k, v in result.estimates.items())
-        fig.suptitle(f"calibration {kind}: {est}", fontsize=9)
-        path = out_dir / f"calibration_{kind}.png"
-        fig.savefig(path, dpi=110)
-        paths.append(path)
-    return paths
-
-
 def cmd_calibrate(args) -> int:
     config = load_calibrate_config(args.config, args.data)
     result = run_calibrate_config(config)
@@ -237,6 +205,8 @@ def cmd_calibrate(args) -> int:
     for w in result.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.plot:
+        from ..plotting import plot_calibration
+
         paths = plot_calibration(result, args.plot)
         print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr if args.json else sys.stdout)
     return 0 if result.status == 0 and math.isfinite(report["cost"] or math.nan) else 3

@@ -134,45 +134,6 @@ def format_lipschitz_table(report: dict) -> str:
     return "\n".join(lines)
 
 
-def plot_lipschitz(result, out_dir: Path) -> list[Path]:
-    """lipschitz_norms.png: histograms of the sampled ||dF/dx|| and ||dF/dp|| with the sampled
-    maximum, the lower bound and the upper estimate marked; lipschitz_terms.png: the shares."""
-    import numpy as np
-    from matplotlib.figure import Figure
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    fig = Figure(figsize=(10, 4), layout="constrained")
-    labels = (("state", "||dF/dx||, L_x"), ("parameters", "||dF/dp||, L_p"))
-    for k, (key, label) in enumerate(labels):
-        ax = fig.add_subplot(1, 2, k + 1)
-        r = getattr(result, key)
-        v = np.asarray(result.sampled_norms)[:, k]
-        v = v[np.isfinite(v)]
-        if v.size and np.ptp(v) > 0:
-            ax.hist(v, bins=50, color="C0", alpha=0.7, label=f"{v.size} samples")
-        for value, name, style in ((r["sampled"], "sampled max", ":"),
-                                   (r["lower"], "lower bound", "-"),
-                                   (r["upper"], "upper estimate", "--")):  # fmt: skip
-            if value is not None:
-                ax.axvline(value, color="C3", ls=style, label=f"{name} {value:.5g}")
-        ax.set_xlabel(f"{label} (induced 2-norm, SI)")
-        ax.set_ylabel("samples")
-        ax.legend(fontsize=7)
-    paths = [out_dir / "lipschitz_norms.png"]
-    fig.savefig(paths[0], dpi=110)
-    if result.terms:
-        fig = Figure(figsize=(7, 0.35 * len(result.terms) + 1.5), layout="constrained")
-        ax = fig.add_subplot()
-        names = list(result.terms)
-        ax.barh(names, [result.terms[n] for n in names], color="C2")
-        ax.invert_yaxis()
-        ax.set_xlabel("share of ||dF/dx|| at its maximiser")
-        paths.append(out_dir / "lipschitz_terms.png")
-        fig.savefig(paths[1], dpi=110)
-    return paths
-
-
 def cmd_lipschitz(args) -> int:
     config = load_lipschitz_config(args.config)
     result = run_lipschitz_config(config)
@@ -188,6 +149,8 @@ def cmd_lipschitz(args) -> int:
     for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.plot:
+        from ..plotting import plot_lipschitz
+
         paths = plot_lipschitz(result, Path(args.plot))
         print(f"wrote {len(paths)} plot(s) to {args.plot}", file=sys.stderr)
     return 0

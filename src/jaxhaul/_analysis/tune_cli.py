@@ -176,68 +176,11 @@ def run_tune_config(config: TuneConfig, callback=None):
                 learning_rate=config.learning_rate, callback=callback)  # fmt: skip
 
 
-def _label(row, grid_keys):
-    parts = [f"{k}={row[k]:g}" for k in grid_keys]
-    if "road" in row:
-        parts.append(f"road {row['road']}")
-    return ", ".join(parts) or "design"
-
-
-def plot_tune(report: dict, out_dir: Path) -> list[Path]:
-    """tune_history.png (objective and loss per iteration) and tune_members.png (the objective
-    per member, baseline beside tuned, held-out members hatched)."""
-    from matplotlib.figure import Figure
-
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    obj = report["objective"]
-    fig = Figure(figsize=(8, 4.5), layout="constrained")
-    ax = fig.add_subplot()
-    it = np.arange(len(report["objective_history"]))
-    f = lambda xs: np.array([np.nan if x is None else x for x in xs], float)  # noqa: E731
-    ax.plot(it, f(report["objective_history"]), label=f"{report['aggregate']} {obj}")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel(obj)
-    ax2 = ax.twinx()
-    ax2.plot(it, f(report["loss_history"]), color="C1", ls="--", label="loss (normalised + penalty)")
-    ax2.set_ylabel("loss [-]")
-    ax.axvline(report["best_iteration"], color="0.6", lw=0.8)
-    fig.legend(loc="outside upper center", ncols=2)
-    paths = [out_dir / "tune_history.png"]
-    fig.savefig(paths[0], dpi=110)
-
-    rows = [(r, False) for r in zip(report["baseline"]["members"], report["tuned"]["members"])]
-    if report["held_out"]:
-        rows += [(r, True) for r in zip(report["held_out"]["baseline"]["members"],
-                                        report["held_out"]["tuned"]["members"])]  # fmt: skip
-    keys = [k for k in rows[0][0][0] if k not in (obj, "status", "road")
-            and k not in report["constraints"]]  # fmt: skip
-    fig = Figure(figsize=(max(6, 0.9 * len(rows) + 2), 4.5), layout="constrained")
-    ax = fig.add_subplot()
-    x = np.arange(len(rows))
-    before = [np.nan if b[obj] is None else b[obj] for (b, _), _h in rows]
-    after = [np.nan if a[obj] is None else a[obj] for (_, a), _h in rows]
-    hatch = ["//" if h else "" for _, h in rows]
-    for i in range(len(rows)):
-        ax.bar(x[i] - 0.2, before[i], 0.4, color="C0", hatch=hatch[i],
-               label="baseline" if i == 0 else None)  # fmt: skip
-        ax.bar(x[i] + 0.2, after[i], 0.4, color="C2", hatch=hatch[i],
-               label="tuned" if i == 0 else None)  # fmt: skip
-    ax.set_xticks(x, [_label(b, keys) + (" (held out)" if h else "") for (b, _), h in rows],
-                  rotation=30, ha="right")  # fmt: skip
-    ax.set_ylabel(obj)
-    ax.legend()
-    paths.append(out_dir / "tune_members.png")
-    fig.savefig(paths[1], dpi=110)
-    return paths
-
-
-def plot_tune_response(problem: TuneProblem, report: dict, out_dir: Path) -> Path:
-    """tune_response.png: body acceleration and tire forces over time, baseline and tuned, at
-    the member with the largest baseline objective (the one the tuning had most to gain on)."""
-    from matplotlib.figure import Figure
-
+def tune_response_runs(problem: TuneProblem, report: dict) -> dict:
+    """The baseline and tuned runs at the member with the largest baseline objective (the one the
+    tuning had most to gain on), for `jaxhaul.plotting.plot_tune_response`."""
     from .._simulate.ride import simulate_ride
+    from ..plotting import member_label
 
     obj = report["objective"]
     rows = report["baseline"]["members"]
@@ -247,24 +190,16 @@ def plot_tune_response(problem: TuneProblem, report: dict, out_dir: Path) -> Pat
     scenario = problem.scenario
     if "speed" in member:
         scenario = dataclasses.replace(scenario, speed=member.pop("speed"))
-    fig = Figure(figsize=(9, 5.5), layout="constrained")
-    ax_acc, ax_tire = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2, sharex=None)
-    for color, side in (("C0", "baseline"), ("C2", "tuned")):
+    sides = []
+    for side in ("baseline", "tuned"):
         vehicle = dataclasses.replace(problem.vehicle, **report[side]["design"], **member)
         sol = simulate_ride(vehicle, road, scenario, problem.settings, throw=False)
         heave = vehicle.coordinate_names.index(vehicle.body_heave)
-        ts = np.asarray(sol.ts)
-        ax_acc.plot(ts, np.asarray(sol.qdd)[:, heave], color=color, lw=0.9, label=side)
-        ax_tire.plot(ts, np.asarray(sol.tire_force) / 1e3, color=color, lw=0.8)
-    ax_acc.set_ylabel(f"body acceleration ({vehicle.body_heave}) [m/s²]")
-    ax_tire.set_ylabel("tire forces [kN]")
-    ax_tire.set_xlabel("time [s]")
-    ax_acc.legend()
-    label = _label(rows[worst], [k for k in rows[worst] if k in problem.members])
-    ax_acc.set_title(f"member with the largest baseline {obj}: {label}", fontsize=9)
-    path = Path(out_dir) / "tune_response.png"
-    fig.savefig(path, dpi=110)
-    return path
+        sides.append((side, np.asarray(sol.ts), np.asarray(sol.qdd)[:, heave],
+                      np.asarray(sol.tire_force)))  # fmt: skip
+    label = member_label(rows[worst], [k for k in rows[worst] if k in problem.members])
+    return {"title": f"member with the largest baseline {obj}: {label}",
+            "heave": vehicle.body_heave, "sides": sides}  # fmt: skip
 
 
 def format_tune_table(report: dict) -> str:
@@ -300,8 +235,10 @@ def cmd_tune(args) -> int:
         print(format_tune_table(report))
         print(f"wrote {out}")
     if args.plot:
+        from ..plotting import plot_tune, plot_tune_response
+
         paths = plot_tune(report, Path(args.plot))
-        paths.append(plot_tune_response(config.problem, report, Path(args.plot)))
+        paths.append(plot_tune_response(tune_response_runs(config.problem, report), Path(args.plot)))
         print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr if args.json else sys.stdout)
     if report["tuned"]["objective"] is None:
         return 3

@@ -35,7 +35,7 @@ import numpy as np
 
 from .._config import ConfigError, _check_keys, _choice, read_toml
 from .stopping import (
-    MPH, MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
+    MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
     msha_response_time_s, stop_batch, time_to_close,
 )  # fmt: skip
 from .vehicle import fleet_names, fleet_vehicle
@@ -299,51 +299,6 @@ def format_stop_table(report: dict) -> str:
     return "\n".join(lines)
 
 
-def plot_stop(report: dict, directory: Path) -> list[Path]:
-    """Stopping distance vs speed, one line per grade, one figure per (preset, load, delay), with
-    the 30 CFR 57.14101 Table M-1 limit of the preset's weight class (printed points and the
-    rule's curve)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .stopping import MSHA_TABLE_M1_PRINTED_FT, MSHA_SPEEDS_MPH, FT, msha_rule_distance_ft
-
-    directory.mkdir(parents=True, exist_ok=True)
-    mem = report["members"]
-    n = len(mem["preset"])
-    groups: dict = {}
-    for i in range(n):
-        groups.setdefault((mem["preset"][i], mem["load"][i], mem["delay"][i]), []).append(i)
-    paths = []
-    for (name, load, delay), idx in groups.items():
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
-        grades = sorted({mem["grade"][i] for i in idx})
-        for g in grades:
-            sel = sorted((i for i in idx if mem["grade"][i] == g), key=lambda i: mem["speed"][i])
-            ax.plot([mem["speed"][i] for i in sel], [report["distance_m"][i] for i in sel],
-                    "o-", label=f"grade {g:+.3f}")  # fmt: skip
-        k = MSHA_CLASS_LABELS.index(report["msha_weight_class"][idx[0]].removesuffix(" lb"))
-        speeds = np.linspace(min(mem["speed"][i] for i in idx), max(mem["speed"][i] for i in idx))
-        ax.plot(speeds, [msha_rule_distance_ft(k, s / MPH) * FT for s in speeds], "k--",
-                label=f"30 CFR 57.14101 M-1 rule ({MSHA_CLASS_LABELS[k]} lb)")  # fmt: skip
-        ax.plot([s * MPH for s in MSHA_SPEEDS_MPH],
-                [d * FT for d in MSHA_TABLE_M1_PRINTED_FT[k]], "ks", ms=3, label="M-1 printed")
-        ax.set_xlim(speeds[0] * 0.9, speeds[-1] * 1.05)
-        ax.set_xlabel("initial speed [m/s]")
-        ax.set_ylabel("stopping distance [m]")
-        ax.set_title(f"{name} ({load}), dead time {delay:g} s", fontsize=10)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        path = directory / f"stop_{name.replace('/', '_')}_{load}_delay{delay:g}.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
-    return paths
-
-
 def cmd_stop(args) -> int:
     config = load_stop_config(args.config)
     report = run_stop_config(config)
@@ -357,6 +312,8 @@ def cmd_stop(args) -> int:
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(shown, indent=1))
     if args.plot:
+        from ..plotting import plot_stop
+
         paths = plot_stop(report, Path(args.plot))
         import sys
 

@@ -1,4 +1,5 @@
-"""Figures for people: the seed-000 time-history set and frequency responses (matplotlib).
+"""Figures for people: the seed-000 time-history set, frequency responses, the bench, the family
+analyses (tuning, Lipschitz, bound, calibration) and the fleet's stopping distances (matplotlib).
 
 The only part of jaxhaul that imports matplotlib; object-oriented API only (no pyplot): functions
 take or return Axes and Figures and never call show().
@@ -7,6 +8,13 @@ take or return Axes and Figures and never call show().
 from ._bench import plot_bench as plot_bench
 from ._bench import plot_bench_sweep as plot_bench_sweep
 from ._bench import plot_bench_traces as plot_bench_traces
+from ._families import member_label as member_label
+from ._families import plot_bound as plot_bound
+from ._families import plot_calibration as plot_calibration
+from ._families import plot_lipschitz as plot_lipschitz
+from ._families import plot_tune as plot_tune
+from ._families import plot_tune_response as plot_tune_response
+from ._fleet import plot_stop as plot_stop
 from ._frequency import plot_frequency_responses as plot_frequency_responses
 from ._frequency import plot_frf_set as plot_frf_set
 from ._time_histories import (
