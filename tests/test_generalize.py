@@ -40,9 +40,10 @@ def test_the_bound_holds_on_a_dense_sample_for_a_smooth_metric():
 
 
 def test_the_bound_fails_for_a_metric_that_jumps():
-    # lift-off time on a bump that throws the wheel off in part of the box: zero gradient where
-    # the wheel stays down, a jump where it starts lifting off; the dense sample shows the bound
-    # failing and check_bound reports it
+    # lift-off time on a 10 cm bump that throws the wheel off at every design: the metric
+    # counts 5 ms save samples off the ground, a step function of p with zero gradient almost
+    # everywhere and jumps between; the dense sample shows the bound failing and check_bound
+    # reports it (docs/lipschitz_failures.md)
     metric = _metric("liftoff_time", 0.10)
     bound = metric_bound(metric, _designs(16, 0), LO, HI, safety=1.5)
     check = check_bound(bound, metric, _designs(64, 1), LO, HI)
@@ -132,4 +133,17 @@ def test_bound_config_errors_name_the_field(table, field):
 
     raw = tomllib.loads(f"[vehicle]\nmodel = \"quarter-car\"\n[bound]\n{table}\n")
     with pytest.raises(ConfigError, match=field):
+        parse_bound_config(raw)
+
+
+@pytest.mark.parametrize("vehicle, message", [
+    ({"preset": "adaptive-car"}, "constrained car is not supported"),
+    ({"model": "quarter-car", "params": {"c_s": [1000.0, 2000.0]}}, "several designs"),
+])  # fmt: skip
+def test_bound_refuses_the_car_and_design_lists(vehicle, message):
+    from jaxhaul._analysis.bound_cli import parse_bound_config
+    from jaxhaul._config import ConfigError
+
+    raw = {"vehicle": vehicle, "bound": {"param_box": {"k_s": [1.0e4, 2.0e4]}}}
+    with pytest.raises(ConfigError, match=message):
         parse_bound_config(raw)
