@@ -52,3 +52,17 @@ def test_friction_is_dissipative_in_the_energy_norm_at_any_width():
     # and the friction is in the symmetric part: -(P/v_f)(1/m_s + 1/m_u) sech²(ṡ/v_f) at ṡ ≈ 0
     # (-5.7e4 1/s; the samples reach sech² > 0.9, the bound asks for 0.5)
     assert bottom < -0.5 * (200.0 / 1e-4) * (1.0 / m_s + 1.0 / m_u)
+
+
+def test_the_ascent_finds_the_friction_peak_in_the_default_box():
+    """Uniform samples of the default ±1 m/s rate box almost never land in the friction layer
+    |ṡ| ≲ v_f = 1e-4 m/s, where ||dF/dx|| peaks at ≈ P/(m_eff v_f); the ascent's starts at rest
+    must find it. Without them the lower bound stays at the tire's 5.5e3 1/s (measured)."""
+    bench = jh.QuarterBench(friction=200.0, friction_width=1e-4, tire_contact="bilateral")
+    road, scenario = jh.make_road(jh.FlatProfile()), jh.Scenario(duration=1.0)
+    m_eff = 1.0 / (np.sqrt(2.0) * np.linalg.norm([1.0 / 300.0, 1.0 / 40.0]))  # 28.0 kg
+    peak = 200.0 / (m_eff * 1e-4)  # 7.13e4 1/s, the friction block's norm at ṡ = 0
+    result = jh.lipschitz_constants(bench, road, scenario, samples=64, ascent_steps=20,
+                                    bootstrap=10, key=jax.random.PRNGKey(1))  # fmt: skip
+    # the tire's k_t/m_u = 5e3 and the springs add a few % on top of the friction block
+    assert 0.95 * peak < result.state["lower"] < 1.1 * peak, result.state

@@ -210,7 +210,8 @@ def lipschitz_constants(
     - `samples`: uniform samples of the box (t ∈ [0, scenario.duration], x, p).
     - `key`: a `jax.random` key (default PRNGKey(0)); `ascent_steps`, `starts`, `learning_rate`:
       projected adam on the norm (step size cosine-decayed to 1e-3 of `learning_rate`), in box
-      coordinates scaled to [0, 1], from the `starts` best samples; `confidence`, `bootstrap`:
+      coordinates scaled to [0, 1], from the `starts` best samples and `starts` samples with
+      every rate at rest (0 clipped into the box); `confidence`, `bootstrap`:
       the extreme-value upper estimate.
 
     **Terms:** at the maximiser of ||dF/dx||, J_0 = dF/dx with every force element switched off
@@ -241,6 +242,9 @@ def lipschitz_constants(
         return jnp.stack([_spectral(jx), _spectral(jp)]), jx
 
     u = jax.random.uniform(key, (samples, len(lo)), dtype=lo_j.dtype)
+    rates = slice(1 + nx // 2, 1 + nx)  # the q̇ block of (t, x, p)
+    at_rest = np.array(u)
+    at_rest[:, rates] = np.clip((0.0 - lo[rates]) / (hi[rates] - lo[rates]), 0.0, 1.0)
     vals, jxs = jax.jit(jax.vmap(norms))(u)
     vals, jxs = np.asarray(vals), np.asarray(jxs)
     notes = []
@@ -289,7 +293,10 @@ def lipschitz_constants(
         order = np.argsort(v)[::-1][:starts]
         lower, u_best = sampled, u[i_best]
         if ascent_steps > 0:
-            asc, asc_u = ascend(which, u[order])
+            # the best samples, and as many more with every rate at rest: smoothed dry friction
+            # and damper switches peak in a layer |ṡ| ≲ width around zero rate that uniform
+            # samples of a wide rate box almost never hit (docs/lipschitz_failures.md)
+            asc, asc_u = ascend(which, np.concatenate([u[order], at_rest[:starts]]))
             if asc > lower:
                 lower, u_best = asc, asc_u
         t, x, p = (np.asarray(a) for a in split(jnp.asarray(u_best)))
