@@ -76,6 +76,48 @@ def _choice(table, key, where, choices, default):
     return value
 
 
+def _integer(table, key, where, default, minimum):
+    """table[key] (or `default`) as an integer >= `minimum`, or a ConfigError naming the field."""
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"[{where}] {key} must be an integer >= {minimum}; got {value!r}")
+    return value
+
+
+def single_ride_run(raw: dict, where: str, base_dir: Path, *, required: str, designs: str):
+    """(the [where] table, the run config of the other tables) for a command that analyses one
+    design of a ride model (`jaxhaul lipschitz`, `bound`, `tune`, `calibrate`): the table must
+    be there (`required`: what to put in it), the vehicle must be one design (`designs`: what
+    to do instead) and not the constrained car."""
+    from ._models import CAR_MODELS
+
+    if where not in raw:
+        raise ConfigError(f"[{where}] table is required ({required})")
+    run = parse_config({k: v for k, v in raw.items() if k != where}, base_dir)
+    if run.n_designs is not None:
+        raise ConfigError(f"[vehicle.params] lists several designs; `jaxhaul {where}` {designs}")
+    if run.model in CAR_MODELS:
+        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul {where}` analyses the ride "
+                          f"models; the constrained car is not supported")  # fmt: skip
+    return raw[where], run
+
+
+def emit_report(report: dict, args, suffix: str, table) -> Path:
+    """Write `report` to the results file (`args.out`, default CONFIG`suffix` beside the config)
+    and print it: the JSON object with `--json`, else `table(report)` and the file's path."""
+    import json
+
+    out = Path(args.out) if args.out else Path(args.config).with_suffix(suffix)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1))
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(table(report))
+        print(f"wrote {out}")
+    return out
+
+
 def read_toml(path: str | Path) -> dict:
     """The TOML file's tables, or a ConfigError naming the file and what is wrong."""
     path = Path(path)

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .._config import (
-    _check_keys, _choice, _number, build_solver, build_vehicle, ConfigError, read_toml,
+    _check_keys, _choice, _integer, _number, build_solver, build_vehicle, ConfigError, read_toml,
 )  # fmt: skip
 from .._models import BENCH_MODELS
 from .._simulate.status import reason as status_reason
@@ -45,12 +45,6 @@ class BenchConfig:
     samples_per_period: int
     settings: object
 
-
-def _integer(table, key, where, default, minimum):
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"[{where}] {key} must be an integer >= {minimum}; got {value!r}")
-    return value
 
 
 def _frequencies(table) -> np.ndarray:

@@ -28,15 +28,16 @@ safety = 1.5       # L = safety x the designs' largest gradient norm
 """
 
 import dataclasses
-import json
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .._config import _check_keys, _number, ConfigError, parse_config, read_toml
-from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
+from .._config import (
+    _check_keys, _integer, _number, ConfigError, emit_report, read_toml, single_ride_run,
+)  # fmt: skip
+from .._models import parameter_defaults, STRUCTURAL_FIELDS
 from .lipschitz_cli import _interval
 from .metrics import METRIC_UNITS
 from .tune_cli import METRIC_KEYS
@@ -67,26 +68,14 @@ class BoundConfig:
     seed: int
 
 
-def _int(table, key, default, minimum):
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"[bound] {key} must be an integer >= {minimum}; got {value!r}")
-    return value
-
 
 def parse_bound_config(raw: dict, base_dir: Path = Path(".")) -> BoundConfig:
     """Validate a bound config dict (see the module docstring)."""
-    if "bound" not in raw:
-        raise ConfigError("[bound] table is required (metric = ..., param_box = { c_s = [lo, hi] })")
-    table = raw["bound"]
+    table, run = single_ride_run(raw, "bound", base_dir,
+                                 required="metric = ..., param_box = { c_s = [lo, hi] }",
+                                 designs="chooses its designs in [bound] param_box (give "
+                                         "single values)")  # fmt: skip
     _check_keys(table, BOUND_KEYS, "bound")
-    run = parse_config({k: v for k, v in raw.items() if k != "bound"}, base_dir)
-    if run.n_designs is not None:
-        raise ConfigError("[vehicle.params] lists several designs; `jaxhaul bound` chooses its "
-                          "designs in [bound] param_box (give single values)")  # fmt: skip
-    if run.model in CAR_MODELS:
-        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul bound` runs the ride models; "
-                          f"the constrained car is not supported")  # fmt: skip
     metric = table.get("metric", "body_acc_rms")
     if metric not in METRIC_KEYS:
         raise ConfigError(f"[bound] metric must be a ride metric, one of {list(METRIC_KEYS)}; "
@@ -103,10 +92,12 @@ def parse_bound_config(raw: dict, base_dir: Path = Path(".")) -> BoundConfig:
         model=run.model, vehicle=run.vehicle, road=run.road, scenario=run.scenario,
         settings=run.settings, metric=metric,
         param_box={k: _interval(v, "bound.param_box", k) for k, v in box.items()},
-        designs=_int(table, "designs", 16, 2), check=_int(table, "check", 64, 0),
-        dense=_int(table, "dense", 4096, 16),
+        designs=_integer(table, "designs", "bound", 16, 2),
+        check=_integer(table, "check", "bound", 64, 0),
+        dense=_integer(table, "dense", "bound", 4096, 16),
         safety=_number(table, "safety", "bound", 1.5, positive=True), tolerance=tolerance,
-        budget=_int(table, "budget", 0, 0), seed=_int(table, "seed", 0, 0),
+        budget=_integer(table, "budget", "bound", 0, 0),
+        seed=_integer(table, "seed", "bound", 0, 0),
     )  # fmt: skip
 
 
@@ -231,14 +222,7 @@ def format_bound_table(report: dict) -> str:
 def cmd_bound(args) -> int:
     config = load_bound_config(args.config)
     report = run_bound_config(config)
-    out = Path(args.out) if args.out else Path(args.config).with_suffix(".bound.json")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1))
-    if args.json:
-        print(json.dumps(report))
-    else:
-        print(format_bound_table(report))
-        print(f"wrote {out}")
+    emit_report(report, args, ".bound.json", format_bound_table)
     if args.plot:
         from ..plotting import plot_bound
 

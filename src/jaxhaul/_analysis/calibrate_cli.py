@@ -28,15 +28,16 @@ or `body_acc`.
 
 import csv
 import dataclasses
-import json
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .._config import _check_keys, _number, ConfigError, parse_config, read_toml
-from .._models import CAR_MODELS, parameter_defaults
+from .._config import (
+    _check_keys, _number, ConfigError, emit_report, read_toml, single_ride_run,
+)  # fmt: skip
+from .._models import parameter_defaults
 from .calibrate import CalibrationProblem, output_names, TIME_SHIFT
 
 CALIBRATE_KEYS = ("params", "initial", "outputs", "noise", "max_steps")
@@ -92,17 +93,10 @@ def parse_calibrate_config(raw: dict, columns: dict, base_dir: Path = Path("."),
                            data_name: str = "data") -> CalibrateConfig:  # fmt: skip
     """Validate the config dict (the [calibrate] table and the run tables) against the data."""
     where = "calibrate"
-    if where not in raw:
-        raise ConfigError('[calibrate] table is required (params = ["c_s", ...])')
-    table = raw[where]
+    table, run = single_ride_run(raw, where, base_dir, required='params = ["c_s", ...]',
+                                 designs="fits one design (give single values; the start "
+                                         "values go in [calibrate] initial)")  # fmt: skip
     _check_keys(table, CALIBRATE_KEYS, where)
-    run = parse_config({k: v for k, v in raw.items() if k != where}, base_dir)
-    if run.n_designs is not None:
-        raise ConfigError("[vehicle.params] lists several designs; `jaxhaul calibrate` fits one "
-                          "design (give single values; the start values go in [calibrate] initial)")  # fmt: skip
-    if run.model in CAR_MODELS:
-        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul calibrate` fits the ride "
-                          f"models; the constrained car is not supported")  # fmt: skip
     allowed = list(parameter_defaults(type(run.vehicle))) + [TIME_SHIFT]
     params = table.get("params")
     if not isinstance(params, list) or not params or not all(isinstance(p, str) for p in params):
@@ -194,14 +188,7 @@ def cmd_calibrate(args) -> int:
     config = load_calibrate_config(args.config, args.data)
     result = run_calibrate_config(config)
     report = result.report()
-    out = Path(args.out) if args.out else Path(args.config).with_suffix(".calibrate.json")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1))
-    if args.json:
-        print(json.dumps(report))
-    else:
-        print(format_calibrate_table(report))
-        print(f"wrote {out}")
+    emit_report(report, args, ".calibrate.json", format_calibrate_table)
     for w in result.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.plot:

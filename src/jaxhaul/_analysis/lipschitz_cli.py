@@ -19,11 +19,10 @@ param_box = { k_s = [1.5e4, 3.0e4], c_s = [1000.0, 3000.0] }
 """
 
 import dataclasses
-import json
 import sys
 from pathlib import Path
 
-from .._config import _check_keys, ConfigError, parse_config, read_toml
+from .._config import _check_keys, _integer, ConfigError, emit_report, parse_config, read_toml
 from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
 
 LIPSCHITZ_KEYS = ("samples", "state_box", "param_box", "ascent_steps", "seed", "bootstrap")
@@ -44,12 +43,6 @@ class LipschitzConfig:
     seed: int
     bootstrap: int
 
-
-def _int(table, key, default, minimum):
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"[lipschitz] {key} must be an integer >= {minimum}; got {value!r}")
-    return value
 
 
 def _interval(value, where, name):
@@ -89,8 +82,10 @@ def parse_lipschitz_config(raw: dict, base_dir: Path = Path(".")) -> LipschitzCo
     return LipschitzConfig(
         model=run.model, vehicle=run.vehicle, road=run.road, scenario=run.scenario,
         state_box=state_box, param_box=param_box,
-        samples=_int(table, "samples", 2048, 1), ascent_steps=_int(table, "ascent_steps", 200, 0),
-        seed=_int(table, "seed", 0, 0), bootstrap=_int(table, "bootstrap", 200, 1),
+        samples=_integer(table, "samples", "lipschitz", 2048, 1),
+        ascent_steps=_integer(table, "ascent_steps", "lipschitz", 200, 0),
+        seed=_integer(table, "seed", "lipschitz", 0, 0),
+        bootstrap=_integer(table, "bootstrap", "lipschitz", 200, 1),
     )  # fmt: skip
 
 
@@ -138,14 +133,7 @@ def cmd_lipschitz(args) -> int:
     config = load_lipschitz_config(args.config)
     result = run_lipschitz_config(config)
     report = result.report()
-    out = Path(args.out) if args.out else Path(args.config).with_suffix(".lipschitz.json")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1))
-    if args.json:
-        print(json.dumps(report))
-    else:
-        print(format_lipschitz_table(report))
-        print(f"wrote {out}")
+    emit_report(report, args, ".lipschitz.json", format_lipschitz_table)
     for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.plot:

@@ -30,15 +30,17 @@ penalty = 100.0
 """
 
 import dataclasses
-import json
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from .._config import _check_keys, _number, build_road, ConfigError, parse_config, read_toml
-from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
+from .._config import (
+    _check_keys, _integer, _number, build_road, ConfigError, emit_report, read_toml,
+    single_ride_run,
+)  # fmt: skip
+from .._models import parameter_defaults, STRUCTURAL_FIELDS
 from .tune import AGGREGATES, CONSTRAINTS, TuneProblem
 
 TUNE_KEYS = ("params", "log", "objective", "aggregate", "cvar_fraction", "temperature",
@@ -89,26 +91,14 @@ def _grid(table, where, allowed):
     return out
 
 
-def _int(table, key, default, minimum):
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"[tune] {key} must be an integer >= {minimum}; got {value!r}")
-    return value
-
 
 def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
     """Validate a tune config dict (see the module docstring)."""
-    if "tune" not in raw:
-        raise ConfigError("[tune] table is required (params = { c_s = [lo, hi] }, ...)")
-    table = raw["tune"]
+    table, run = single_ride_run(raw, "tune", base_dir,
+                                 required="params = { c_s = [lo, hi] }, ...",
+                                 designs="starts from one design (give single values; vary "
+                                         "variants in [tune] members)")  # fmt: skip
     _check_keys(table, TUNE_KEYS, "tune")
-    run = parse_config({k: v for k, v in raw.items() if k != "tune"}, base_dir)
-    if run.n_designs is not None:
-        raise ConfigError("[vehicle.params] lists several designs; `jaxhaul tune` starts from one "
-                          "design (give single values; vary variants in [tune] members)")  # fmt: skip
-    if run.model in CAR_MODELS:
-        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul tune` runs the ride models; "
-                          f"the constrained car is not supported")  # fmt: skip
     names = [k for k in parameter_defaults(type(run.vehicle)) if k not in STRUCTURAL_FIELDS]
     if "params" not in table:
         raise ConfigError("[tune] params is required: { name = [lo, hi], ... }")
@@ -161,7 +151,7 @@ def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
         constraints=constraints, penalty=_number(table, "penalty", "tune", 100.0, nonnegative=True),
     )  # fmt: skip
     return TuneConfig(model=run.model, problem=problem,
-                      iterations=_int(table, "iterations", 100, 0),
+                      iterations=_integer(table, "iterations", "tune", 100, 0),
                       learning_rate=_number(table, "learning_rate", "tune", 0.1, positive=True))  # fmt: skip
 
 
@@ -226,14 +216,7 @@ def cmd_tune(args) -> int:
     config = load_tune_config(args.config)
     result = run_tune_config(config)
     report = result.report()
-    out = Path(args.out) if args.out else Path(args.config).with_suffix(".tune.json")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1))
-    if args.json:
-        print(json.dumps(report))
-    else:
-        print(format_tune_table(report))
-        print(f"wrote {out}")
+    emit_report(report, args, ".tune.json", format_tune_table)
     if args.plot:
         from ..plotting import plot_tune, plot_tune_response
 
