@@ -1,6 +1,7 @@
 """docs/your_own_vehicle.md runs as written, as a new user would run it: in an empty directory,
 file blocks written, Python blocks executed in order, console commands run and checked."""
 
+import json
 import os
 import re
 import shutil
@@ -34,7 +35,7 @@ def test_the_tutorial_runs_from_an_empty_directory(tmp_path, monkeypatch, capsys
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
     namespace: dict = {}
-    outputs = []
+    outputs = {}  # "jaxhaul modes", "pytest -q", ... -> stdout
     for kind, text in _blocks():
         first = text.splitlines()[0]
         if first.startswith("# file: "):
@@ -44,15 +45,35 @@ def test_the_tutorial_runs_from_an_empty_directory(tmp_path, monkeypatch, capsys
         elif kind == "console":
             for line in text.splitlines():
                 if line.startswith("$ "):
-                    outputs.append(_run(line[2:], tmp_path))
+                    outputs[" ".join(line[2:].split()[:2])] = _run(line[2:], tmp_path)
     printed = capsys.readouterr().out
     assert "seated quarter car: equations match sympy" in printed
     assert "trailer truck: equations match sympy" in printed
     assert "batch status: [0, 0, 0]" in printed
-    modes, *_, tests = outputs
+    modes = outputs["jaxhaul modes"]
     assert "wheel hop" in modes and "4118.79" in modes  # (80 + 300 + 40) kg x g, as the text says
-    assert re.search(r"\b4 passed\b", tests), tests
     assert (tmp_path / "seat.nc").exists() and (tmp_path / "seat_sweep.nc").exists()
+    _check_lipschitz_tune_calibrate(outputs, tmp_path)
+    assert re.search(r"\b4 passed\b", outputs["pytest -q"]), outputs["pytest -q"]
+
+
+def _check_lipschitz_tune_calibrate(outputs: dict, cwd: Path):
+    lipschitz = json.loads((cwd / "seat.lipschitz.json").read_text())
+    terms = lipschitz["terms"]  # from the class's force_elements map
+    assert set(terms) == {"kinematics and inertia", "seat spring", "seat damper",
+                          "suspension spring", "suspension damper", "tire spring"}, terms
+    assert max(terms, key=terms.get) == "tire spring" and abs(terms["tire spring"] - 0.824) < 5e-3
+    assert abs(lipschitz["state"]["lower"] - 5523.51) < 0.5, lipschitz["state"]
+    tune = json.loads((cwd / "tune.tune.json").read_text())
+    assert tune["baseline"]["design"] == {"c_s": 1500.0}
+    assert tune["improvement"] > 0.02 and 1500.0 < tune["tuned"]["design"]["c_s"] < 5000.0, tune
+    assert "improvement" in outputs["jaxhaul tune"]
+    fit = outputs["jaxhaul calibrate"]  # rows: name, initial, estimate, std error
+    assert "not converged" not in fit, fit
+    for name, truth in (("k_p", 1.2e4), ("c_p", 600.0)):  # the values the data were made with
+        row = re.search(rf"^\s+{name}\s+\S+\s+(\S+)\s+(\S+)", fit, re.M)
+        estimate, std = float(row[1]), float(row[2])
+        assert abs(estimate - truth) < 3 * std, (name, fit)
 
 
 def test_the_sympy_check_of_the_tutorial_fails_for_a_wrong_lagrangian():
