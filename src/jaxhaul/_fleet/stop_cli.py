@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._config import ConfigError, _check_keys, _choice, read_toml
+from .._config import ConfigError, _check_keys, _choice, _number, read_toml
 from .stopping import (
     MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
     msha_response_time_s, stop_batch, time_to_close,
@@ -56,13 +56,8 @@ class StopConfig:
 
 
 def _number_value(value, where: str, key: str, *, positive=False, nonnegative=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigError(f"[{where}] {key} must be a finite number; got {value!r}")
-    if positive and value <= 0:
-        raise ConfigError(f"[{where}] {key} must be > 0; got {value!r}")
-    if nonnegative and value < 0:
-        raise ConfigError(f"[{where}] {key} must be >= 0; got {value!r}")
-    return float(value)
+    """`value` (of `key` in [where]) as a finite float, checked as `_config._number` does."""
+    return _number({key: value}, key, where, positive=positive, nonnegative=nonnegative)
 
 
 def _values(table: dict, key: str, where: str, default, **checks) -> list:
