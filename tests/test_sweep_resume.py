@@ -61,10 +61,10 @@ def test_sigkill_after_the_first_chunk_then_resume_gives_the_uninterrupted_file(
     out = tmp_path / "result.nc"
     env = dict(os.environ, JAXHAUL_CACHE_DIR=str(tmp_path / "cache"))
     first = _sweep(config, out, env, "--quiet")
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 300  # the child compiles first: slow beside other tests
     while _done(out) < CHUNK:  # poll until the first chunk is on disk
         assert first.poll() is None, first.communicate()
-        assert time.monotonic() < deadline, "no chunk written in 60 s"
+        assert time.monotonic() < deadline, "no chunk written in 300 s"
         time.sleep(0.002)
     first.send_signal(signal.SIGKILL)
     first.wait()
