@@ -13,6 +13,8 @@ from ._analysis.calibrate_cli import add_calibrate_parser
 from ._analysis.lipschitz_cli import add_lipschitz_parser
 from ._analysis.tune_cli import add_tune_parser
 from ._fleet.stop_cli import add_stop_parser
+from ._fleet.ramp_cli import add_ramp_parser
+from ._fleet.turn_cli import add_turn_parser
 from ._sweep.cli import add_sweep_parser
 
 
@@ -120,6 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_tune_parser(sub)
     add_calibrate_parser(sub)
     add_stop_parser(sub)
+    add_turn_parser(sub)
+    add_ramp_parser(sub)
     return parser
 
 

@@ -110,6 +110,19 @@ def track_width(width: float, ratio: float) -> float:
     return ratio * width
 
 
+def wheel_radius(height: float, ratio: float) -> float:
+    """Tire rolling radius [m]: `R_w = ratio * overall height`. Low-profile underground machines
+    ride on large tires (a 17.5R25 loader tire is about 1.35 m across on a 2.1 m high loader)."""
+    return ratio * height
+
+
+def wheel_inertia(mass: float, radius: float, ratio: float) -> float:
+    """Spin inertia of one axle's two wheels [kg m^2], drivelines excluded:
+    `I_w = ratio * m_empty * R_w^2` (tire, rim and hub about 2 % of the empty mass per wheel,
+    radius of gyration about 0.6 R_w: 2 x 0.02 x 0.36 = 0.0144)."""
+    return ratio * mass * radius**2
+
+
 def box_inertia(mass: float, side_1: float, side_2: float) -> float:
     """Moment of inertia [kg m^2] of a uniform box about its centre, normal to two sides:
     `m (s1^2 + s2^2) / 12`. Yaw: length and width; roll: width and height; pitch: length and
@@ -171,6 +184,10 @@ def _steps() -> list[Step]:
         (("h_cg",), lambda v: (cog_height(v["height"], v["h_cg_ratio"]),), "m", (), "cog_height"),
         (("track",), lambda v: (track_width(v["width"], v["track_ratio"]),), "m", (),
          "track_width"),
+        (("R_w",), lambda v: (wheel_radius(v["height"], v["wheel_radius_ratio"]),), "m", (),
+         "wheel_radius"),
+        (("I_w",), lambda v: (wheel_inertia(v["m_empty"], v["R_w"], v["wheel_inertia_ratio"]),),
+         "kg m^2", (), "wheel_inertia"),
         (("max_speed",), lambda v: (v["max_speed_kmh"] / 3.6,), "m/s", (), "max_speed_kmh / 3.6"),
         (("ramp_grade",), lambda v: (1.0 / v["ramp_grade_one_in"],), "1", (),
          "1 / ramp_grade_one_in"),
