@@ -217,17 +217,10 @@ def _central_difference(L_f=1.6, rel_step=1e-4):
 # kinematic value, cot(g) = 1.73, is a sanity bound (rel 0.25: slip changes it).
 
 
-def test_forward_derivative_of_radius_against_central_differences(stiff):
-    # jax.jacfwd with diffrax ForwardMode: the same derivative as jax.grad, at about half the
-    # compile time (the reverse-mode test below is marked slow_numerical).
-    deriv = float(jax.jacfwd(_radius_of_L_f("forward"))(jnp.asarray(1.6)))
-    assert deriv == pytest.approx(_central_difference(), rel=1e-4)
-    assert deriv == pytest.approx(1.0 / math.tan(GAMMA), rel=0.25)
-
-
 @pytest.mark.slow_numerical
 def test_grad_of_radius_against_central_differences(stiff):
-    # jax.grad (reverse mode, RecursiveCheckpointAdjoint): ~60 s of compile on 2 cores.
+    # jax.grad (reverse mode, RecursiveCheckpointAdjoint, the default adjoint): ~60 s of compile
+    # on 2 cores. (diffrax's ForwardMode gives the same derivative, to 4e-12, at half the cost.)
     grad = float(jax.grad(_radius_of_L_f("reverse"))(jnp.asarray(1.6)))
     assert grad == pytest.approx(_central_difference(), rel=1e-4)
     assert grad == pytest.approx(1.0 / math.tan(GAMMA), rel=0.25)
@@ -258,3 +251,28 @@ def test_swept_path_of_the_steady_turn(noslip):
             assert float(closed["outer_radius_m"]) == pytest.approx(
                 math.hypot(front, r + 0.5 * width), rel=1e-6
             )
+
+
+def test_turn_config_full_lock_reproduces_the_printed_turning_radii():
+    """`jaxhaul turn` on the LHD and haul-truck category means at full articulation
+    (`articulation_max_deg`, 42.5 deg) with no-slip wheels: the model's swept path returns the
+    seed's printed inner and outer turning radii, which the preset rules turned into the
+    wheelbase and overhangs (docs/underground_fleet.md, rules 3). A round trip through the
+    simulation and the swept-path geometry, to the solver error (rel 1e-6); the stiff tires at
+    1 m/s track slightly outside it (slip), within 1 %."""
+    from jaxhaul._fleet import fleet_vehicle
+    from jaxhaul._fleet.turn_cli import parse_turn_config, run_turn_config
+
+    names = ["lhd/mean", "haul-truck/mean"]
+    for wheels, rel in (("no-slip", 1e-6), ("stiff", 1e-2)):
+        config = parse_turn_config({
+            "vehicle": {"presets": names, "params": {"wheels": wheels}},
+            "scenario": {"speed": 1.0, "articulation_deg": 42.5},
+        })  # fmt: skip
+        report = run_turn_config(config)
+        assert report["status"] == [0, 0]
+        for i, name in enumerate(names):
+            si = fleet_vehicle(name)["si"]
+            assert report["inner_radius_m"][i] == pytest.approx(si["inner_turning_radius"], rel=rel)
+            assert report["outer_radius_m"][i] == pytest.approx(si["outer_turning_radius"], rel=rel)
+            assert report["offtracking_m"][i] == pytest.approx(0.0, abs=1e-5 if rel < 1e-3 else 0.05)

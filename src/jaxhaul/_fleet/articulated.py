@@ -46,27 +46,12 @@ from .._mechanics.constraints import AbstractConstrainedSystem, constrained_norm
 from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
 from .derived import G
+from .planar import heading, left_normal, smooth_ramp
+from .turning import rectangle_radii
 
 
 def _f(x):
     return jnp.asarray(x, dtype=float)
-
-
-def heading(psi):
-    """Unit vector `e(psi) = (cos psi, sin psi)` along a heading [rad]."""
-    return jnp.stack([jnp.cos(psi), jnp.sin(psi)])
-
-
-def left_normal(psi):
-    """Unit vector `n(psi) = (-sin psi, cos psi)`, `e(psi)` turned 90 degrees to the left."""
-    return jnp.stack([-jnp.sin(psi), jnp.cos(psi)])
-
-
-def smooth_ramp(t, duration):
-    """0 -> 1 over `duration` [s], `u^3 (10 - 15 u + 6 u^2)` with `u = clip(t / duration, 0, 1)`:
-    zero first and second derivatives at both ends (the rheonomic terms stay continuous)."""
-    u = jnp.clip(t / duration, 0.0, 1.0)
-    return u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
 
 
 def _cross(a, b):
@@ -494,18 +479,6 @@ def steady_turn_articulated(vehicle: AbstractArticulated, speed, gamma, *, ramp_
 # --- swept path ---------------------------------------------------------------------------
 
 
-def _rectangle_radii(centre_body, x_min, x_max, half_width):
-    """(max, min) distance [m] from a point (in a body frame) to the rectangle
-    [x_min, x_max] x [-half_width, half_width]: the farthest corner, and the nearest point
-    (0 when the point is inside)."""
-    corners_x = jnp.stack([x_min, x_max, x_min, x_max])
-    corners_y = jnp.stack([-half_width, -half_width, half_width, half_width])
-    far = jnp.max(jnp.hypot(corners_x - centre_body[0], corners_y - centre_body[1]))
-    near_x = jnp.clip(centre_body[0], x_min, x_max) - centre_body[0]
-    near_y = jnp.clip(centre_body[1], -half_width, half_width) - centre_body[1]
-    return far, jnp.hypot(near_x, near_y)
-
-
 def swept_path(vehicle: AbstractArticulated, t, q, qd, *, width, front_overhang,
                rear_overhang) -> dict:
     """Steady-turn swept path of the two bodies, each a rectangle of `width` [m] from the joint
@@ -527,7 +500,7 @@ def swept_path(vehicle: AbstractArticulated, t, q, qd, *, width, front_overhang,
     ):
         rel = centre - q[:2]
         body = jnp.stack([jnp.dot(rel, heading(psi)), jnp.dot(rel, left_normal(psi))])
-        radii.append(_rectangle_radii(body, x_min, x_max, half))
+        radii.append(rectangle_radii(body, x_max, -x_min, half))
     outer = jnp.maximum(radii[0][0], radii[1][0])
     inner = jnp.minimum(radii[0][1], radii[1][1])
     return {"outer_radius_m": outer, "inner_radius_m": inner, "swept_width_m": outer - inner,

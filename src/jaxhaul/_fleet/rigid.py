@@ -33,8 +33,9 @@ its 1/L restored; `share_axle`: the axle's static load share, i.e. roll stiffnes
 load). Rolling resistance is a moment `-f_r N R_w` on each axle's wheels against their spin
 (smoothed below `V_MIN` rim speed), so a free-rolling wheel is held back by a slip force `f_r N`.
 
-Inputs: the steer angle ramps smoothly from 0 to `steer` [rad] over `steer_time` [s] (a smooth
-step), and a drive torque `drive_torque` [N m], split `drive_split_front` to the front axle.
+Inputs: the steer angle ramps smoothly from 0 to `steer` [rad] over `steer_time` [s]
+(`planar.smooth_ramp`), and a drive torque `drive_torque` [N m], split `drive_split_front` to
+the front axle.
 """
 
 from typing import ClassVar
@@ -47,6 +48,7 @@ from jaxtyping import Array, Float
 from .._force.slip_tire import V_MIN, check_tire_model, slip_forces, slips
 from .._mechanics.system import AbstractLagrangianSystem
 from .derived import G
+from .planar import left_normal, smooth_ramp
 
 RIGID_STEERING = ("ackerman", "all-wheel")
 
@@ -60,12 +62,6 @@ def _check_steering(kind: str) -> str:
         raise ValueError(f"steering must be one of {RIGID_STEERING} for a rigid vehicle (use "
                          f"articulated-vehicle for articulated steering); got {kind!r}")  # fmt: skip
     return kind
-
-
-def smooth_step(t, duration):
-    """0 at t <= 0, 1 at t >= duration, C1 in between (3 s^2 - 2 s^3)."""
-    s = jnp.clip(t / jnp.maximum(duration, 1e-12), 0.0, 1.0)
-    return s * s * (3.0 - 2.0 * s)
 
 
 def rotation(angle):
@@ -146,7 +142,7 @@ class RigidVehicle(AbstractLagrangianSystem):
 
     def steer_angles(self, t):
         """(delta_f, delta_r) [rad] at time t."""
-        delta = self.steer * smooth_step(t, self.steer_time)
+        delta = self.steer * smooth_ramp(t, self.steer_time)
         return delta, (-delta if self.steering == "all-wheel" else jnp.zeros_like(delta))
 
     def static_axle_loads(self):
@@ -161,7 +157,7 @@ class RigidVehicle(AbstractLagrangianSystem):
         delta_f, delta_r = self.steer_angles(t)
         headings = jnp.stack([psi + delta_f, psi + delta_r])
         arms = jnp.stack([self.a, -self.b])  # axle centres along the body x axis
-        left = jnp.stack([-jnp.sin(psi), jnp.cos(psi)])
+        left = left_normal(psi)
         centre = qd[:2][None, :] + (qd[2] * arms)[:, None] * left[None, :]
         wheel_x = jnp.stack([jnp.cos(headings), jnp.sin(headings)], axis=-1)  # (2, 2)
         rim = self.R_w * qd[3:5]

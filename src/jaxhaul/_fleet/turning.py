@@ -29,8 +29,9 @@ TURN_OK = 0
 TURN_NO_SOLUTION = 1  # no steady turn at this speed and steer (tires saturated, or spun out)
 TURN_REASONS = {
     TURN_OK: "",
-    TURN_NO_SOLUTION: "no steady turn: Newton's method did not converge (the tires saturate at "
-    "this speed and steer angle, or the vehicle spins out)",
+    TURN_NO_SOLUTION: "no steady turn: the tires saturate at this speed and steering input, or "
+    "the vehicle spins out (Newton's method did not converge, or the articulated run did not "
+    "settle)",
 }
 _SETTLED = 1.0e3  # s after the steer ramp at which the inputs are evaluated (steer held)
 
