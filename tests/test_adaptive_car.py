@@ -50,7 +50,8 @@ def test_constant_throttle_accelerates_toward_the_speed_where_traction_equals_re
     v_star = brentq(lambda v: _traction(CAR, v, throttle) - _resistance(CAR, v), 10.0, 40.0)
     accelerations = []
     for v0 in (0.9 * v_star, v_star, 1.1 * v_star):
-        sol = simulate_car(CAR, FLAT, v0, throttle, duration=3.0)
+        # speed and throttle as arrays: traced, so the three runs share one compiled program
+        sol = simulate_car(CAR, FLAT, jnp.asarray(v0), jnp.asarray(throttle), duration=3.0)
         assert int(sol.status) == 0
         a_sim = float(jnp.mean(sol.qdd[-101:, 0]))  # last second: driveline transients gone
         v = float(sol.speed[-51])
@@ -63,9 +64,15 @@ def test_constant_throttle_accelerates_toward_the_speed_where_traction_equals_re
     assert abs(accelerations[1]) < 1e-4  # v*: traction equals resistance
 
 
+def _simulate_on_a_bump(road, speed, throttle):
+    """simulate_car for 3 s with speed and throttle as arrays (traced, not static): the bump
+    tests below differ in those and in the bump's numbers only, so they share one compile."""
+    return simulate_car(CAR, road, jnp.asarray(speed), jnp.asarray(throttle), duration=3.0)
+
+
 def test_constraints_hold_along_the_run_and_the_rear_multiplier_is_rolling_resistance():
     road = jh.make_road(jh.CosineBump(0.03, 1.0, 10.0))
-    sol = simulate_car(CAR, road, 15.0, 0.2, duration=3.0)  # one compile for these tests
+    sol = _simulate_on_a_bump(road, 15.0, 0.2)
     assert int(sol.status) == 0
     system = AdaptiveCarSystem(CAR, road, 0.2)
     residuals = jax.vmap(lambda t, q, qd: constraint_residual(system, t, q, qd))(sol.ts, sol.q,
@@ -93,7 +100,7 @@ def test_static_axle_loads_are_the_lever_rule():
 
 def test_wheel_leaves_the_road_over_a_high_bump_and_its_normal_force_is_zero():
     road = jh.make_road(jh.CosineBump(0.12, 0.5, 5.0))
-    sol = simulate_car(CAR, road, 20.0, 0.1, duration=3.0)
+    sol = _simulate_on_a_bump(road, 20.0, 0.1)
     assert int(sol.status) == 0
     normal = np.asarray(sol.normal_force)
     assert normal.min() == 0.0 and np.all(normal >= 0.0)  # separation, and no pull

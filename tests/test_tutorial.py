@@ -1,6 +1,8 @@
 """docs/your_own_vehicle.md runs as written, as a new user would run it: in an empty directory,
 file blocks written, Python blocks executed in order, console commands run and checked."""
 
+import contextlib
+import io
 import json
 import os
 import re
@@ -8,6 +10,8 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).parents[1]
 TUTORIAL = ROOT / "docs" / "your_own_vehicle.md"
@@ -18,8 +22,18 @@ def _blocks():
     return [(kind, text) for kind, text in FENCE.findall(TUTORIAL.read_text())]
 
 
+# Console commands run as a new process (`python -m jaxhaul ...`: the console script as a user
+# runs it, with its own import of jax); the others in this process through the same entry
+# points, `jaxhaul._cli.main(argv)` and `pytest.main(argv)`, with the same command lines, the
+# working directory and sys.path of the tutorial's directory, and stdout captured the same way.
+# A new process re-imports jax and recompiles what this one has compiled already (10-15 s each).
+SUBPROCESS_COMMANDS = {"jaxhaul modes"}
+
+
 def _run(command: str, cwd: Path) -> str:
     program, *args = command.split()
+    if " ".join(command.split()[:2]) not in SUBPROCESS_COMMANDS:
+        return _run_in_process(command, cwd)
     argv = [sys.executable, "-m", program, *args]
     env = {**os.environ, "PYTHONPATH": str(cwd)}
     out = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, timeout=600, env=env)
@@ -27,7 +41,36 @@ def _run(command: str, cwd: Path) -> str:
     return out.stdout
 
 
-def test_the_tutorial_runs_from_an_empty_directory(tmp_path, monkeypatch, capsys):
+def _run_in_process(command: str, cwd: Path) -> str:
+    program, *args = command.split()
+    assert Path.cwd() == cwd and str(cwd) in sys.path  # what PYTHONPATH and cwd= give a process
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        if program == "jaxhaul":
+            from jaxhaul._cli import main
+
+            code = main(args)
+        elif program == "pytest":
+            code = pytest.main(args)
+        else:
+            raise AssertionError(f"no in-process runner for {program!r}")
+    assert code == 0, f"$ {command}\n{stdout.getvalue()}\n{stderr.getvalue()}"
+    return stdout.getvalue()
+
+
+@pytest.fixture
+def _forget_tutorial_modules(tmp_path):
+    """Modules imported from the tutorial's directory (my_vehicles, trailer_truck, the user's
+    test file) leave sys.modules with it, so later tests import their own."""
+    yield
+    root = str(tmp_path)
+    for name, module in list(sys.modules.items()):
+        if str(getattr(module, "__file__", None) or "").startswith(root):
+            del sys.modules[name]
+
+
+def test_the_tutorial_runs_from_an_empty_directory(tmp_path, monkeypatch, capsys,
+                                                 _forget_tutorial_modules):
     # the trailer-truck block runs from a checkout's root: give it the example's module
     (tmp_path / "experiments" / "trailer_truck").mkdir(parents=True)
     shutil.copy(ROOT / "experiments" / "trailer_truck" / "trailer_truck.py",

@@ -179,3 +179,25 @@ from ._sweep.config import ParamSpec as ParamSpec, SweepConfig as SweepConfig, S
 from ._sweep.plan import plan_designs as plan_designs
 from ._sweep.run import run_sweep as run_sweep, sweep_designs as sweep_designs
 from ._simulate.dataset import to_dataset as to_dataset, write_dataset as write_dataset
+
+# The underground fleet (seed 003; docs/underground_fleet.md, docs/underground_handling.md)
+from ._fleet.articulated import (
+    ArticulatedNoSlip as ArticulatedNoSlip,
+    ArticulatedVehicle as ArticulatedVehicle,
+    steady_turn_articulated as steady_turn_articulated,
+)
+from ._fleet.powertrain import (
+    drivetrain as drivetrain,
+    equivalent_mass as equivalent_mass,
+    LongitudinalPowertrain as LongitudinalPowertrain,
+    ramp_speed_model as ramp_speed_model,
+)
+from ._fleet.rigid import RigidVehicle as RigidVehicle
+from ._fleet.runs import run_ramp as run_ramp, run_stop as run_stop, run_turn as run_turn
+from ._fleet.stopping import (
+    LongitudinalMachine as LongitudinalMachine,
+    msha_limit_m as msha_limit_m,
+    stop_batch as stop_batch,
+)
+from ._fleet.turning import steady_turn as steady_turn
+from ._fleet.vehicle import fleet_names as fleet_names, fleet_vehicle as fleet_vehicle

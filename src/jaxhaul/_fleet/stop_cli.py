@@ -3,7 +3,7 @@ the underground fleet presets (models-underground.md, interface), batched over a
 
 ```toml
 [vehicle]
-preset = "lhd/cat-cl215"            # or presets = ["lhd/cat-cl215", "haul-truck/mean"]
+preset = "lhd/cat-cl215"            # or presets = ["lhd/cat-cl215", "haul-truck/*"], or "*"
 load = "loaded"                     # "loaded" | "empty", or a list of both
 # [vehicle.overrides]               # fleet_vehicle overrides (assumptions, derived values)
 # [vehicle.params]
@@ -38,7 +38,7 @@ from .stopping import (
     MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
     msha_response_time_s, stop_batch, time_to_close,
 )  # fmt: skip
-from .vehicle import fleet_names, fleet_vehicle
+from .vehicle import expand_preset_names, fleet_vehicle
 
 LOADS = ("loaded", "empty")
 SWEEPABLE = ("speed", "grade", "delay", "mu", "deceleration", "rolling_resistance", "m_r")
@@ -103,11 +103,10 @@ def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
                           "presets = [...] (see `jaxhaul list`)")  # fmt: skip
     key = "preset" if "preset" in table else "presets"
     names = table[key] if isinstance(table[key], list) else [table[key]]
-    known = fleet_names()
-    for name in names:
-        if name not in known:
-            raise ConfigError(f"[vehicle] {key}: unknown underground fleet preset {name!r}; "
-                              f"known: {', '.join(known)}")  # fmt: skip
+    try:
+        names = expand_preset_names(names)
+    except ValueError as e:
+        raise ConfigError(f"[vehicle] {key}: {e}") from e
     loads = table.get("load", "loaded")
     loads = loads if isinstance(loads, list) else [loads]
     for load in loads:

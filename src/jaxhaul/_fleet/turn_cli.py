@@ -3,7 +3,7 @@ rigid and articulated vehicles (models-underground.md, interface), batched over 
 
 ```toml
 [vehicle]
-preset = "shuttle-car/mean"          # or presets = [...], or model = "rigid-vehicle" |
+preset = "shuttle-car/mean"          # or presets = [..., "lhd/*"], or model = "rigid-vehicle" |
 load = "loaded"                      #   "articulated-vehicle" (with [vehicle.params])
 # [vehicle.overrides]                # fleet_vehicle overrides (assumptions, derived values)
 # [vehicle.params]                   # model fields (SI), e.g. C_alpha_f = 3.0e5, tire_model
@@ -39,7 +39,7 @@ from .turning import (
     TURN_REASONS, characteristic_speeds, kinematic_radii, offtracking_exact, rigid_swept_path,
     steady_turn_batch, understeer_gradient_formula,
 )  # fmt: skip
-from .vehicle import fleet_names, fleet_vehicle
+from .vehicle import expand_preset_names, fleet_vehicle
 
 TURN_MODELS = ("rigid-vehicle", "articulated-vehicle")
 RIGID_FIELDS = tuple(f.name for f in dataclasses.fields(RigidVehicle)
@@ -106,11 +106,10 @@ def parse_turn_config(raw: dict) -> TurnConfig:
     if "preset" in vehicle and "presets" in vehicle:
         raise ConfigError("[vehicle] give preset or presets, not both")
     names = [] if names is None else names if isinstance(names, list) else [names]
-    known = fleet_names()
-    for name in names:
-        if name not in known:
-            raise ConfigError(f"[vehicle] preset: unknown underground fleet preset {name!r}; "
-                              f"known: {', '.join(known)}")  # fmt: skip
+    try:
+        names = expand_preset_names(names)
+    except ValueError as e:
+        raise ConfigError(f"[vehicle] preset: {e}") from e
     overrides = vehicle.get("overrides", {})
     if not isinstance(overrides, dict):
         raise ConfigError(f"[vehicle.overrides] must be a table; got {overrides!r}")

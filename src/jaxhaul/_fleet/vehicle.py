@@ -24,6 +24,28 @@ def fleet_names() -> list[str]:
     return list(fleet_rows())
 
 
+def expand_preset_names(names: list[str]) -> list[str]:
+    """Preset names with patterns expanded, in table order: `"*"` (every preset) and
+    `"<category>/*"` (a category's mean and representatives). ValueError names an unknown
+    name or pattern and lists the known ones."""
+    known = fleet_names()
+    out: list[str] = []
+    for name in names:
+        if not isinstance(name, str):
+            raise ValueError(f"a preset name must be text; got {name!r}")
+        if name == "*":
+            matched = known
+        elif name.endswith("/*"):
+            matched = [k for k in known if k.startswith(name[:-1])]
+        else:
+            matched = [name] if name in known else []
+        if not matched:
+            raise ValueError(f"unknown underground fleet preset {name!r}; known: "
+                             f"{', '.join(known)} (or \"*\", \"<category>/*\")")  # fmt: skip
+        out += [m for m in matched if m not in out]
+    return out
+
+
 def category_assumptions(category: str) -> tuple[dict, dict]:
     """(assumptions, their reasons) of a category: the global rule constants and the category's,
     from `presets/underground/assumptions.toml`."""
