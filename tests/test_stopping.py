@@ -216,3 +216,52 @@ def test_cli_json_and_plots(tmp_path, capsys):
     i = [k for k, (v, g) in enumerate(zip(report["members"]["speed"], report["members"]["grade"]))
          if v == 4.4704 and g == 0.0][0]  # fmt: skip
     assert report["distance_m"][i] == pytest.approx(float(distance), rel=RTOL)
+
+
+def test_fixed_brake_split_brakes_until_the_first_axle_locks():
+    """A fixed brake split: at the ideal split (the axle loads' shares under the all-wheel
+    friction limit's deceleration) both axles lock together and the force is the all-wheel
+    limit mu m g cos(theta) (rel 1e-12: the same linear algebra two ways); at any other split
+    it is less, and the axle that limits it carries exactly mu N_axle at the deceleration the
+    simulated stop reports (the stop's own axle loads, rel 1e-9 as the module's RTOL)."""
+    from jaxhaul._fleet.stopping import axle_loads_braking, split_brake_force
+
+    for grade in (-0.125, 0.0, 0.125):
+        full = float(friction_brake_force(M, grade, MU))
+        theta = math.atan(grade)
+        decel = -(full + M * G * (FR * math.cos(theta) + math.sin(theta))) / M
+        n_f, n_r = (float(n) for n in axle_loads_braking(M, grade, decel, L, A, H))
+        ideal = n_f / (n_f + n_r)
+        assert float(split_brake_force(M, 0.0, grade, FR, MU, ideal, L, A, H)) == \
+            pytest.approx(full, rel=1e-12)  # fmt: skip
+        for split in (ideal - 0.15, ideal + 0.15):
+            force = float(split_brake_force(M, 0.0, grade, FR, MU, split, L, A, H))
+            assert force < full * (1 - 1e-3)
+            case = dict(_case(grade), brake_force=force)
+            out = stop_batch(**case)
+            front, rear = float(out["axle_load_front_N"]), float(out["axle_load_rear_N"])
+            locked = max(split * force / (MU * front), (1 - split) * force / (MU * rear))
+            assert locked == pytest.approx(1.0, rel=1e-9)
+
+
+def test_stop_config_takes_a_brake_split():
+    base = {"vehicle": {"preset": "lhd/cat-cl215"}, "scenario": {"speed": V0}}
+    report = run_stop_config(parse_stop_config({**base, "brake": {"split_front": [0.5, 0.7]}}))
+    all_wheels = run_stop_config(parse_stop_config(base))
+    assert report["members"]["split_front"] == [0.5, 0.7]
+    assert min(report["distance_m"]) > all_wheels["distance_m"][0]
+    with pytest.raises(ConfigError, match="split_front"):
+        parse_stop_config({**base, "brake": {"split_front": 1.5}})
+    with pytest.raises(ConfigError, match="split_front"):
+        parse_stop_config({**base, "brake": {"split_front": 0.5, "deceleration": 3.0}})
+
+
+def test_preset_patterns_expand_in_table_order():
+    from jaxhaul._fleet.vehicle import expand_preset_names, fleet_names
+
+    assert expand_preset_names(["*"]) == fleet_names()
+    lhd = expand_preset_names(["lhd/*"])
+    assert lhd[0] == "lhd/mean" and len(lhd) == 4 and all(n.startswith("lhd/") for n in lhd)
+    assert expand_preset_names(["lhd/mean", "lhd/*"]) == lhd  # no duplicates
+    with pytest.raises(ValueError, match="unknown underground fleet preset 'bus/\\*'"):
+        expand_preset_names(["bus/*"])

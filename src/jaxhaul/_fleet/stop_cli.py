@@ -15,6 +15,7 @@ grade = [-0.125, 0.0, 0.125]        # rise over run in the travel direction, neg
 [brake]
 delay = "msha"                      # s (number or list), or "msha": the M-1 class response + 1 s
 mu = 0.6                            # friction-limited braking on all wheels (default: preset's)
+# split_front = 0.6                 # fixed brake split (front share): braking until an axle locks
 # deceleration = 3.0                # m/s^2, prescribed brake deceleration, instead of mu
 rolling_resistance = 0.03           # default: the preset's
 # [proximity]
@@ -36,12 +37,13 @@ import numpy as np
 from .._config import ConfigError, _check_keys, _choice, _number, read_toml
 from .stopping import (
     MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
-    msha_response_time_s, stop_batch, time_to_close,
+    msha_response_time_s, split_brake_force, stop_batch, time_to_close,
 )  # fmt: skip
 from .vehicle import expand_preset_names, fleet_vehicle
 
 LOADS = ("loaded", "empty")
-SWEEPABLE = ("speed", "grade", "delay", "mu", "deceleration", "rolling_resistance", "m_r")
+SWEEPABLE = ("speed", "grade", "delay", "mu", "deceleration", "rolling_resistance", "m_r",
+             "split_front")  # fmt: skip
 
 
 @dataclasses.dataclass
@@ -144,11 +146,21 @@ def parse_stop_config(raw: dict) -> StopConfig:
         "m_r": m_r,
     }
     brake = raw.get("brake", {})
-    _check_keys(brake, ("delay", "mu", "deceleration", "rolling_resistance"), "brake")
+    _check_keys(brake, ("delay", "mu", "deceleration", "rolling_resistance", "split_front"),
+                "brake")
     if "mu" in brake and "deceleration" in brake:
         raise ConfigError("[brake] give either mu (friction-limited braking) or deceleration "
                           "(prescribed, m/s^2), not both")  # fmt: skip
     braking = "deceleration" if "deceleration" in brake else "friction"
+    if "split_front" in brake and braking != "friction":
+        raise ConfigError("[brake] split_front (a fixed brake split, braking until an axle "
+                          "locks) needs friction-limited braking (mu), not deceleration")
+    axes["split_front"] = [None]
+    if "split_front" in brake:
+        axes["split_front"] = _values(brake, "split_front", "brake", None, nonnegative=True)
+        if not all(0.0 <= x <= 1.0 for x in axes["split_front"]):
+            raise ConfigError(f"[brake] split_front must be in [0, 1] (the front axle's share "
+                              f"of the brake force); got {brake['split_front']!r}")  # fmt: skip
     if braking == "deceleration":
         axes["deceleration"] = _values(brake, "deceleration", "brake", None, positive=True)
     else:
@@ -171,7 +183,8 @@ def parse_stop_config(raw: dict) -> StopConfig:
     sweep_params = sweep.get("params", {})
     _check_keys(sweep_params, SWEEPABLE, "sweep.params")
     for key, spec in sweep_params.items():
-        if (key, braking) in (("mu", "deceleration"), ("deceleration", "friction")):
+        if (key, braking) in (("mu", "deceleration"), ("split_front", "deceleration"),
+                              ("deceleration", "friction")):  # fmt: skip
             raise ConfigError(f"[sweep.params] {key}: the [brake] table uses "
                               f"{braking!r} braking")  # fmt: skip
         axes[key] = _sweep_values(spec, key)
@@ -209,7 +222,11 @@ def _members(names, loads, overrides, axes, braking) -> list[dict]:
             if braking == "friction":
                 mu = asm["mu"] if p["mu"] is None else p["mu"]
                 member["mu"] = mu
-                member["brake_force"] = float(friction_brake_force(m, p["grade"], mu))
+                member["split_front"] = p["split_front"]
+                member["brake_force"] = float(
+                    friction_brake_force(m, p["grade"], mu) if p["split_front"] is None
+                    else split_brake_force(m, p["m_r"], p["grade"], rr, mu, p["split_front"],
+                                           d["L"], d[f"a_{load}"], d["h_cg"]))  # fmt: skip
             else:
                 member["deceleration"] = p["deceleration"]
                 member["brake_force"] = (m + p["m_r"]) * p["deceleration"]
@@ -249,7 +266,8 @@ def run_stop_config(config: StopConfig) -> dict:
             inputs["speed"], inputs["grade"], inputs["rolling_resistance"], inputs["m"],
             inputs["m_r"], config.detection_distance).tolist()  # fmt: skip
     member_keys = ("preset", "load", "speed", "grade", "delay", "rolling_resistance", "m_r", "m",
-                   "mu" if config.braking == "friction" else "deceleration")  # fmt: skip
+                   *(("mu", "split_front") if config.braking == "friction" else
+                     ("deceleration",)))  # fmt: skip
     report["members"] = {k: [mem[k] for mem in config.members] for k in member_keys}
     report["braking"] = config.braking
     report["units"] = {"distance_m": "m", "time_s": "s", "dead_travel_m": "m",

@@ -114,6 +114,30 @@ def friction_brake_force(m, grade, mu):
     return mu * m * G * jnp.cos(jnp.arctan(grade))
 
 
+def split_brake_force(m, m_r, grade, rolling_resistance, mu, split_front, L, a, h_cg):
+    """Largest total brake force [N] with a fixed brake split, before either axle locks.
+
+    The brakes put `split_front` of the force on the front axle. With the deceleration it
+    causes, `a_x = -(F_b + m g (f_r cos(theta) + sin(theta))) / (m + m_r)`, the load transfer
+    (`axle_loads_braking`) gives `N_f = C_f + k F_b`, `N_r = C_r - k F_b` with
+    `k = m h_cg / (L (m + m_r))`, and the friction limits `split F_b <= mu N_f`,
+    `(1 - split) F_b <= mu N_r` give
+    `F_b = min(mu C_f / (split - mu k), mu C_r / (1 - split + mu k))` (the first bound only
+    where `split > mu k`: else the front axle cannot lock). At the ideal split (the braking
+    axle loads' shares) both axles lock together and `F_b` is the all-wheel friction limit
+    `friction_brake_force`; any other split brakes less."""
+    theta = jnp.arctan(grade)
+    k = m * h_cg / (L * (m + m_r))
+    resist = m * G * (rolling_resistance * jnp.cos(theta) + jnp.sin(theta))
+    c_f = (m * G * jnp.cos(theta) * (L - a) - m * G * jnp.sin(theta) * h_cg) / L + k * resist
+    c_r = m * G * jnp.cos(theta) - c_f
+    front_gap = split_front - mu * k
+    front = jnp.where(front_gap > 0.0, mu * c_f / jnp.where(front_gap > 0.0, front_gap, 1.0),
+                      jnp.inf)  # fmt: skip
+    rear = mu * c_r / (1.0 - split_front + mu * k)
+    return jnp.minimum(front, rear)
+
+
 def axle_loads_braking(m, grade, a_x, L, a, h_cg):
     """Axle loads `(N_f, N_r)` [N] at forward acceleration `a_x` [m/s^2] (negative braking) on
     `grade`, by moments about the rear contact: `N_f L = m g cos(theta) (L - a) - m g sin(theta)
