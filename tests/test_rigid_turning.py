@@ -165,3 +165,39 @@ def test_turn_config_preset_family():
 def test_turn_config_errors(raw, match):
     with pytest.raises(ConfigError, match=match):
         parse_turn_config(raw)
+
+
+def test_turn_and_ramp_commands(tmp_path, capsys):
+    """`jaxhaul turn` and `jaxhaul ramp` end to end (in-process `main`): the contract's JSON keys,
+    the results file and the figures; `jaxhaul list` names the turn models."""
+    import json
+
+    from jaxhaul._cli import main
+
+    config = tmp_path / "turn.toml"
+    config.write_text('[vehicle]\nmodel = "rigid-vehicle"\n[vehicle.params]\n'
+                      'tire_model = "linear"\n[scenario]\nspeed = 5.0\nsteer_deg = 2.0\n'
+                      '[body]\nfront_overhang = 1.0\nrear_overhang = 1.2\nwidth = 2.4\n')
+    out = tmp_path / "turn.json"
+    assert main(["turn", str(config), "--json", "--out", str(out), "--plot",
+                 str(tmp_path / "plots")]) == 0  # fmt: skip
+    shown = json.loads(capsys.readouterr().out)
+    assert json.loads(out.read_text()) == shown
+    for key in ("front_axle_radius_m", "rear_axle_radius_m", "offtracking_m",
+                "understeer_gradient_deg_per_g", "characteristic_speed_m_s", "swept_width_m"):
+        assert isinstance(shown[key], float), key
+    veh = RigidVehicle(tire_model="linear")
+    assert shown["understeer_gradient_formula_deg_per_g"] == pytest.approx(
+        math.degrees(float(understeer_gradient_formula(veh))), rel=1e-12)
+    assert (tmp_path / "plots" / "turn_radii.png").stat().st_size > 10_000
+    assert (tmp_path / "plots" / "turn_swept_path.png").stat().st_size > 10_000
+
+    ramp = tmp_path / "ramp.toml"
+    ramp.write_text('[vehicle]\npreset = "lhd/cat-cl215"\n[road]\ngrade = [0.0, 0.142857]\n')
+    assert main(["ramp", str(ramp), "--json", "--plot", str(tmp_path / "plots")]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert all(0 < m <= r * (1 + 1e-10) for m, r in
+               zip(report["ramp_speed_m_s"], report["rule_ramp_speed_m_s"], strict=True))
+    assert main(["list"]) == 0
+    listing = capsys.readouterr().out
+    assert "rigid-vehicle  (RigidVehicle)" in listing and "articulated-vehicle" in listing

@@ -40,10 +40,15 @@ def _cmd_list(args) -> int:
         preset = load_preset(name)
         print(f"  {name:28s} {preset['model']:20s} {preset.get('description', '')}")
     from ._fleet import fleet_listing
+    from ._fleet.turn_cli import fleet_model_listing
 
     print("\nUnderground fleet presets (seed 003 Tables 1-7 in SI; operating weight, gross power, "
           "weight basis assumed, flags; derived values: docs/underground_fleet.md):")  # fmt: skip
     print("\n".join(fleet_listing()))
+    print("\nUnderground models (jaxhaul turn, with [vehicle] model or a preset; "
+          "docs/underground_handling.md):")  # fmt: skip
+    for line in fleet_model_listing():
+        print(line)
     return 0
 
 

@@ -1,7 +1,6 @@
 """`jaxhaul turn` for the articulated vehicle: presets to model parameters, and the family's
 steady turns measured from the model (`steady_turn_articulated`) beside the closed forms."""
 
-import dataclasses
 import math
 
 import jax.numpy as jnp
@@ -15,10 +14,6 @@ from .articulated import (
 from .turning import TURN_NO_SOLUTION, TURN_OK
 
 WHEELS = ("stiff", "no-slip")  # stiff tires (lateral slip) or no-slip constraints
-_INPUTS = ("gamma_final", "ramp_time", "drive_f", "drive_r", "speed_gain", "target_speed")
-ARTICULATED_FIELDS = (*(f.name for f in dataclasses.fields(ArticulatedVehicle)
-                        if f.name not in _INPUTS), "wheels")  # fmt: skip
-ARTICULATED_STATIC = ("tire_model", "wheels")
 
 
 def articulated_params_from_preset(v: dict, load: str) -> tuple[dict, dict]:

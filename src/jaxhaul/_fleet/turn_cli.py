@@ -33,6 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._config import ConfigError, _check_keys, _choice, read_toml
+from .articulated import ArticulatedVehicle
 from .rigid import RIGID_STEERING, RigidVehicle
 from .stop_cli import LOADS, _json_ready, _sweep_values, _values, single_member
 from .turning import (
@@ -45,6 +46,11 @@ TURN_MODELS = ("rigid-vehicle", "articulated-vehicle")
 RIGID_FIELDS = tuple(f.name for f in dataclasses.fields(RigidVehicle)
                      if f.name not in ("steer", "steer_time", "drive_torque"))  # fmt: skip
 RIGID_STATIC = ("steering", "tire_model")
+ARTICULATED_INPUTS = ("gamma_final", "ramp_time", "drive_f", "drive_r", "speed_gain",
+                      "target_speed")  # fmt: skip
+ARTICULATED_FIELDS = (*(f.name for f in dataclasses.fields(ArticulatedVehicle)
+                        if f.name not in ARTICULATED_INPUTS), "wheels")  # fmt: skip
+ARTICULATED_STATIC = ("tire_model", "wheels")
 BODY_KEYS = ("front_overhang", "rear_overhang", "width")
 
 
@@ -79,6 +85,25 @@ def preset_body(v: dict) -> dict:
     the wheelbase equally (the seed gives no axle positions)."""
     overhang = 0.5 * (v["si"]["length"] - v["derived"]["L"])
     return {"front_overhang": overhang, "rear_overhang": overhang, "width": v["si"]["width"]}
+
+
+def fleet_model_listing() -> list[str]:
+    """Lines for `jaxhaul list`: the turn models, their coordinates and parameter defaults."""
+    from .articulated import ArticulatedNoSlip, ArticulatedVehicle
+
+    lines = []
+    for name, cls, fields in (("rigid-vehicle", RigidVehicle, RIGID_FIELDS),
+                              ("articulated-vehicle", ArticulatedVehicle, ARTICULATED_FIELDS)):
+        v = cls()
+        params = ", ".join(f"{k}={getattr(v, k):g}" if not isinstance(getattr(v, k), str)
+                           else f"{k}={getattr(v, k)}" for k in fields if hasattr(v, k))
+        lines += [f"\n  {name}  ({cls.__name__})",
+                  f"    coordinates: {', '.join(v.coordinate_names)}",
+                  f"    parameters:  {params}"]  # fmt: skip
+        if name == "articulated-vehicle":
+            lines.append(f"    wheels:      stiff (slip tires, {cls.__name__}) or no-slip "
+                         f"({ArticulatedNoSlip.__name__}: constraints)")
+    return lines
 
 
 def _params(table: dict, fields: tuple[str, ...], static: tuple[str, ...]) -> dict:
@@ -144,8 +169,6 @@ def parse_turn_config(raw: dict) -> TurnConfig:
     if model == "rigid-vehicle":
         fields, static, angle = RIGID_FIELDS, RIGID_STATIC, "steer_deg"
     else:
-        from .articulated_turn import ARTICULATED_FIELDS, ARTICULATED_STATIC
-
         fields, static, angle = ARTICULATED_FIELDS, ARTICULATED_STATIC, "articulation_deg"
     params = _params(vehicle.get("params", {}), fields, static)
     scenario = raw.get("scenario", {})
