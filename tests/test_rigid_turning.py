@@ -201,3 +201,26 @@ def test_turn_and_ramp_commands(tmp_path, capsys):
     assert main(["list"]) == 0
     listing = capsys.readouterr().out
     assert "rigid-vehicle  (RigidVehicle)" in listing and "articulated-vehicle" in listing
+
+
+def test_load_transfer_on_a_grade_under_traction():
+    """Driving straight up a 1 in 8 grade with rear-wheel slip (linear tires, so the forces do
+    not depend on the loads and the fixed-point pass is exact): the axle loads are the moment
+    balance of the stop analysis (`axle_loads_braking`, an independent implementation) at the
+    acceleration the tire forces give, and sum to m g cos(theta) (rel 1e-12)."""
+    from jaxhaul._fleet.stopping import axle_loads_braking
+
+    grade = 0.125
+    veh = RigidVehicle(tire_model="linear", grade=grade)
+    u = 3.0
+    qd = jnp.array([u, 0.0, 0.0, u / float(veh.R_w), 1.02 * u / float(veh.R_w)])
+    force, normal, (s_x, _) = veh.tire_forces(0.0, jnp.zeros(5), qd)
+    assert float(s_x[1]) == pytest.approx(0.02, rel=1e-3)  # rear slip, front free rolling
+    f_x = float(force[:, 0].sum())
+    assert f_x > 0
+    theta = math.atan(grade)
+    a_x = (f_x - float(veh.m) * G * math.sin(theta)) / float(veh.m)
+    n_f, n_r = axle_loads_braking(veh.m, grade, a_x, veh.L, veh.a, veh.h_cg)
+    assert float(normal[0]) == pytest.approx(float(n_f), rel=1e-12)
+    assert float(normal[1]) == pytest.approx(float(n_r), rel=1e-12)
+    assert float(normal.sum()) == pytest.approx(float(veh.m) * G * math.cos(theta), rel=1e-12)
