@@ -11,7 +11,7 @@ from .articulated import (
     ArticulatedNoSlip, ArticulatedVehicle, front_axle_radius, rear_axle_radius,
     steady_turn_articulated, swept_path,
 )  # fmt: skip
-from .turning import TURN_NO_SOLUTION, TURN_OK
+from .turning import TURN_NO_SOLUTION, TURN_OK, radii_report
 
 WHEELS = ("stiff", "no-slip")  # stiff tires (lateral slip) or no-slip constraints
 
@@ -60,12 +60,7 @@ def run_articulated(members: list[dict]) -> list[dict]:
         front_k = float(front_axle_radius(vehicle.L_f, vehicle.L_r, gamma))
         rear_k = float(rear_axle_radius(vehicle.L_f, vehicle.L_r, gamma))
         row = {
-            "front_axle_radius_m": float(out["front_axle_radius_m"]),
-            "rear_axle_radius_m": float(out["rear_axle_radius_m"]),
-            "offtracking_m": float(out["offtracking_m"]),
-            "front_axle_radius_kinematic_m": front_k,
-            "rear_axle_radius_kinematic_m": rear_k,
-            "offtracking_kinematic_m": front_k - rear_k,
+            **radii_report(out, front_k, rear_k),
             "slip_angle_front_deg": math.degrees(float(out["front_slip_angle_rad"])),
             "slip_angle_rear_deg": math.degrees(float(out["rear_slip_angle_rad"])),
             "speed_end_m_s": float(out["speed_m_s"]),

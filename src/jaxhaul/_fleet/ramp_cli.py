@@ -23,8 +23,6 @@ Exit status 0, or 3 when some member cannot climb its grade in any gear.
 
 import dataclasses
 import itertools
-import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +33,7 @@ from .powertrain import (
     AIR_DENSITY, DERIVED_POWERTRAIN, POWERTRAIN_ASSUMPTIONS, RPM, drivetrain, powertrain_parameters,
     ramp_speed_model, stack_drivetrains,
 )  # fmt: skip
-from .stop_cli import _json_ready, _number_value, _values, _vehicles, single_member
+from .stop_cli import _json_ready, _number_value, _values, _vehicles, emit_fleet_report
 from .vehicle import fleet_vehicle
 
 BATCH_GEARS = 5  # gears padded to at least this (the presets' most): fewer compiled programs
@@ -166,22 +164,11 @@ def format_ramp_table(report: dict) -> str:
 
 
 def cmd_ramp(args) -> int:
+    from ..plotting import plot_ramp
+
     config = load_ramp_config(args.config)
     report = run_ramp_config(config)
-    shown = single_member(report) if len(config.members) == 1 else report
-    if args.json:
-        print(json.dumps(shown))
-    else:
-        print(format_ramp_table(report))
-    if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(shown, indent=1))
-    if args.plot:
-        from ..plotting._ramp import plot_ramp
-
-        paths = plot_ramp(report, Path(args.plot))
-        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
+    emit_fleet_report(args, report, len(config.members), format_ramp_table, plot_ramp)
     return 0 if all(report["can_climb"]) else 3
 
 

@@ -30,6 +30,7 @@ import dataclasses
 import itertools
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -311,25 +312,27 @@ def format_stop_table(report: dict) -> str:
     return "\n".join(lines)
 
 
-def cmd_stop(args) -> int:
-    config = load_stop_config(args.config)
-    report = run_stop_config(config)
-    shown = single_member(report) if len(config.members) == 1 else report
-    if args.json:
-        print(json.dumps(shown))
-    else:
-        print(format_stop_table(report))
+def emit_fleet_report(args, report: dict, n_members: int, table, plot) -> None:
+    """The fleet commands' output: the JSON object (`--json`; one member: scalars) or
+    `table(report)`, the results file (`--out`), and the figures (`--plot DIR`, `plot(report,
+    DIR)` returning the paths written)."""
+    shown = single_member(report) if n_members == 1 else report
+    print(json.dumps(shown) if args.json else table(report))
     if args.out:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(shown, indent=1))
     if args.plot:
-        from ..plotting import plot_stop
-
-        paths = plot_stop(report, Path(args.plot))
-        import sys
-
+        paths = plot(report, Path(args.plot))
         print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
+
+
+def cmd_stop(args) -> int:
+    from ..plotting import plot_stop
+
+    config = load_stop_config(args.config)
+    report = run_stop_config(config)
+    emit_fleet_report(args, report, len(config.members), format_stop_table, plot_stop)
     return 0 if all(s == 0 for s in report["status"]) else 3
 
 

@@ -23,9 +23,7 @@ The family is the Cartesian product of every listed value; one compiled, vmapped
 
 import dataclasses
 import itertools
-import json
 import math
-import sys
 from pathlib import Path
 
 import jax
@@ -35,10 +33,10 @@ import numpy as np
 from .._config import ConfigError, _check_keys, _choice, read_toml
 from .articulated import ArticulatedVehicle
 from .rigid import RIGID_STEERING, RigidVehicle
-from .stop_cli import LOADS, _json_ready, _sweep_values, _values, single_member
+from .stop_cli import LOADS, _json_ready, _sweep_values, _values, emit_fleet_report
 from .turning import (
-    TURN_REASONS, characteristic_speeds, kinematic_radii, offtracking_exact, rigid_swept_path,
-    steady_turn_batch, understeer_gradient_formula,
+    TURN_REASONS, characteristic_speeds, kinematic_radii, offtracking_exact, radii_report,
+    rigid_swept_path, steady_turn_batch, understeer_gradient_formula,
 )  # fmt: skip
 from .vehicle import expand_preset_names, fleet_vehicle
 
@@ -275,13 +273,8 @@ def _rigid_member_report(vehicle: RigidVehicle, member: dict, out: dict) -> dict
     k_formula = float(understeer_gradient_formula(vehicle))
     v_char, v_crit = (float(s) for s in characteristic_speeds(vehicle.L, k_model))
     report = {
-        "front_axle_radius_m": float(out["front_axle_radius_m"]),
-        "rear_axle_radius_m": float(out["rear_axle_radius_m"]),
-        "offtracking_m": float(out["offtracking_m"]),
+        **radii_report(out, front_k, rear_k),
         "cog_radius_m": float(out["cog_radius_m"]),
-        "front_axle_radius_kinematic_m": front_k,
-        "rear_axle_radius_kinematic_m": rear_k,
-        "offtracking_kinematic_m": front_k - rear_k,
         "offtracking_exact_formula_m": float(offtracking_exact(front_k, vehicle.L))
         if vehicle.steering == "ackerman" else 0.0,
         "understeer_gradient_deg_per_g": math.degrees(k_model),
@@ -356,22 +349,11 @@ def format_turn_table(report: dict) -> str:
 
 
 def cmd_turn(args) -> int:
+    from ..plotting import plot_turn
+
     config = load_turn_config(args.config)
     report = run_turn_config(config)
-    shown = single_member(report) if len(config.members) == 1 else report
-    if args.json:
-        print(json.dumps(shown))
-    else:
-        print(format_turn_table(report))
-    if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(shown, indent=1))
-    if args.plot:
-        from ..plotting import plot_turn
-
-        paths = plot_turn(report, Path(args.plot))
-        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
+    emit_fleet_report(args, report, len(config.members), format_turn_table, plot_turn)
     return 0 if all(s == 0 for s in report["status"]) else 3
 
 

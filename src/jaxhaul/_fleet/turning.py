@@ -52,6 +52,19 @@ def offtracking_exact(front_radius, L):
     return front_radius - jnp.sqrt(front_radius**2 - L**2)
 
 
+def radii_report(out: dict, front_kinematic: float, rear_kinematic: float) -> dict:
+    """The contract's radii of a steady turn (`front_axle_radius_m`, `rear_axle_radius_m`,
+    `offtracking_m`, floats) with the no-slip closed forms beside them (`*_kinematic_m`)."""
+    return {
+        "front_axle_radius_m": float(out["front_axle_radius_m"]),
+        "rear_axle_radius_m": float(out["rear_axle_radius_m"]),
+        "offtracking_m": float(out["offtracking_m"]),
+        "front_axle_radius_kinematic_m": front_kinematic,
+        "rear_axle_radius_kinematic_m": rear_kinematic,
+        "offtracking_kinematic_m": front_kinematic - rear_kinematic,
+    }
+
+
 def understeer_gradient_formula(vehicle: RigidVehicle):
     """Gillespie's understeer gradient `W_f / C_alpha_f - W_r / C_alpha_r` [rad per g] from the
     static axle loads (N) and cornering stiffnesses (N/rad)."""
