@@ -201,3 +201,8 @@ from ._fleet.stopping import (
 )
 from ._fleet.turning import steady_turn as steady_turn
 from ._fleet.vehicle import fleet_names as fleet_names, fleet_vehicle as fleet_vehicle
+
+# Rail (seed 001; docs/rail.md)
+from ._rail.stability import stability_over_speeds as stability_over_speeds
+from ._rail.stability_cli import run_stability as run_stability
+from ._rail.wheelset import Wheelset as Wheelset

@@ -15,6 +15,7 @@ from ._analysis.tune_cli import add_tune_parser
 from ._fleet.stop_cli import add_stop_parser
 from ._fleet.ramp_cli import add_ramp_parser
 from ._fleet.turn_cli import add_turn_parser
+from ._rail.stability_cli import add_stability_parser
 from ._sweep.cli import add_sweep_parser
 
 
@@ -129,6 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_stop_parser(sub)
     add_turn_parser(sub)
     add_ramp_parser(sub)
+    add_stability_parser(sub)
     return parser
 
 

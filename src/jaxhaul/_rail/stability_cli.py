@@ -1,0 +1,95 @@
+"""`jaxhaul stability CONFIG.toml [--json] [--out RESULT.json] [--plot DIR]`: linear stability
+of a rail vehicle's steady motion over speed and its critical speed (models-rail.md, interface).
+
+```toml
+[vehicle]
+model = "wheelset"
+[vehicle.params]                     # the model's fields (SI), e.g.
+k_y = 5.0e5                          # N/m
+gamma = 0.05                         # equivalent conicity
+[scenario]
+speeds = { range = [5.0, 120.0], points = 24 }   # m/s; or a list of speeds
+```
+"""
+
+import dataclasses
+
+import numpy as np
+
+from .._config import ConfigError, _check_keys, _number, read_toml
+from .._fleet.stop_cli import _json_ready, _sweep_values, emit_fleet_report
+from .stability import stability_over_speeds
+from .wheelset import Wheelset
+
+RAIL_MODELS = {"wheelset": Wheelset}
+_FIXED = ("speed",)  # set by the analysis
+
+
+def parse_stability_config(raw: dict):
+    """(model instance, speeds) from a stability config; ConfigError names the field."""
+    _check_keys(raw, ("vehicle", "scenario"), "top level")
+    vehicle = raw.get("vehicle")
+    if not isinstance(vehicle, dict) or "model" not in vehicle:
+        raise ConfigError(f"[vehicle] model is required: one of {list(RAIL_MODELS)}")
+    _check_keys(vehicle, ("model", "params"), "vehicle")
+    cls = RAIL_MODELS.get(vehicle["model"])
+    if cls is None:
+        raise ConfigError(f"[vehicle] model must be one of {list(RAIL_MODELS)} for `jaxhaul "
+                          f"stability`; got {vehicle['model']!r}")  # fmt: skip
+    fields = tuple(f.name for f in dataclasses.fields(cls) if f.name not in _FIXED)
+    params = vehicle.get("params", {})
+    _check_keys(params, fields, "vehicle.params")
+    values = {k: _number(params, k, "vehicle.params", positive=k != "gamma") for k in params}
+    scenario = raw.get("scenario", {})
+    _check_keys(scenario, ("speeds",), "scenario")
+    if "speeds" not in scenario:
+        raise ConfigError("[scenario] speeds is required: { range = [lo, hi], points = N } or a "
+                          "list [m/s]")  # fmt: skip
+    spec = scenario["speeds"]
+    speeds = [_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
+        if isinstance(spec, list) else _sweep_values(spec, "speeds")  # fmt: skip
+    speeds = np.asarray(speeds, dtype=float)
+    if speeds.size < 2 or np.any(speeds <= 0) or np.any(np.diff(speeds) <= 0):
+        raise ConfigError("[scenario] speeds must be at least 2 increasing positive speeds [m/s]")
+    return cls(**values), speeds
+
+
+def run_stability(config) -> dict:
+    """`jaxhaul stability`'s report of a config (TOML path or dict)."""
+    raw = config if isinstance(config, dict) else read_toml(config)
+    system, speeds = parse_stability_config(raw)
+    report = stability_over_speeds(system, speeds)
+    report["model"] = raw["vehicle"]["model"]
+    report["units"] = {"critical_speed_m_s": "m/s", "frequency_hz": "Hz",
+                       "max_real_part": "1/s"}  # fmt: skip
+    return _json_ready(report)
+
+
+def format_stability_table(report: dict) -> str:
+    crit = report["critical_speed_m_s"]
+    lines = [f"  {'speed [m/s]':>11s}  {'max Re(lambda) [1/s]':>20s}"]
+    lines += [f"  {v:11.3f}  {g:20.6g}" for v, g in
+              zip(report["speeds_m_s"], report["max_real_part"], strict=True)]  # fmt: skip
+    lines.append(f"  critical speed: {crit:.6g} m/s at {report['frequency_hz']:.4g} Hz"
+                 if crit is not None else "  stable over the whole range")  # fmt: skip
+    return "\n".join(lines)
+
+
+def cmd_stability(args) -> int:
+    from ..plotting import plot_stability
+
+    report = run_stability(args.config)
+    emit_fleet_report(args, report, 2, format_stability_table, plot_stability)
+    return 0
+
+
+def add_stability_parser(subparsers):
+    parser = subparsers.add_parser(
+        "stability", help="linear stability over speed and the critical (hunting) speed of a "
+        "rail vehicle")  # fmt: skip
+    parser.add_argument("config", help="CONFIG.toml ([vehicle] model, [scenario] speeds)")
+    parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    parser.add_argument("--out", metavar="RESULT.json", help="also write the JSON to a file")
+    parser.add_argument("--plot", metavar="DIR", help="largest real part against speed")
+    parser.set_defaults(func=cmd_stability)
+    return parser
