@@ -201,6 +201,7 @@ def test_turn_and_ramp_commands(tmp_path, capsys):
     assert main(["list"]) == 0
     listing = capsys.readouterr().out
     assert "rigid-vehicle  (RigidVehicle)" in listing and "articulated-vehicle" in listing
+    assert "wheelset  (Wheelset)" in listing
 
 
 def test_load_transfer_on_a_grade_under_traction():

@@ -50,6 +50,14 @@ def _cmd_list(args) -> int:
           "docs/underground_handling.md):")  # fmt: skip
     for line in fleet_model_listing():
         print(line)
+    from ._rail.stability_cli import RAIL_MODELS
+
+    print("\nRail models (jaxhaul stability; docs/rail.md):")
+    for name, cls in RAIL_MODELS.items():
+        v = cls()
+        params = ", ".join(f"{k}={float(getattr(v, k)):g}" for k in v.__dataclass_fields__)
+        print(f"\n  {name}  ({cls.__name__})\n    coordinates: {', '.join(v.coordinate_names)}"
+              f"\n    parameters:  {params}")
     return 0
 
 
