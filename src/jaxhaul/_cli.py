@@ -2,6 +2,7 @@
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import sys
@@ -55,7 +56,8 @@ def _cmd_list(args) -> int:
     print("\nRail models (jaxhaul stability; docs/rail.md):")
     for name, cls in RAIL_MODELS.items():
         v = cls()
-        params = ", ".join(f"{k}={float(getattr(v, k)):g}" for k in v.__dataclass_fields__)
+        params = ", ".join(f"{f.name}={float(getattr(v, f.name)):g}"
+                           for f in dataclasses.fields(cls))  # fmt: skip
         print(f"\n  {name}  ({cls.__name__})\n    coordinates: {', '.join(v.coordinate_names)}"
               f"\n    parameters:  {params}")
     return 0
