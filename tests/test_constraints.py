@@ -435,3 +435,31 @@ def test_other_errors():
         constrained_accelerations(pendulum, 0.0, jnp.ones(3), jnp.ones(3))
     assert pendulum.constraint_names == ("rod",)
     assert _disc().constraint_names == ("c0",) and _disc().n_constraints == 1
+
+
+def test_integrate_keeps_the_constraints():
+    """`jh.integrate` on an AbstractConstrainedSystem integrates the constrained equations (by
+    multipliers), never the free ones: the disc rolls with the closed-form acceleration
+    (quadratic motion, exact for Tsit5: rel 1e-9 as above), and with Baumgarte rates the
+    pendulum's length drift stays below the unstabilised run's."""
+    disc = _disc()
+    ts = jnp.linspace(0.0, 3.0, 31)
+    x0 = jnp.array([0.0, 0.0])
+    v0 = project_velocities(disc, 0.0, x0, jnp.array([0.5, 0.0]))
+    settings = jh.SolverSettings(rtol=1e-10, atol=1e-12)
+    traj = jh.integrate(disc, ts, jnp.concatenate([x0, v0]), settings)
+    a = disc.closed_form_acceleration()
+    np.testing.assert_allclose(traj.q[:, 0], v0[0] * ts + 0.5 * a * ts**2, rtol=1e-9,
+                               atol=1e-12)  # fmt: skip
+    # (integrated free, without the rolling constraint, the disc would slide at g sin(slope))
+    pendulum = _pendulum()
+    x0 = _pendulum_start(pendulum)
+    ts = jnp.linspace(0.0, 5.0, 51)
+    plain = jh.integrate(pendulum, ts, x0, jh.SolverSettings(rtol=1e-6, atol=1e-9))
+    held = jh.integrate(pendulum, ts, x0, jh.SolverSettings(rtol=1e-6, atol=1e-9),
+                        baumgarte=(10.0, 10.0))  # fmt: skip
+
+    def drift(traj):
+        return float(jnp.max(jnp.abs(jnp.hypot(traj.q[:, 0], traj.q[:, 1]) - pendulum.length)))
+
+    assert drift(held) < drift(plain)

@@ -9,6 +9,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._custom_types import State
+from .._mechanics.constraints import AbstractConstrainedSystem, constrained_normal_form
 from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
 from .contact_events import contact_event_parts, has_contact_events
@@ -42,6 +43,7 @@ def integrate(
     *,
     throw: bool = True,
     t0=None,
+    baumgarte=(0.0, 0.0),
 ) -> Trajectory:
     """Integrate x' = F(t, x) from x0 at t0 (default ts[0]), saving at `ts`.
 
@@ -54,11 +56,19 @@ def integrate(
     - `throw`: raise on solver failure; with False the failure is in `Trajectory.result`.
     - `t0` [s]: start time, at or before ts[0] (only the save times are stored: a settling
       period before them costs steps, not memory).
+    - `baumgarte`: (alpha, beta) [1/s] drift control of an `AbstractConstrainedSystem`, whose
+      constraints enter by multipliers (`constrained_normal_form`); ignored otherwise.
     """
     n = system.n_dof
     if jnp.shape(x0) != (2 * n,):
         raise ValueError(f"x0 must have shape ({2 * n},) = (q, qd); got {jnp.shape(x0)}")
     t_start = ts[0] if t0 is None else t0
+    if isinstance(system, AbstractConstrainedSystem):
+        # the constraints by multipliers (docs/constraints.md), never dropped
+        field = constrained_normal_form(system, t_start, baumgarte=baumgarte)
+        solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start)
+        return Trajectory(ts, solution.ys[:, :n], solution.ys[:, n:], solution.result,
+                          solution.stats["num_accepted_steps"])  # fmt: skip
     field = normal_form(system, t_start, check=throw)
     events = settings.contact_events and has_contact_events(field, t_start, x0)
     solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, events=events)
