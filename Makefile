@@ -16,7 +16,7 @@ demo: $(STAMP)
 	$(BIN)/python experiments/01_truck_on_grade.py --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q --durations=15
+	$(BIN)/python -m pytest -n 2 --dist loadfile -q --durations=25
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/b1_planar_truck_sweep.py --out benchmarks/out

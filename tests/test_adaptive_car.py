@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -75,8 +76,9 @@ def test_constraints_hold_along_the_run_and_the_rear_multiplier_is_rolling_resis
     sol = _simulate_on_a_bump(road, 15.0, 0.2)
     assert int(sol.status) == 0
     system = AdaptiveCarSystem(CAR, road, 0.2)
-    residuals = jax.vmap(lambda t, q, qd: constraint_residual(system, t, q, qd))(sol.ts, sol.q,
-                                                                                 sol.qd)  # fmt: skip
+    # jitted: one compile, not op-by-op dispatch of the vmapped residual
+    residuals = jax.jit(jax.vmap(lambda t, q, qd: constraint_residual(system, t, q, qd)))(
+        sol.ts, sol.q, sol.qd)  # fmt: skip
     # no slip and the locked clutch/gear hold to the solver's tolerance (rtol 1e-8 of ~50 rad/s)
     assert float(jnp.max(jnp.abs(residuals))) < 1e-6
     angles = sol.q[:, 6] - sol.q[:, 5], sol.q[:, 7] - CAR.i_k * sol.q[:, 8]
@@ -88,10 +90,10 @@ def test_constraints_hold_along_the_run_and_the_rear_multiplier_is_rolling_resis
 
 
 def test_static_axle_loads_are_the_lever_rule():
-    x0, ok = car_initial_state(CAR, FLAT, 0.0)
+    x0, ok = eqx.filter_jit(car_initial_state)(CAR, FLAT, 0.0)  # jitted: a quarter of the time
     assert bool(ok)
     system = AdaptiveCarSystem(CAR, FLAT)
-    normal = system.normal_forces(0.0, x0[:12], x0[12:])
+    normal = eqx.filter_jit(system.normal_forces)(0.0, x0[:12], x0[12:])
     L = float(CAR.L1 + CAR.L2)
     front = (float(CAR.M_p) * float(CAR.L2) / L + float(CAR.M1)) * G
     rear = (float(CAR.M_p) * float(CAR.L1) / L + float(CAR.M2)) * G

@@ -22,17 +22,20 @@ def _blocks():
     return [(kind, text) for kind, text in FENCE.findall(TUTORIAL.read_text())]
 
 
-# Console commands run as a new process (`python -m jaxhaul ...`: the console script as a user
-# runs it, with its own import of jax); the others in this process through the same entry
-# points, `jaxhaul._cli.main(argv)` and `pytest.main(argv)`, with the same command lines, the
-# working directory and sys.path of the tutorial's directory, and stdout captured the same way.
-# A new process re-imports jax and recompiles what this one has compiled already (10-15 s each).
-SUBPROCESS_COMMANDS = {"jaxhaul modes"}
+# `jaxhaul` commands run in this process through the console script's entry point,
+# `jaxhaul._cli.main(argv)`: the same command lines, in the tutorial's directory with it on
+# sys.path (what cwd= and PYTHONPATH give a process), stdout captured and checked the same way.
+# That saves the new process's import of jax and reuses what the Python blocks compiled. These
+# stay new processes (`python -m jaxhaul ...`, the console script as a user runs it): in its
+# own process the CLI's programs enter the persistent compilation cache (`_cli_runtime`), which
+# makes a repeated tune or calibrate about twice as fast as in-process. The user's pytest run
+# stays a process of its own (in-process it saved about 5 s of 75).
+SUBPROCESS_COMMANDS = {"jaxhaul tune", "jaxhaul calibrate"}
 
 
 def _run(command: str, cwd: Path) -> str:
     program, *args = command.split()
-    if " ".join(command.split()[:2]) not in SUBPROCESS_COMMANDS:
+    if program == "jaxhaul" and " ".join(command.split()[:2]) not in SUBPROCESS_COMMANDS:
         return _run_in_process(command, cwd)
     argv = [sys.executable, "-m", program, *args]
     env = {**os.environ, "PYTHONPATH": str(cwd)}
@@ -42,18 +45,13 @@ def _run(command: str, cwd: Path) -> str:
 
 
 def _run_in_process(command: str, cwd: Path) -> str:
-    program, *args = command.split()
+    _, *args = command.split()
     assert Path.cwd() == cwd and str(cwd) in sys.path  # what PYTHONPATH and cwd= give a process
     stdout, stderr = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        if program == "jaxhaul":
-            from jaxhaul._cli import main
+    from jaxhaul._cli import main
 
-            code = main(args)
-        elif program == "pytest":
-            code = pytest.main(args)
-        else:
-            raise AssertionError(f"no in-process runner for {program!r}")
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(args)
     assert code == 0, f"$ {command}\n{stdout.getvalue()}\n{stderr.getvalue()}"
     return stdout.getvalue()
 
