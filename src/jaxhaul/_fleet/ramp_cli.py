@@ -33,7 +33,8 @@ from .powertrain import (
     AIR_DENSITY, DERIVED_POWERTRAIN, POWERTRAIN_ASSUMPTIONS, RPM, drivetrain, powertrain_parameters,
     ramp_speed_model, stack_drivetrains,
 )  # fmt: skip
-from .stop_cli import _json_ready, _number_value, _values, _vehicles, emit_fleet_report
+from .stop_cli import _vehicles
+from .._family_config import emit_family_report, json_ready, number_value, values
 from .vehicle import fleet_vehicle
 
 BATCH_GEARS = 5  # gears padded to at least this (the presets' most): fewer compiled programs
@@ -64,15 +65,15 @@ def parse_ramp_config(raw: dict) -> RampConfig:
     names, loads, overrides, _ = _vehicles(raw["vehicle"])
     road = raw.get("road", {})
     _check_keys(road, ("grade", "rolling_resistance"), "road")
-    grades = _values(road, "grade", "road", None)
-    rolling = (_values(road, "rolling_resistance", "road", None, nonnegative=True)
+    grades = values(road, "grade", "road", None)
+    rolling = (values(road, "rolling_resistance", "road", None, nonnegative=True)
                if "rolling_resistance" in road else [None])  # fmt: skip
     table = raw.get("powertrain", {})
     _check_keys(table, POWERTRAIN_KEYS, "powertrain")
     powertrain = {k: v for k, v in table.items() if k not in ("drag_area", "air_density")}
-    drag_area = _number_value(table.get("drag_area", 0.0), "powertrain", "drag_area",
+    drag_area = number_value(table.get("drag_area", 0.0), "powertrain", "drag_area",
                               nonnegative=True)  # fmt: skip
-    air_density = _number_value(table.get("air_density", AIR_DENSITY), "powertrain",
+    air_density = number_value(table.get("air_density", AIR_DENSITY), "powertrain",
                                 "air_density", positive=True)  # fmt: skip
     vehicles, powertrains = {}, {}
     for name in names:
@@ -143,7 +144,7 @@ def run_ramp_config(config: RampConfig) -> dict:
     report["units"] = {"ramp_speed_m_s": "m/s", "engine_speed_rpm": "rpm", "engine_power_W": "W",
                        "grade": "rise over run", "m": "kg", "gear": "1 = first gear",
                        "rated_torque": "N m", "r": "m", "I_e": "kg m^2"}  # fmt: skip
-    return _json_ready(report)
+    return json_ready(report)
 
 
 def format_ramp_table(report: dict) -> str:
@@ -168,7 +169,7 @@ def cmd_ramp(args) -> int:
 
     config = load_ramp_config(args.config)
     report = run_ramp_config(config)
-    emit_fleet_report(args, report, len(config.members), format_ramp_table, plot_ramp)
+    emit_family_report(args, report, len(config.members), format_ramp_table, plot_ramp)
     return 0 if all(report["can_climb"]) else 3
 
 

@@ -28,14 +28,15 @@ The family is the Cartesian product of every listed value; one compiled, vmapped
 
 import dataclasses
 import itertools
-import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from .._config import ConfigError, _check_keys, _choice, _number, read_toml
+from .._config import ConfigError, _check_keys, _choice, read_toml
+from .._family_config import (
+    emit_family_report, json_ready, number_value, sweep_values, values,
+)  # fmt: skip
 from .stopping import (
     MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
     msha_response_time_s, split_brake_force, stop_batch, time_to_close,
@@ -56,47 +57,6 @@ class StopConfig:
     axes: dict[str, list]
     braking: str  # "friction" | "deceleration"
     detection_distance: float | None
-
-
-def _number_value(value, where: str, key: str, *, positive=False, nonnegative=False) -> float:
-    """`value` (of `key` in [where]) as a finite float, checked as `_config._number` does."""
-    return _number({key: value}, key, where, positive=positive, nonnegative=nonnegative)
-
-
-def _values(table: dict, key: str, where: str, default, **checks) -> list:
-    """A number or a non-empty list of numbers -> list of floats; a missing key: [default]."""
-    if key not in table:
-        if default is None:
-            raise ConfigError(f"[{where}] {key} is required")
-        return [default]
-    value = table[key]
-    items = value if isinstance(value, list) else [value]
-    if not items:
-        raise ConfigError(f"[{where}] {key} must be a number or a non-empty list of numbers")
-    return [_number_value(v, where, key, **checks) for v in items]
-
-
-def _sweep_values(spec, key: str) -> list[float]:
-    where = f"sweep.params.{key}"
-    if not isinstance(spec, dict):
-        raise ConfigError(f"[{where}] must be a table {{ range = [lo, hi], points = N }} or "
-                          f"{{ values = [...] }}; got {spec!r}")  # fmt: skip
-    _check_keys(spec, ("range", "points", "spacing", "values"), where)
-    if "values" in spec:
-        return _values(spec, "values", where, None)
-    bounds = spec.get("range")
-    if not isinstance(bounds, list) or len(bounds) != 2:
-        raise ConfigError(f"[{where}] range must be [lo, hi]; got {bounds!r}")
-    lo, hi = (_number_value(b, where, "range") for b in bounds)
-    points = spec.get("points", 5)
-    if isinstance(points, bool) or not isinstance(points, int) or points < 1:
-        raise ConfigError(f"[{where}] points must be an integer >= 1; got {points!r}")
-    spacing = _choice(spec, "spacing", where, ("linear", "log"), "linear")
-    if spacing == "log":
-        if not 0 < lo <= hi:
-            raise ConfigError(f"[{where}] a log spacing needs 0 < lo <= hi; got [{lo}, {hi}]")
-        return [float(x) for x in np.geomspace(lo, hi, points)]
-    return [float(x) for x in np.linspace(lo, hi, points)]
 
 
 def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
@@ -121,7 +81,7 @@ def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
         raise ConfigError(f"[vehicle.overrides] must be a table; got {overrides!r}")
     params = table.get("params", {})
     _check_keys(params, ("m_r",), "vehicle.params")
-    m_r = _values(params, "m_r", "vehicle.params", 0.0, nonnegative=True)
+    m_r = values(params, "m_r", "vehicle.params", 0.0, nonnegative=True)
     return names, loads, overrides, m_r
 
 
@@ -142,8 +102,8 @@ def parse_stop_config(raw: dict) -> StopConfig:
         raise ConfigError("grade is given in both [scenario] and [road]; give it once")
     grade_table, grade_where = (scenario, "scenario") if "grade" in scenario else (road, "road")
     axes = {
-        "speed": _values(scenario, "speed", "scenario", None, positive=True),
-        "grade": _values(grade_table, "grade", grade_where, 0.0),
+        "speed": values(scenario, "speed", "scenario", None, positive=True),
+        "grade": values(grade_table, "grade", grade_where, 0.0),
         "m_r": m_r,
     }
     brake = raw.get("brake", {})
@@ -158,14 +118,14 @@ def parse_stop_config(raw: dict) -> StopConfig:
                           "locks) needs friction-limited braking (mu), not deceleration")
     axes["split_front"] = [None]
     if "split_front" in brake:
-        axes["split_front"] = _values(brake, "split_front", "brake", None, nonnegative=True)
+        axes["split_front"] = values(brake, "split_front", "brake", None, nonnegative=True)
         if not all(0.0 <= x <= 1.0 for x in axes["split_front"]):
             raise ConfigError(f"[brake] split_front must be in [0, 1] (the front axle's share "
                               f"of the brake force); got {brake['split_front']!r}")  # fmt: skip
     if braking == "deceleration":
-        axes["deceleration"] = _values(brake, "deceleration", "brake", None, positive=True)
+        axes["deceleration"] = values(brake, "deceleration", "brake", None, positive=True)
     else:
-        axes["mu"] = _values(brake, "mu", "brake", math.nan, positive=True) if "mu" in brake \
+        axes["mu"] = values(brake, "mu", "brake", math.nan, positive=True) if "mu" in brake \
             else [None]  # fmt: skip
     if brake.get("delay") == "msha":
         axes["delay"] = ["msha"]
@@ -173,9 +133,9 @@ def parse_stop_config(raw: dict) -> StopConfig:
         raise ConfigError(f"[brake] delay must be a number [s], a list, or \"msha\"; got "
                           f"{brake['delay']!r}")  # fmt: skip
     else:
-        axes["delay"] = _values(brake, "delay", "brake", 0.0, nonnegative=True)
+        axes["delay"] = values(brake, "delay", "brake", 0.0, nonnegative=True)
     axes["rolling_resistance"] = (
-        _values(brake, "rolling_resistance", "brake", None, nonnegative=True)
+        values(brake, "rolling_resistance", "brake", None, nonnegative=True)
         if "rolling_resistance" in brake else [None]
     )  # fmt: skip
     sweep = raw.get("sweep", {})
@@ -188,12 +148,12 @@ def parse_stop_config(raw: dict) -> StopConfig:
                               ("deceleration", "friction")):  # fmt: skip
             raise ConfigError(f"[sweep.params] {key}: the [brake] table uses "
                               f"{braking!r} braking")  # fmt: skip
-        axes[key] = _sweep_values(spec, key)
+        axes[key] = sweep_values(spec, key)
     proximity = raw.get("proximity", {})
     _check_keys(proximity, ("detection_distance",), "proximity")
     detection = proximity.get("detection_distance")
     if detection is not None:
-        detection = _number_value(detection, "proximity", "detection_distance", positive=True)
+        detection = number_value(detection, "proximity", "detection_distance", positive=True)
     members = _members(names, loads, overrides, axes, braking)
     return StopConfig(members, {"preset": names, "load": loads, **axes}, braking, detection)
 
@@ -275,24 +235,7 @@ def run_stop_config(config: StopConfig) -> dict:
                        "peak_deceleration": "m/s^2", "mean_deceleration": "m/s^2",
                        "axle_load_front_N": "N", "speed": "m/s", "grade": "rise over run",
                        "delay": "s", "m": "kg"}  # fmt: skip
-    return _json_ready(report)
-
-
-def _json_ready(x):
-    if isinstance(x, dict):
-        return {k: _json_ready(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_json_ready(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def single_member(report: dict) -> dict:
-    """A one-member report with scalars instead of one-element lists."""
-    return {k: (v[0] if isinstance(v, list) and len(v) == 1 else
-                single_member(v) if isinstance(v, dict) and k == "members" else v)
-            for k, v in report.items()}  # fmt: skip
+    return json_ready(report)
 
 
 def format_stop_table(report: dict) -> str:
@@ -312,27 +255,12 @@ def format_stop_table(report: dict) -> str:
     return "\n".join(lines)
 
 
-def emit_fleet_report(args, report: dict, n_members: int, table, plot) -> None:
-    """The fleet commands' output: the JSON object (`--json`; one member: scalars) or
-    `table(report)`, the results file (`--out`), and the figures (`--plot DIR`, `plot(report,
-    DIR)` returning the paths written)."""
-    shown = single_member(report) if n_members == 1 else report
-    print(json.dumps(shown) if args.json else table(report))
-    if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(shown, indent=1))
-    if args.plot:
-        paths = plot(report, Path(args.plot))
-        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
-
-
 def cmd_stop(args) -> int:
     from ..plotting import plot_stop
 
     config = load_stop_config(args.config)
     report = run_stop_config(config)
-    emit_fleet_report(args, report, len(config.members), format_stop_table, plot_stop)
+    emit_family_report(args, report, len(config.members), format_stop_table, plot_stop)
     return 0 if all(s == 0 for s in report["status"]) else 3
 
 

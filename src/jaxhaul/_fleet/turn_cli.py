@@ -33,7 +33,8 @@ import numpy as np
 from .._config import ConfigError, _check_keys, _choice, read_toml
 from .articulated import ArticulatedVehicle
 from .rigid import RIGID_STEERING, RigidVehicle
-from .stop_cli import LOADS, _json_ready, _sweep_values, _values, emit_fleet_report
+from .stop_cli import LOADS
+from .._family_config import emit_family_report, json_ready, sweep_values, values
 from .turning import (
     TURN_REASONS, characteristic_speeds, kinematic_radii, offtracking_exact, radii_report,
     rigid_swept_path, steady_turn_batch, understeer_gradient_formula,
@@ -113,7 +114,7 @@ def _params(table: dict, fields: tuple[str, ...], static: tuple[str, ...]) -> di
                 raise ConfigError(f"[vehicle.params] {key} must be text; got {value!r}")
             out[key] = value
         else:
-            out[key] = _values({key: value}, key, "vehicle.params", None)
+            out[key] = values({key: value}, key, "vehicle.params", None)
     return out
 
 
@@ -176,15 +177,15 @@ def parse_turn_config(raw: dict) -> TurnConfig:
         raise ConfigError(f"[scenario] {other} is for the "
                           f"{'articulated' if other == 'articulation_deg' else 'rigid'} vehicle; "
                           f"a {model} takes {angle}")  # fmt: skip
-    axes = {"speed": _values(scenario, "speed", "scenario", None, positive=True),
-            angle: _values(scenario, angle, "scenario", None)}  # fmt: skip
+    axes = {"speed": values(scenario, "speed", "scenario", None, positive=True),
+            angle: values(scenario, angle, "scenario", None)}  # fmt: skip
     for value in axes[angle]:
         if not 0.0 < abs(value) < 90.0:
             raise ConfigError(f"[scenario] {angle} must be nonzero and within +-90 deg; "
                               f"got {value!r}")  # fmt: skip
     body = raw.get("body", {})
     _check_keys(body, BODY_KEYS, "body")
-    body = {k: _values(body, k, "body", None, nonnegative=True)[0] for k in body}
+    body = {k: values(body, k, "body", None, nonnegative=True)[0] for k in body}
     if body and set(body) != set(BODY_KEYS):
         raise ConfigError(f"[body] needs all of {list(BODY_KEYS)} (m) for the swept path")
     sweep = raw.get("sweep", {})
@@ -195,9 +196,9 @@ def parse_turn_config(raw: dict) -> TurnConfig:
     _check_keys(sweep_params, ("speed", angle, *numeric), "sweep.params")
     for key, spec in sweep_params.items():
         if key in ("speed", angle):
-            axes[key] = _sweep_values(spec, key)
+            axes[key] = sweep_values(spec, key)
         else:
-            params[key] = _sweep_values(spec, key)
+            params[key] = sweep_values(spec, key)
     members = _members(model, names, presets, loads, params, body, axes, static)
     param_axes = {k: v for k, v in params.items() if k not in static and len(v) > 1}
     return TurnConfig(model, members, {"preset": names, "load": loads, **axes, **param_axes})
@@ -321,7 +322,7 @@ def run_turn_config(config: TurnConfig) -> dict:
     report["units"] = {"front_axle_radius_m": "m", "offtracking_m": "m", "speed": "m/s",
                        angle: "deg", "understeer_gradient_deg_per_g": "deg/g",
                        "characteristic_speed_m_s": "m/s", "swept_width_m": "m"}  # fmt: skip
-    return _json_ready(report)
+    return json_ready(report)
 
 
 def format_turn_table(report: dict) -> str:
@@ -353,7 +354,7 @@ def cmd_turn(args) -> int:
 
     config = load_turn_config(args.config)
     report = run_turn_config(config)
-    emit_fleet_report(args, report, len(config.members), format_turn_table, plot_turn)
+    emit_family_report(args, report, len(config.members), format_turn_table, plot_turn)
     return 0 if all(s == 0 for s in report["status"]) else 3
 
 

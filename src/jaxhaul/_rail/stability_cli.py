@@ -17,7 +17,7 @@ import dataclasses
 import numpy as np
 
 from .._config import ConfigError, _check_keys, _number, read_toml
-from .._fleet.stop_cli import _json_ready, _sweep_values, emit_fleet_report
+from .._family_config import emit_family_report, json_ready, sweep_values
 from .stability import stability_over_speeds
 from .wheelset import Wheelset
 
@@ -47,7 +47,7 @@ def parse_stability_config(raw: dict):
                           "list [m/s]")  # fmt: skip
     spec = scenario["speeds"]
     speeds = [_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
-        if isinstance(spec, list) else _sweep_values(spec, "speeds")  # fmt: skip
+        if isinstance(spec, list) else sweep_values(spec, "speeds")  # fmt: skip
     speeds = np.asarray(speeds, dtype=float)
     if speeds.size < 2 or np.any(speeds <= 0) or np.any(np.diff(speeds) <= 0):
         raise ConfigError("[scenario] speeds must be at least 2 increasing positive speeds [m/s]")
@@ -62,7 +62,7 @@ def run_stability(config) -> dict:
     report["model"] = raw["vehicle"]["model"]
     report["units"] = {"critical_speed_m_s": "m/s", "frequency_hz": "Hz",
                        "max_real_part": "1/s"}  # fmt: skip
-    return _json_ready(report)
+    return json_ready(report)
 
 
 def format_stability_table(report: dict) -> str:
@@ -79,7 +79,8 @@ def cmd_stability(args) -> int:
     from ..plotting import plot_stability
 
     report = run_stability(args.config)
-    emit_fleet_report(args, report, 2, format_stability_table, plot_stability)
+    # one report over the speed grid, never squeezed to scalars (n_members != 1)
+    emit_family_report(args, report, 0, format_stability_table, plot_stability)
     return 0
 
 

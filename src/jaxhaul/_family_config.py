@@ -1,0 +1,87 @@
+"""Config lists and reports shared by the family commands (`stop`, `turn`, `ramp`,
+`stability`): numbers or lists of numbers, sweep grids, and the JSON report they print."""
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ._config import ConfigError, _check_keys, _choice, _number
+
+
+def number_value(value, where: str, key: str, *, positive=False, nonnegative=False) -> float:
+    """`value` (of `key` in [where]) as a finite float, checked as `_config._number` does."""
+    return _number({key: value}, key, where, positive=positive, nonnegative=nonnegative)
+
+
+def values(table: dict, key: str, where: str, default, **checks) -> list:
+    """A number or a non-empty list of numbers -> list of floats; a missing key: [default]."""
+    if key not in table:
+        if default is None:
+            raise ConfigError(f"[{where}] {key} is required")
+        return [default]
+    value = table[key]
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise ConfigError(f"[{where}] {key} must be a number or a non-empty list of numbers")
+    return [number_value(v, where, key, **checks) for v in items]
+
+
+def sweep_values(spec, key: str) -> list[float]:
+    """A `[sweep.params]` entry: `{ range = [lo, hi], points = N, spacing }` or
+    `{ values = [...] }` -> list of floats."""
+    where = f"sweep.params.{key}"
+    if not isinstance(spec, dict):
+        raise ConfigError(f"[{where}] must be a table {{ range = [lo, hi], points = N }} or "
+                          f"{{ values = [...] }}; got {spec!r}")  # fmt: skip
+    _check_keys(spec, ("range", "points", "spacing", "values"), where)
+    if "values" in spec:
+        return values(spec, "values", where, None)
+    bounds = spec.get("range")
+    if not isinstance(bounds, list) or len(bounds) != 2:
+        raise ConfigError(f"[{where}] range must be [lo, hi]; got {bounds!r}")
+    lo, hi = (number_value(b, where, "range") for b in bounds)
+    points = spec.get("points", 5)
+    if isinstance(points, bool) or not isinstance(points, int) or points < 1:
+        raise ConfigError(f"[{where}] points must be an integer >= 1; got {points!r}")
+    spacing = _choice(spec, "spacing", where, ("linear", "log"), "linear")
+    if spacing == "log":
+        if not 0 < lo <= hi:
+            raise ConfigError(f"[{where}] a log spacing needs 0 < lo <= hi; got [{lo}, {hi}]")
+        return [float(x) for x in np.geomspace(lo, hi, points)]
+    return [float(x) for x in np.linspace(lo, hi, points)]
+
+
+def json_ready(x):
+    """A report with NaN and inf as None (JSON null), recursively."""
+    if isinstance(x, dict):
+        return {k: json_ready(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [json_ready(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def single_member(report: dict) -> dict:
+    """A one-member report with scalars instead of one-element lists."""
+    return {k: (v[0] if isinstance(v, list) and len(v) == 1 else
+                single_member(v) if isinstance(v, dict) and k == "members" else v)
+            for k, v in report.items()}  # fmt: skip
+
+
+def emit_family_report(args, report: dict, n_members: int, table, plot) -> None:
+    """The family commands' output: the JSON object (`--json`; one member: scalars) or
+    `table(report)`, the results file (`--out`), and the figures (`--plot DIR`, `plot(report,
+    DIR)` returning the paths written)."""
+    shown = single_member(report) if n_members == 1 else report
+    print(json.dumps(shown) if args.json else table(report))
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(shown, indent=1))
+    if args.plot:
+        paths = plot(report, Path(args.plot))
+        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
