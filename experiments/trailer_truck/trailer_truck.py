@@ -16,6 +16,7 @@ Defaults: a 4x2 tractor (7.5 t sprung) with a loaded three-axle semi-trailer lum
 from typing import ClassVar
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
@@ -107,3 +108,47 @@ class TrailerTruck(jh.AbstractRideVehicle):
         names = ("m", "J", "m_t", "J_t", "L1", "L2", "e", "a", "b", "m_u1", "m_u2", "m_u3",
                  "k_t1", "k_t2", "k_t3")  # fmt: skip
         return {n: getattr(self, n) for n in names}
+
+
+class HitchedTrailerTruck(TrailerTruck):
+    """The same tractor and semi-trailer with the trailer as a free body held at the fifth
+    wheel by a constraint, as one writes a vehicle whose parts are joined (a hitch, a link).
+
+    Seven coordinates: the trailer gets its own heave `z_t` (its centre of mass) beside its pitch
+    `theta_t`; the hitch is the holonomic constraint that the trailer's front end (`a` ahead of
+    its centre of mass) and the fifth wheel (`e` behind the tractor's) stay together:
+
+        g(q) = (z − e θ) − (z_t + a θ_t) = 0,   A = ∂g/∂q,   λ: the hitch's vertical force [N].
+
+    jaxhaul solves it by a multiplier; linear analyses eliminate `z_t`. On the constraint the
+    equations are those of `TrailerTruck` (tests/test_constrained_ride.py checks runs, modes and
+    the hitch force against it).
+    """
+
+    coordinate_names: ClassVar = ("z", "theta", "z_t", "theta_t", "z_1", "z_2", "z_3")
+    coordinate_units: ClassVar = ("m", "rad", "m", "rad", "m", "m", "m")
+    constraint_names: ClassVar = ("hitch",)
+    dependent_coordinates: ClassVar = ("z_t",)  # what the hitch determines (linear analyses)
+
+    def kinetic_energy(self, q, qd):
+        return 0.5 * (self.m * qd[0] ** 2 + self.J * qd[1] ** 2 + self.m_t * qd[2] ** 2
+                      + self.J_t * qd[3] ** 2 + self.m_u1 * qd[4] ** 2 + self.m_u2 * qd[5] ** 2
+                      + self.m_u3 * qd[6] ** 2)  # fmt: skip
+
+    def gravity_potential(self, q, angle):
+        heights = self.m * q[0] + self.m_t * q[2] + self.m_u1 * q[4] + self.m_u2 * q[5]
+        return jh.GRAVITY * jnp.cos(angle) * (heights + self.m_u3 * q[6])
+
+    def suspension_compression(self, q):
+        trailer_axle = q[2] - (self.b - self.a) * q[3]  # b − a behind the trailer's CoG
+        attach = jnp.stack([q[0] + self.L1 * q[1], q[0] - self.L2 * q[1], trailer_axle])
+        return q[4:7] - attach
+
+    def wheel_heights(self, q):
+        return q[4:7]
+
+    def constraint_position(self, q):  # g(q) [m]: fifth wheel minus the trailer's front end
+        return jnp.stack([q[0] - self.e * q[1] - (q[2] + self.a * q[3])])
+
+    def constraint_matrix(self, q):  # A = ∂g/∂q, rows of A q' = 0
+        return jax.jacfwd(self.constraint_position)(q)

@@ -50,8 +50,7 @@ def _run_car(config: RunConfig) -> xr.Dataset:
              "throttle": float(scenario.throttle), "drive": "throttle"}  # fmt: skip
     ds = to_dataset(ride, car, design_params=config.design_params, attrs=attrs)
     lead = ("design",) if batched else ()
-    ds = ds.assign_coords(constraint=list(car.constraint_names))
-    ds["multipliers"] = xr.Variable(lead + ("time", "constraint"), np.asarray(sol.multipliers), {
+    ds["multipliers"].attrs.update({
         "units": "N (slip_N1, slip_N2), N m (clutch, gearbox)",
         "long_name": "constraint forces: tangential contact forces and the clutch and gearbox "
                      "torques"})  # fmt: skip

@@ -32,13 +32,15 @@ from ._mechanics.euler_lagrange import (
     accelerations,
     generalized_force_balance,
     mass_matrix,
-    normal_form,
     total_energy,
 )
 from ._mechanics.suspend import SuspendedSystem
 from ._mechanics.system import AbstractLagrangianSystem
 from ._road.base import Road
-from ._simulate.ride import ride_system, RideSolution, simulate_ride, simulate_ride_batch
+from ._mechanics.constraints import AbstractConstrainedSystem
+from ._simulate.ride import (
+    ride_field, ride_system, RideSolution, simulate_ride, simulate_ride_batch,
+)  # fmt: skip
 from ._simulate.settings import Scenario, SolverSettings
 from ._simulate.status import reason
 from ._vehicle.base import AbstractRideVehicle, AbstractTruck
@@ -228,6 +230,8 @@ def _power_rates(system):
     (the force that keeps it at constant speed) times its speed, λ v.
     """
     full, to_full = ride_core(system), _to_full(system)
+    constrained = isinstance(system, AbstractConstrainedSystem)
+    field = ride_field(system, full.vehicle)
     truck_free_x = isinstance(full.vehicle, AbstractTruck) and full.longitudinal_free
     suspended = isinstance(system, SuspendedSystem)
     if suspended:
@@ -244,8 +248,14 @@ def _power_rates(system):
         if truck_free_x:
             p_in = p_in + jnp.dot(full._longitudinal_forces(qdf, force), qdf)
         if suspended:
-            qdd = system.full_accelerations(accelerations(system, t, q, qd))
+            if constrained:  # the reaction on X is what remains after the constraint forces
+                qdd, lam = field.accelerations(t, jnp.concatenate([q, qd]))
+            else:
+                qdd = accelerations(system, t, q, qd)
+            qdd = system.full_accelerations(qdd)
             balance = mass_matrix(full, t, qf) @ qdd - generalized_force_balance(full, t, qf, qdf)
+            if constrained:
+                balance = balance - full.constraint_matrix(t, qf).T @ lam
             p_in = p_in + jnp.sum(balance[held] * system.velocity)
         return jnp.sum(p_susp) + jnp.sum(p_tire), p_in
 
@@ -257,7 +267,7 @@ def _interval_works(system, ts, xs):
     """Work dissipated and put in over each save interval [J], (n_time − 1, 2), integrated with
     the state from each saved state of the run (so the integrand's kinks, contact changes and
     road features between samples, cost steps, not accuracy)."""
-    field = normal_form(system)
+    field = ride_field(system, ride_core(system).vehicle)  # constrained: by multipliers
     rates = _power_rates(system)
     n = xs.shape[1]
 

@@ -42,7 +42,8 @@ class FrequencyResponse(eqx.Module):
 
     - `frequencies_hz` [Hz]: (n_freq,).
     - `tire_input`: (n_freq, n_tire) road height under each tire [m/m] (U above).
-    - `coordinates`: (n_freq, n_dof) displacement of each linearized coordinate [m/m, rad/m].
+    - `coordinates`: (n_freq, n_dof) displacement of each linearized coordinate [m/m, rad/m]
+      (of a constrained vehicle: every coordinate, the eliminated ones too).
     - `body_acceleration`: (n_freq,) vertical acceleration of `vehicle.body_heave` [(m/s²)/m].
     - `pitch_acceleration`, `roll_acceleration`: (n_freq,) body angular accelerations
       [(rad/s²)/m] of `phi` and `psi` (None when the model has no such coordinate).
@@ -185,9 +186,10 @@ def frequency_response(
     Q = linear_response(lin, frequencies_hz, U)
     w = 2 * jnp.pi * frequencies_hz
     S, (Fq, Fqd, Fu, Fud) = _output_matrices(system, q_eq)
+    Q = lin.full_deviations(Q)  # a constrained vehicle's eliminated coordinates too
     iw = (1j * w)[:, None]
     tire_load = Q @ Fq.T + iw * (Q @ Fqd.T) + U @ Fu.T + iw * (U @ Fud.T)
-    names = lin.coordinate_names
+    names = lin.all_coordinate_names
 
     def acceleration(name):
         return None if name not in names else -(w**2) * Q[:, names.index(name)]

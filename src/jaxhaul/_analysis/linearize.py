@@ -7,6 +7,16 @@ For small deviations q from the equilibrium q_eq and a small extra road height u
 with M = ∂²T/∂q̇², K = −∂f/∂q, C = −∂f/∂q̇, K_u = ∂f/∂u, C_u = ∂f/∂u̇, where f is the
 right-hand side of M q̈ = f (`jaxhaul.generalized_force_balance`) and u, u̇ enter through
 `RideSystem`'s `contact_input` and `contact_input_rate`. Nobody writes M, C or K by hand.
+
+A constrained system (A(q) q̇ = b, `AbstractConstrainedSystem`) is linearized on its
+constraints. Its `dependent_coordinates` d (one per constraint) are eliminated: the constraints
+linearized at the equilibrium give q_d = −A_d⁻¹ A_i q_i, so q = N q_i with the basis N, and
+
+    M_r = Nᵀ M N,  C_r = Nᵀ C N,  K_r = Nᵀ (K + K_λ) N,  K_u,r = Nᵀ K_u,  C_u,r = Nᵀ C_u,
+
+where K_λ = −∂(A(q)ᵀ λ*)/∂q holds the equilibrium's constraint forces λ* (the geometric
+stiffness of a constraint that is not linear in q). Motions that start at the equilibrium stay in
+the range of N to first order, for holonomic and velocity-only constraints alike.
 """
 
 import dataclasses
@@ -14,18 +24,19 @@ import dataclasses
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Float
+from jaxtyping import Array, Float, Inexact
 
 from .._custom_types import Coordinates, ScalarLike
+from .._mechanics.constraints import AbstractConstrainedSystem, constrained_accelerations
 from .._mechanics.euler_lagrange import generalized_force_balance, mass_matrix
-from .._mechanics.suspend import SuspendedSystem
+from .._mechanics.suspend import SuspendedSystem, suspended_system
 from .._mechanics.system import AbstractLagrangianSystem
 from .._road.base import Road
 from .._simulate.equilibrium import static_equilibrium
 from .._simulate.ride import ride_system
 from .._simulate.settings import Scenario
 from .._vehicle.base import AbstractRideVehicle
-from .._vehicle.ride_system import RideSystem, ride_core, with_contact_inputs
+from .._vehicle.ride_system import make_ride_system, ride_core, with_contact_inputs
 
 
 class Linearization(eqx.Module):
@@ -38,6 +49,9 @@ class Linearization(eqx.Module):
       (n_input = 0 for a system without road contacts).
     - `q_eq`: the equilibrium coordinates linearized about [m, rad].
     - `coordinate_names`, `input_names`: labels of the rows and of the input columns.
+    - `basis` (n_full, n_dof): for a constrained system, the deviations of all its coordinates
+      `full_coordinate_names` from those of the independent ones, q_full = basis q (module
+      docstring); None when nothing was eliminated.
     """
 
     M: Float[Array, "n_dof n_dof"]
@@ -48,6 +62,18 @@ class Linearization(eqx.Module):
     q_eq: Float[Array, " n_dof"]
     coordinate_names: tuple[str, ...] = eqx.field(static=True)
     input_names: tuple[str, ...] = eqx.field(static=True)
+    basis: Float[Array, "n_full n_dof"] | None = None
+    full_coordinate_names: tuple[str, ...] = eqx.field(static=True, default=())
+
+    def full_deviations(self, q: Inexact[Array, "... n_dof"]) -> Inexact[Array, "... n_full"]:
+        """Deviations of every coordinate of the system (`full_coordinate_names`, or
+        `coordinate_names` when nothing was eliminated) from those of the linearized ones."""
+        return q if self.basis is None else q @ self.basis.T
+
+    @property
+    def all_coordinate_names(self) -> tuple[str, ...]:
+        """The names of `full_deviations`' columns."""
+        return self.coordinate_names if self.basis is None else self.full_coordinate_names
 
     def __check_init__(self):
         n = len(self.coordinate_names)
@@ -79,6 +105,9 @@ def linearize(
       not linearized; a free coordinate with no stiffness gives a rigid, zero-frequency mode).
     - `q_eq`: the equilibrium (q̈ = 0 at q̇ = 0), e.g. from `jaxhaul.static_equilibrium`.
     - `t` [s]: the time of the linearization.
+
+    A constrained system is reduced to its independent coordinates (module docstring; its
+    `dependent_coordinates` must be named).
     """
     t = jnp.asarray(t, dtype=float)
     q_eq = jnp.asarray(q_eq, dtype=float)
@@ -86,16 +115,53 @@ def linearize(
     core = ride_core(system)
     names = () if core is None else core.vehicle.tire_names
     zero_q, zero_u = jnp.zeros(n), jnp.zeros(len(names))
+    constrained = isinstance(system, AbstractConstrainedSystem)
+    if constrained:
+        basis, independent = _elimination_basis(system, t, q_eq)
+        lam = constrained_accelerations(system, t, q_eq, zero_q)[1]
 
     def force(q, qd, u, ud):
         s = system if core is None else with_contact_inputs(system, u, ud)
-        return generalized_force_balance(s, t, q, qd)
+        f = generalized_force_balance(s, t, q, qd)
+        return f + system.constraint_matrix(t, q).T @ lam if constrained else f
 
     dq, dqd, du, dud = jax.jacfwd(force, argnums=(0, 1, 2, 3))(q_eq, zero_q, zero_u, zero_u)
-    M = mass_matrix(system, t, q_eq)
-    return Linearization(
-        M, -dqd, -dq, du, dud - t * du, q_eq, tuple(system.coordinate_names), tuple(names)
-    )
+    M, C, K, K_u, C_u = mass_matrix(system, t, q_eq), -dqd, -dq, du, dud - t * du
+    all_names = tuple(system.coordinate_names)
+    if not constrained:
+        return Linearization(M, C, K, K_u, C_u, q_eq, all_names, tuple(names))
+    N = basis
+    return Linearization(N.T @ M @ N, N.T @ C @ N, N.T @ K @ N, N.T @ K_u, N.T @ C_u,
+                         q_eq[jnp.array(independent)], tuple(all_names[i] for i in independent),
+                         tuple(names), basis, all_names)  # fmt: skip
+
+
+def _elimination_basis(system: AbstractConstrainedSystem, t, q_eq):
+    """(N, independent indices): q = N q_i with q_d = −A_d⁻¹ A_i q_i at `q_eq`."""
+    names = tuple(system.coordinate_names)
+    dependent = tuple(system.dependent_coordinates)
+    m = system.n_constraints
+    unknown = [d for d in dependent if d not in names]
+    if len(set(dependent)) != m or unknown:
+        raise ValueError(
+            f"{type(system).__name__}: linear analysis of a constrained system eliminates one "
+            f"coordinate per constraint {system.constraint_names}: set dependent_coordinates to "
+            f"{m} distinct names among {names}"
+            + (f" ({unknown} are not coordinates)" if unknown else f"; got {dependent}")
+        )
+    d = [names.index(x) for x in dependent]
+    independent = [i for i in range(len(names)) if i not in d]
+    A = system.constraint_matrix(t, q_eq)
+    N_d = -jnp.linalg.solve(A[:, jnp.array(d)], A[:, jnp.array(independent)])
+    r = len(independent)
+    N = jnp.zeros((len(names), r), A.dtype).at[jnp.array(independent), jnp.arange(r)].set(1.0)
+    N = N.at[jnp.array(d)].set(N_d)
+    N = eqx.error_if(
+        N, ~jnp.all(jnp.isfinite(N)),
+        f"linearize: the constraints' columns for dependent_coordinates {dependent} are singular "
+        f"at the equilibrium; name coordinates the constraints determine",
+    )  # fmt: skip
+    return N, independent
 
 
 def linear_ride_system(
@@ -112,8 +178,8 @@ def linear_ride_system(
     name = vehicle.longitudinal
     if name is None or scenario.drive == "speed":
         return ride_system(vehicle, road, scenario)
-    full = RideSystem(vehicle, road, drive_torque=scenario.drive_torque)
-    return SuspendedSystem(full, (name,), scenario.x0[None], jnp.zeros(1))
+    full = make_ride_system(vehicle, road, drive_torque=scenario.drive_torque)
+    return suspended_system(full, (name,), scenario.x0[None], jnp.zeros(1))
 
 
 @eqx.filter_jit

@@ -24,8 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from .._mechanics.euler_lagrange import normal_form
-from .._simulate.ride import initial_state, ride_system
+from .._simulate.ride import initial_state, ride_field, ride_system
 from .._simulate.settings import Scenario
 
 NORM = "2"
@@ -117,7 +116,7 @@ def make_rhs(vehicle, road, scenario, param_names):
 
     def rhs(t, x, p):
         v = dataclasses.replace(vehicle, **{k: p[i] for i, k in enumerate(param_names)})
-        return normal_form(ride_system(v, road, scenario), check=False)(t, x)
+        return ride_field(ride_system(v, road, scenario), v, check=False)(t, x)
 
     return rhs
 
@@ -182,7 +181,7 @@ def _terms(vehicle, road, scenario, param_names, t, x, p):
 
     def jac_norm(off):
         w = dataclasses.replace(v, **{k: jnp.zeros(()) for k in off if hasattr(v, k)})
-        f = normal_form(ride_system(w, road, scenario), check=False)
+        f = ride_field(ride_system(w, road, scenario), w, check=False)
         return jax.jacfwd(lambda xx: f(t, xx))(x)
 
     all_off = [k for ks in present.values() for k in ks]

@@ -19,14 +19,15 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._mechanics.constraints import AbstractConstrainedSystem, constrained_accelerations
 from .._mechanics.euler_lagrange import generalized_force_balance
-from .._mechanics.suspend import SuspendedSystem
+from .._mechanics.suspend import SuspendedSystem, suspended_system
 from .._road.base import Road
 from .._simulate.equilibrium import static_equilibrium
 from .._simulate.ride import ride_system
 from .._simulate.settings import Scenario
 from .._vehicle.base import AbstractRideVehicle
-from .._vehicle.ride_system import RideSystem
+from .._vehicle.ride_system import make_ride_system
 
 
 class EquilibriumError(ValueError):
@@ -47,6 +48,8 @@ class RideEquilibrium:
     - `longitudinal_held`: True when a free X (drive "torque") is held at x0.
     - `longitudinal_force`: force along +x that holds or drives X [N] (None without X).
     - `notes`: sentences for the reader (X held, drive force, tires off the ground).
+    - `constraint_forces`: constraint name -> multiplier λ [N, N m] of a constrained vehicle
+      (the force along its row of `constraint_matrix`); empty without constraints.
     """
 
     coordinates: dict[str, float]
@@ -57,14 +60,15 @@ class RideEquilibrium:
     longitudinal_held: bool
     longitudinal_force: float | None
     notes: tuple[str, ...]
+    constraint_forces: dict[str, float] = dataclasses.field(default_factory=dict)
 
 
 def equilibrium_system(vehicle: AbstractRideVehicle, road: Road, scenario: Scenario):
     """The system whose q̈ = 0 is solved: `ride_system`, with a free X held at x0 (at rest)."""
     if vehicle.longitudinal is None or scenario.drive == "speed":
         return ride_system(vehicle, road, scenario)
-    full = RideSystem(vehicle, road, drive_torque=scenario.drive_torque)
-    return SuspendedSystem(full, (vehicle.longitudinal,), scenario.x0[None], jnp.zeros(1))
+    full = make_ride_system(vehicle, road, drive_torque=scenario.drive_torque)
+    return suspended_system(full, (vehicle.longitudinal,), scenario.x0[None], jnp.zeros(1))
 
 
 @eqx.filter_jit
@@ -82,14 +86,18 @@ def _solve(vehicle, road, scenario):
         q_guess = system.full_coordinates(0.0, q_guess)
     ok = ok & jnp.all(jnp.isfinite(q))
     # every force formed, X's too (drive, rolling resistance, drag), whatever `system` omits
-    full = RideSystem(vehicle, road, x0=scenario.x0, speed=scenario.speed,
+    full = make_ride_system(vehicle, road, x0=scenario.x0, speed=scenario.speed,
                       drive_torque=scenario.drive_torque)  # fmt: skip
     tires = full.tire_forces(0.0, q, qd)
     bilateral_full = dataclasses.replace(full, vehicle=bilateral)
     guess_tires = jnp.where(guess_ok, bilateral_full.tire_forces(0.0, q_guess, qd), jnp.nan)
     springs = vehicle.suspension_rates() * vehicle.suspension_compression(q)
     balance = generalized_force_balance(full, 0.0, q, qd)
-    return q, tires, springs, balance, ok, guess_tires
+    lam = jnp.zeros(0)
+    if isinstance(system, AbstractConstrainedSystem):  # the constraint forces balance too
+        lam = constrained_accelerations(system, 0.0, eq.q, jnp.zeros_like(eq.q))[1]
+        balance = balance + full.constraint_matrix(0.0, q).T @ lam
+    return q, tires, springs, balance, ok, guess_tires, lam
 
 
 def _axle_names(offsets: np.ndarray) -> tuple[list[str], np.ndarray]:
@@ -156,7 +164,7 @@ def ride_equilibrium(
     stiffness, or no equilibrium at all), for an unbalanced free X without hold, and for a tire
     off the ground with `require_contact`.
     """
-    q, tires, springs, balance, ok, guess_tires = _solve(vehicle, road, scenario)
+    q, tires, springs, balance, ok, guess_tires, lam = _solve(vehicle, road, scenario)
     if not bool(ok):
         pulling = [f"{n} ({f:.4g} N)" for n, f in zip(vehicle.tire_names, np.asarray(guess_tires))
                    if f <= 0.0]  # fmt: skip
@@ -202,4 +210,5 @@ def ride_equilibrium(
         longitudinal_held=held,
         longitudinal_force=force,
         notes=tuple(notes),
+        constraint_forces={n: float(x) for n, x in zip(vehicle.constraint_names, np.asarray(lam))},
     )

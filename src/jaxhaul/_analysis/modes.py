@@ -190,7 +190,8 @@ class RideModes:
             "labels": list(self.modes.labels),
             "equilibrium": dict(self.equilibrium.coordinates),
             "static_tire_forces": dict(self.equilibrium.tire_forces),
-        }
+        } | ({"constraint_forces": dict(self.equilibrium.constraint_forces)}
+             if self.equilibrium.constraint_forces else {})  # fmt: skip
 
 
 def ride_modes(
@@ -235,5 +236,8 @@ def format_modes_table(report: dict, notes: Sequence[str] = ()) -> str:
     lines += [f"  {name:>6} = {value: .6g}" for name, value in report["equilibrium"].items()]
     lines.append("static tire forces [N]:")
     lines += [f"  {name:>6} = {value: .6g}" for name, value in report["static_tire_forces"].items()]
+    if report.get("constraint_forces"):
+        lines.append("constraint forces (multipliers) [N, N m]:")
+        lines += [f"  {name:>6} = {value: .6g}" for name, value in report["constraint_forces"].items()]
     lines += [f"note: {n}" for n in notes]
     return "\n".join(lines)

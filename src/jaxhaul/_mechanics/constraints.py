@@ -73,6 +73,12 @@ class AbstractConstrainedSystem(AbstractLagrangianSystem):
         """Names of the m constraints, in the order of the rows of A (default "c0", "c1", ...)."""
         return tuple(f"c{i}" for i in range(self.n_constraints))
 
+    @property
+    def dependent_coordinates(self) -> tuple[str, ...]:
+        """The m coordinates the constraints determine (their columns of A must form an
+        invertible matrix): eliminated by `jaxhaul.linearize`. Default () (none named)."""
+        return ()
+
 
 def _check_matrix(system, shape: tuple[int, ...]) -> int:
     n = system.n_dof
@@ -279,6 +285,7 @@ def constrained_normal_form(
             f"{type(system).__name__} (use normal_form for an unconstrained system)"
         )
     alpha, beta = _baumgarte_pair(baumgarte)
+    system = system.prepared()
     mass = None
     if system.has_constant_mass_matrix():
         q0 = jnp.zeros(system.n_dof)

@@ -7,7 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .._custom_types import Coordinates, Scalar, ScalarLike, Velocities
+from .._custom_types import Coordinates, ScalarLike, Velocities
+from .constraints import AbstractConstrainedSystem
 from .system import AbstractLagrangianSystem
 
 
@@ -116,6 +117,48 @@ class SuspendedSystem(AbstractLagrangianSystem):
         return self.system.has_constant_mass_matrix()
 
 
+class ConstrainedSuspendedSystem(SuspendedSystem, AbstractConstrainedSystem):
+    """A `SuspendedSystem` of a constrained system: the constraints on the free coordinates,
+    A_free q̇_free = b − A_held v (the prescribed rates moved to the right-hand side), with the
+    same g and names. Built by `suspended_system`."""
+
+    def _columns(self):
+        names = self.system.coordinate_names
+        free = np.array([i for i, n in enumerate(names) if n not in self.suspended], dtype=int)
+        held = np.array([names.index(n) for n in self.suspended], dtype=int)
+        return free, held
+
+    @property
+    def constraint_names(self) -> tuple[str, ...]:
+        return self.system.constraint_names
+
+    @property
+    def dependent_coordinates(self) -> tuple[str, ...]:
+        return self.system.dependent_coordinates
+
+    def constraint_matrix(self, t, q):
+        free, _ = self._columns()
+        return self.system.constraint_matrix(t, self.full_coordinates(t, q))[:, free]
+
+    def constraint_rhs(self, t, q):
+        _, held = self._columns()
+        full = self.full_coordinates(t, q)
+        A = self.system.constraint_matrix(t, full)
+        return self.system.constraint_rhs(t, full) - A[:, held] @ self.velocity.astype(q.dtype)
+
+    def constraint_position(self, t, q):
+        return self.system.constraint_position(t, self.full_coordinates(t, q))
+
+
+def suspended_system(system: AbstractLagrangianSystem, suspended: tuple[str, ...], position,
+                     velocity) -> SuspendedSystem:  # fmt: skip
+    """`SuspendedSystem(system, suspended, position, velocity)`, constrained
+    (`ConstrainedSuspendedSystem`) when `system` is."""
+    constrained = isinstance(system, AbstractConstrainedSystem)
+    cls = ConstrainedSuspendedSystem if constrained else SuspendedSystem
+    return cls(system, suspended, position, velocity)
+
+
 def suspend(
     system: AbstractLagrangianSystem,
     values: dict[str, float],
@@ -129,4 +172,4 @@ def suspend(
     names = tuple(values)
     position = jnp.array([values[n] for n in names], dtype=float)
     velocity = jnp.array([velocities.get(n, 0.0) for n in names], dtype=float)
-    return SuspendedSystem(system, names, position, velocity)
+    return suspended_system(system, names, position, velocity)

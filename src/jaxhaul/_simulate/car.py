@@ -117,7 +117,7 @@ def car_ride_solution(car: AdaptiveCar, road: Road, scenario: Scenario, sol: Car
     suspension_power, tire_power = jax.vmap(system.damper_powers)(sol.ts, sol.q, sol.qd)
     return RideSolution(sol.ts, sol.q, sol.qd, sol.qdd, sol.normal_force, delta, road_height,
                         sol.suspension_compression, suspension_power, tire_power, sol.status,
-                        sol.num_steps)  # fmt: skip
+                        sol.num_steps, sol.multipliers)  # fmt: skip
 
 
 def simulate_car_ride(

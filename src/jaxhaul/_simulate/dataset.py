@@ -16,7 +16,8 @@ def to_dataset(
     design_params: dict[str, np.ndarray] | None = None,
     attrs: dict | None = None,
 ) -> xr.Dataset:
-    """A Dataset with dims (`design`,) `time`, `coordinate`, `tire`, `suspension`.
+    """A Dataset with dims (`design`,) `time`, `coordinate`, `tire`, `suspension` (and
+    `constraint`, with the variable `multipliers`, for a constrained vehicle).
 
     A batched solution (leading axis on every array) gets a `design` dim, with the parameters in
     `design_params` as its coordinates.
@@ -70,6 +71,10 @@ def to_dataset(
     }
     for name, values in (design_params or {}).items():
         coords[name] = ("design", np.asarray(values))
+    if s.multipliers is not None:  # a constrained vehicle: its constraint forces
+        coords["constraint"] = list(vehicle.constraint_names)
+        data["multipliers"] = var(("time", "constraint"), s.multipliers, "N or N m (by constraint)",
+                                  "constraint forces λ along the rows of the constraint matrix")
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({"model": type(vehicle).__name__, "tire_contact": vehicle.tire_contact,
                      "kinematics": vehicle.kinematics, "producer": "jaxhaul"})  # fmt: skip

@@ -12,12 +12,15 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
+from .._mechanics.constraints import (
+    AbstractConstrainedSystem, ConstrainedNormalForm, constrained_normal_form, project_velocities,
+)  # fmt: skip
 from .._mechanics.euler_lagrange import NormalForm, mass_cholesky, normal_form
-from .._mechanics.suspend import SuspendedSystem
+from .._mechanics.suspend import SuspendedSystem, suspended_system
 from .._mechanics.system import AbstractLagrangianSystem
 from .._road.base import Road
 from .._vehicle.base import AbstractRideVehicle
-from .._vehicle.ride_system import RideSystem, on_road_input, road_input_at
+from .._vehicle.ride_system import RideSystem, make_ride_system, on_road_input, road_input_at
 from .equilibrium import static_equilibrium
 from .integrate import integrate, integrate_shared
 from .settings import Scenario, SolverSettings
@@ -30,18 +33,17 @@ def ride_system(
     """The system to integrate: X suspended at constant speed for drive "speed"."""
     name = vehicle.longitudinal
     if name is None:
-        return RideSystem(vehicle, road, x0=scenario.x0, speed=scenario.speed)
+        return make_ride_system(vehicle, road, x0=scenario.x0, speed=scenario.speed)
     if scenario.drive == "speed":
-        full = RideSystem(
-            vehicle, road, x0=scenario.x0, speed=scenario.speed, longitudinal_free=False
-        )
-        return SuspendedSystem(full, (name,), scenario.x0[None], scenario.speed[None])
-    return RideSystem(vehicle, road, drive_torque=scenario.drive_torque)
+        full = make_ride_system(vehicle, road, x0=scenario.x0, speed=scenario.speed,
+                                longitudinal_free=False)  # fmt: skip
+        return suspended_system(full, (name,), scenario.x0[None], scenario.speed[None])
+    return make_ride_system(vehicle, road, drive_torque=scenario.drive_torque)
 
 
 def _held_longitudinal(vehicle, road, scenario):
-    full = RideSystem(vehicle, road, x0=scenario.x0, longitudinal_free=False)
-    return SuspendedSystem(full, (vehicle.longitudinal,), scenario.x0[None], jnp.zeros(1))
+    full = make_ride_system(vehicle, road, x0=scenario.x0, longitudinal_free=False)
+    return suspended_system(full, (vehicle.longitudinal,), scenario.x0[None], jnp.zeros(1))
 
 
 def initial_state(vehicle: AbstractRideVehicle, road: Road, scenario: Scenario, *, throw=True):
@@ -49,6 +51,8 @@ def initial_state(vehicle: AbstractRideVehicle, road: Road, scenario: Scenario, 
 
     Solved first with bilateral tires (linear in q for small angles), then polished with the
     vehicle's own tire contact. A free X is held at x0 for the solve and released at `speed`.
+    A constrained vehicle's rates are then made consistent with its constraints, X at its speed
+    (`project_velocities`: a wheel spin tied to X starts at its rolling speed).
     """
     free_x = vehicle.longitudinal is not None and scenario.drive == "torque"
 
@@ -61,6 +65,14 @@ def initial_state(vehicle: AbstractRideVehicle, road: Road, scenario: Scenario, 
     ok = (guess.result == optx.RESULTS.successful) & (eq.result == optx.RESULTS.successful)
     q = eq.q
     qd = jnp.zeros_like(q)
+    # the rates the constraints need, with X at its speed (a driven X's is the system's own)
+    moving = ride_system(vehicle, road, scenario)
+    if free_x:
+        full = make_ride_system(vehicle, road, x0=scenario.x0, longitudinal_free=False)
+        moving = suspended_system(full, (vehicle.longitudinal,), scenario.x0[None],
+                                  scenario.speed[None])  # fmt: skip
+    if isinstance(moving, AbstractConstrainedSystem):
+        qd = project_velocities(moving, 0.0, q, qd)
     if free_x:
         i = vehicle.coordinate_names.index(vehicle.longitudinal)
         q = jnp.insert(q, i, scenario.x0)
@@ -78,6 +90,8 @@ class RideSolution(eqx.Module):
     - `suspension_compression` (n_time, n_suspension) [m].
     - `suspension_power`, `tire_damper_power` [W]: power dissipated per element.
     - `status`: 0 ok, else a code (`jaxhaul.status_reason`); `num_steps`: accepted steps.
+    - `multipliers` (n_time, n_constraint): the constraint forces λ of a constrained vehicle
+      along the rows of its `constraint_matrix` [N, N m]; None without constraints.
     """
 
     ts: Float[Array, " n_time"]
@@ -92,12 +106,36 @@ class RideSolution(eqx.Module):
     tire_damper_power: Float[Array, "n_time n_tire"]
     status: Int[Array, ""]
     num_steps: Int[Array, ""]
+    multipliers: Float[Array, "n_time n_constraint"] | None = None
+
+
+def ride_field(system: AbstractLagrangianSystem, vehicle, *, check: bool = True):
+    """The vector field of a ride system: `normal_form`, or `constrained_normal_form` with the
+    vehicle's `baumgarte` rates for a constrained one."""
+    if isinstance(system, AbstractConstrainedSystem):
+        return constrained_normal_form(system, 0.0, baumgarte=vehicle.baumgarte)
+    return normal_form(system, 0.0, check=check)
+
+
+def _field_constant(field):
+    """The per-design constant of a field (M⁻¹, or M of a constrained one), or None."""
+    return field.mass if isinstance(field, ConstrainedNormalForm) else field.inverse_mass
+
+
+def _with_constant(field, system, constant):
+    """`field` for `system` (same kind and rates) with its constant replaced by `constant`."""
+    if isinstance(field, ConstrainedNormalForm):
+        return ConstrainedNormalForm(system, field.alpha, field.beta, constant)
+    return NormalForm(system, constant)
 
 
 def _outputs(system, field, full: RideSystem, t, x):
     n = system.n_dof
     q, qd = x[:n], x[n:]
-    qdd = field(t, x)[n:]
+    if isinstance(field, ConstrainedNormalForm):
+        qdd, lam = field.accelerations(t, x)
+    else:
+        qdd, lam = field(t, x)[n:], None
     if isinstance(system, SuspendedSystem):
         q, qd = system.full_coordinates(t, q), system.full_velocities(qd)
         qdd = system.full_accelerations(qdd)
@@ -105,14 +143,14 @@ def _outputs(system, field, full: RideSystem, t, x):
     heights = delta + full.vehicle.wheel_heights(q)
     p_s, p_t = full.damper_powers(t, q, qd)
     s = full.vehicle.suspension_compression(q)
-    return q, qd, qdd, full.tire_forces(t, q, qd), delta, heights, s, p_s, p_t
+    return q, qd, qdd, full.tire_forces(t, q, qd), delta, heights, s, p_s, p_t, lam
 
 
 def _start(vehicle, road, scenario, throw):
-    """The system to integrate, its normal form, the start state and whether it was found."""
+    """The system to integrate, its vector field, the start state and whether it was found."""
     system = ride_system(vehicle, road, scenario)
     x0, eq_ok = initial_state(vehicle, road, scenario, throw=throw)
-    return system, normal_form(system, 0.0, check=throw), x0, eq_ok
+    return system, ride_field(system, vehicle, check=throw), x0, eq_ok
 
 
 def _solution(system, field, ts, xs, result, num_steps, eq_ok) -> RideSolution:
@@ -128,7 +166,7 @@ def _solution(system, field, ts, xs, result, num_steps, eq_ok) -> RideSolution:
         NO_EQUILIBRIUM,
     )  # fmt: skip
     status = jnp.where(spd, status, MASS_NOT_SPD)
-    return RideSolution(ts, *outs, status=status, num_steps=num_steps)
+    return RideSolution(ts, *outs[:-1], status=status, num_steps=num_steps, multipliers=outs[-1])
 
 
 @eqx.filter_jit
@@ -146,7 +184,7 @@ def simulate_ride(
     """
     system, field, x0, eq_ok = _start(vehicle, road, scenario, throw)
     ts = scenario.save_times()
-    traj = integrate(system, ts, x0, settings, throw=throw)
+    traj = integrate(system, ts, x0, settings, throw=throw, baumgarte=vehicle.baumgarte)
     xs = jnp.concatenate([traj.q, traj.qd], axis=1)
     return _solution(system, field, ts, xs, traj.result, traj.num_steps, eq_ok)
 
@@ -176,31 +214,34 @@ def simulate_ride_shared(
     def system_of(p):
         return ride_system(make_vehicle(p), road, scenario)
 
+    def field_of(p, constant):
+        system = system_of(p)
+        return _with_constant(ride_field(system, make_vehicle(p), check=False), system, constant)
+
     def start(p):
         _, field, x0, eq_ok = _start(make_vehicle(p), road, scenario, False)
-        return x0, eq_ok, field.inverse_mass
+        return x0, eq_ok, _field_constant(field)
 
-    x0s, eq_oks, inverse_masses = jax.vmap(start)(params)
+    x0s, eq_oks, constants = jax.vmap(start)(params)
 
     def batch_field(t, xs):
         inputs = jax.vmap(lambda p: road_input_at(system_of(p), t))(params)
 
-        def one(p, inverse_mass, x, road_input):
-            system = on_road_input(system_of(p), road_input)
-            return NormalForm(system, inverse_mass)(t, x)
+        def one(p, constant, x, road_input):
+            field = field_of(p, constant)
+            return _with_constant(field, on_road_input(field.system, road_input), constant)(t, x)
 
-        return jax.vmap(one)(params, inverse_masses, xs, inputs)
+        return jax.vmap(one)(params, constants, xs, inputs)
 
     ts = scenario.save_times()
     traj = integrate_shared(batch_field, ts, x0s, settings)
     xs = jnp.concatenate([traj.q, traj.qd], axis=-1)
 
-    def solution(p, inverse_mass, xs_, eq_ok):
-        system = system_of(p)
-        field = NormalForm(system, inverse_mass)
-        return _solution(system, field, ts, xs_, traj.result, traj.num_steps, eq_ok)
+    def solution(p, constant, xs_, eq_ok):
+        field = field_of(p, constant)
+        return _solution(field.system, field, ts, xs_, traj.result, traj.num_steps, eq_ok)
 
-    return jax.vmap(solution)(params, inverse_masses, xs, eq_oks)
+    return jax.vmap(solution)(params, constants, xs, eq_oks)
 
 
 @eqx.filter_jit

@@ -1,6 +1,7 @@
 """Ride vehicles: design parameters plus the geometry of their springs, dampers and tires."""
 
 import abc
+from typing import ClassVar
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -31,7 +32,19 @@ class AbstractRideVehicle(eqx.Module):
 
     Coordinates are measured from the spring-free configuration, z up, pitch nose-up, roll left
     side up (ISO 8855; see docs/models.md).
+
+    **Constraints (optional).** A vehicle whose coordinates are tied by kinematic constraints
+    A(q) q̇ = 0 (a hitch, a rigid link, rolling without slip) names them in `constraint_names`
+    and gives `constraint_matrix` (and `constraint_position` g(q), with A = ∂g/∂q, for holonomic
+    ones). The ride pipeline then solves them by Lagrange multipliers (`jaxhaul.
+    AbstractConstrainedSystem`): equilibrium, simulation (multipliers among the outputs) and
+    sweeps; linear analyses (modes, frequency response) eliminate the `dependent_coordinates`,
+    one per constraint. `baumgarte` = (α, β) [1/s] sets the drift control of the integration.
     """
+
+    constraint_names: ClassVar[tuple[str, ...]] = ()
+    dependent_coordinates: ClassVar[tuple[str, ...]] = ()
+    baumgarte: ClassVar[tuple[float, float]] = (10.0, 10.0)
 
     coordinate_names: eqx.AbstractClassVar[tuple[str, ...]]
     coordinate_units: eqx.AbstractClassVar[tuple[str, ...]]
@@ -86,6 +99,20 @@ class AbstractRideVehicle(eqx.Module):
     @abc.abstractmethod
     def positive_parameters(self) -> dict[str, Float[Array, "..."]]:
         """Parameters that must be > 0 (masses, inertias, lengths), by name, for validation."""
+
+    def constraint_matrix(self, q: Coordinates) -> Float[Array, "n_constraint n_dof"]:
+        """A(q), one row per name in `constraint_names`: the constraints A(q) q̇ = 0 (only for a
+        vehicle with constraints)."""
+        raise NotImplementedError(
+            f"{type(self).__name__} names constraints {self.constraint_names} but has no "
+            f"constraint_matrix(q): give the rows of A(q) q' = 0, shape "
+            f"({len(self.constraint_names)}, {len(self.coordinate_names)})"
+        )
+
+    def constraint_position(self, q: Coordinates) -> Float[Array, " n_constraint"] | None:
+        """g(q) [units of the rows] with ∂g/∂q = A for holonomic constraints (drift control of
+        positions); None (default) when only the rates are constrained."""
+        return None
 
     def suspension_energy(self, s: Float[Array, " n_suspension"]) -> Scalar:
         """Elastic energy of the suspension at compressions `s` [J]: ½ Σ k s² (linear springs).

@@ -9,6 +9,7 @@ from jaxtyping import Array, Bool, Float
 
 from .._custom_types import Coordinates, Scalar, ScalarLike, TireVector, Velocities
 from .._force.tire import contact_guard, tire_damper_force, tire_elastic_energy, tire_force
+from .._mechanics.constraints import AbstractConstrainedSystem
 from .._mechanics.suspend import SuspendedSystem
 from .._mechanics.system import AbstractLagrangianSystem
 from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
@@ -196,6 +197,37 @@ class RideSystem(AbstractLagrangianSystem):
         if v.has_suspension_forces():
             suspension = suspension + v.suspension_forces(q, qd, s_rate) * s_rate
         return suspension, damper * rate
+
+
+class ConstrainedRideSystem(RideSystem, AbstractConstrainedSystem):
+    """A `RideSystem` of a vehicle with constraints (`AbstractRideVehicle.constraint_names`):
+    the vehicle's A(q) q̇ = 0 and g(q), solved by multipliers. Built by `make_ride_system`."""
+
+    @property
+    def constraint_names(self) -> tuple[str, ...]:
+        return tuple(self.vehicle.constraint_names)
+
+    @property
+    def dependent_coordinates(self) -> tuple[str, ...]:
+        return tuple(self.vehicle.dependent_coordinates)
+
+    def constraint_matrix(self, t, q):
+        return self.vehicle.constraint_matrix(q)
+
+    def constraint_position(self, t, q):
+        return self.vehicle.constraint_position(q)
+
+
+def has_constraints(vehicle) -> bool:
+    """True for a ride vehicle that names constraints (`constraint_names`)."""
+    return len(getattr(vehicle, "constraint_names", ())) > 0
+
+
+def make_ride_system(vehicle: AbstractRideVehicle, road: Road, **options) -> RideSystem:
+    """`RideSystem(vehicle, road, **options)`, constrained (`ConstrainedRideSystem`) when the
+    vehicle names constraints."""
+    cls = ConstrainedRideSystem if has_constraints(vehicle) else RideSystem
+    return cls(vehicle, road, **options)
 
 
 def ride_core(system: AbstractLagrangianSystem) -> RideSystem | None:
