@@ -91,6 +91,11 @@ def test_the_tutorial_runs_from_an_empty_directory(tmp_path, monkeypatch, capsys
     assert "seated quarter car: equations match sympy" in printed
     assert "trailer truck: equations match sympy" in printed
     assert "batch status: [0, 0, 0]" in printed
+    # step 7: the constrained trailer truck, z_t eliminated, the same modes, the lever rule
+    assert "linearized in: ('z', 'theta', 'theta_t', 'z_1', 'z_2', 'z_3')" in printed
+    hitched = re.search(r"hitched frequencies \[Hz\]: (.*)", printed)[1]
+    assert hitched == re.search(r"plain frequencies \[Hz\]: +(.*)", printed)[1], printed
+    assert "hitch force [N]: -72107.72" in printed
     modes = outputs["jaxhaul modes"]
     assert "wheel hop" in modes and "4118.79" in modes  # (80 + 300 + 40) kg x g, as the text says
     assert (tmp_path / "seat.nc").exists() and (tmp_path / "seat_sweep.nc").exists()
