@@ -65,6 +65,12 @@ def integrate(
     t_start = ts[0] if t0 is None else t0
     if isinstance(system, AbstractConstrainedSystem):
         # the constraints by multipliers (docs/constraints.md), never dropped
+        if settings.contact_events and system.contact_guards(t_start, x0[:n], x0[n:]) is not None:
+            raise ValueError(
+                "SolverSettings.contact_events: steps ending at contact changes are not built for "
+                f"constrained systems ({type(system).__name__}); set contact_events=False (the "
+                "contacts still switch, within the step-size control's accuracy)"
+            )
         field = constrained_normal_form(system, t_start, baumgarte=baumgarte)
         solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start)
         return Trajectory(ts, solution.ys[:, :n], solution.ys[:, n:], solution.result,
