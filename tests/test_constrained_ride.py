@@ -262,7 +262,9 @@ def test_cli_runs_the_hitched_truck_by_import_path(tmp_path, capsys):
     assert len(report["frequencies_hz"]) == 6
     np.testing.assert_allclose(-report["constraint_forces"]["hitch"],
                                _hitch_load(HitchedTrailerTruck()), rtol=1e-9)  # fmt: skip
-    assert main(["simulate", config, "--out", str(tmp_path / "run.nc")]) == 0
+    assert main(["simulate", config, "--out", str(tmp_path / "run.nc"), "--plot",
+                 str(tmp_path / "plots")]) == 0  # fmt: skip
+    assert (tmp_path / "plots" / "constraint_forces.png").stat().st_size > 10_000
     ds = xr.open_dataset(tmp_path / "run.nc")
     assert int(ds["status"]) == 0 and list(ds["constraint"].values) == ["hitch"]
     np.testing.assert_allclose(-float(ds["multipliers"][0, 0]), _hitch_load(HitchedTrailerTruck()),

@@ -33,4 +33,5 @@ from ._time_histories import (
     plot_power as plot_power,
     plot_run as plot_run,
     plot_tire_forces as plot_tire_forces,
+    plot_constraint_forces as plot_constraint_forces,
 )

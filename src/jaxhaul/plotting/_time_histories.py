@@ -35,6 +35,7 @@ __all__ = [
     "plot_body_acceleration",
     "plot_body_angles",
     "plot_body_heave",
+    "plot_constraint_forces",
     "plot_coordinates",
     "plot_longitudinal_acceleration",
     "plot_power",
@@ -59,6 +60,7 @@ FIGURE_NAMES = {
     "axle_vertical_acceleration": "front and rear axle (or wheel) vertical accelerations",
     "tire_forces": "tire normal forces with lift-off shading",
     "power_dissipated": "power dissipated in dampers and tires",
+    "constraint_forces": "constraint forces (multipliers) of a constrained vehicle",
 }
 
 _PRETTY = {
@@ -386,6 +388,26 @@ def plot_power(ds: xr.Dataset, ax: Axes | None = None, *, max_designs: int = MAX
                    f"{_model(ds)}: power dissipated{_shown_note(ds, max_designs)}")
 
 
+def plot_constraint_forces(ds: xr.Dataset, fig: Figure | None = None, *,
+                           max_designs: int = MAX_DESIGNS) -> Figure:
+    """The multipliers of a constrained vehicle [kN, or kN m for a torque row], one panel per
+    constraint (`ds.multipliers`, dims time and constraint)."""
+    names = [str(c) for c in ds.constraint.values]
+    fig = fig or Figure(figsize=(_WIDTH, 1.2 + _PANEL_HEIGHT * len(names)), dpi=DPI,
+                        layout="constrained")  # fmt: skip
+    axes = fig.subplots(len(names), 1, sharex=True, squeeze=False).ravel()
+    batched = "design" in ds.dims
+    for j, (ax, name) in enumerate(zip(axes, names)):
+        _overlay(ax, ds, lambda s, name=name: s.multipliers.sel(constraint=name).values / 1e3,
+                 name, max_designs, color=None if batched else f"C{j}")  # fmt: skip
+        ax.axhline(0.0, color="0.4", lw=0.8)
+        _finish(ax, f"λ {name} [kN, kN m]", name, legend=batched and j == 0)
+    for ax in axes[:-1]:
+        ax.set_xlabel("")
+    fig.suptitle(f"{_model(ds)}: constraint forces{_shown_note(ds, max_designs)}")
+    return fig
+
+
 # ----------------------------------------------------------------------------------------------
 # the figure set
 
@@ -410,6 +432,8 @@ def available_figures(ds: xr.Dataset) -> list[str]:
     if names & {"Z1", "Z2", "z_u"}:
         out.append("axle_vertical_acceleration")
     out += ["tire_forces", "power_dissipated"]
+    if "multipliers" in ds.data_vars:
+        out.append("constraint_forces")
     return out
 
 
@@ -433,6 +457,7 @@ def make_figures(ds: xr.Dataset, *, max_designs: int = MAX_DESIGNS) -> dict[str,
             max_designs=m),
         "tire_forces": lambda: plot_tire_forces(ds, max_designs=m),
         "power_dissipated": lambda: plot_power(ds, max_designs=m).figure,
+        "constraint_forces": lambda: plot_constraint_forces(ds, max_designs=m),
     }  # fmt: skip
     return {name: makers[name]() for name in available_figures(ds)}
 
@@ -443,7 +468,7 @@ def plot_run(ds: xr.Dataset, out_dir: str | Path, *, max_designs: int = MAX_DESI
     Files are `<name>.png` for each name of `available_figures(ds)` (see FIGURE_NAMES), e.g.
     body_heave.png, body_angles.png, body_acceleration.png, body_angular_acceleration.png,
     axle_angular_acceleration.png, axle_vertical_acceleration.png, tire_forces.png,
-    power_dissipated.png. A batched Dataset is overlaid, up to `max_designs` designs evenly
+    power_dissipated.png, constraint_forces.png. A batched Dataset is overlaid, up to `max_designs` designs evenly
     spaced over the batch, labelled by the design coordinates. Returns the paths written.
     """
     out_dir = Path(out_dir)
