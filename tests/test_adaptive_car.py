@@ -116,7 +116,7 @@ def test_gradient_of_speed_gain_wrt_gear_ratio_matches_finite_differences():
                            settings=jh.SolverSettings(rtol=1e-10, atol=1e-12))  # fmt: skip
         return sol.speed[-1] - sol.speed[0]
 
-    grad = float(jax.grad(gain)(5.0))
+    grad = float(jax.jit(jax.grad(gain))(5.0))
     h = 1e-3
     fd = (float(gain(5.0 + h)) - float(gain(5.0 - h))) / (2 * h)
     # smooth in i_k (engine in the flat part of its curve): central differences to h² ~ 1e-6,

@@ -221,7 +221,7 @@ def _central_difference(L_f=1.6, rel_step=1e-4):
 def test_grad_of_radius_against_central_differences(stiff):
     # jax.grad (reverse mode, RecursiveCheckpointAdjoint, the default adjoint): ~60 s of compile
     # on 2 cores. (diffrax's ForwardMode gives the same derivative, to 4e-12, at half the cost.)
-    grad = float(jax.grad(_radius_of_L_f("reverse"))(jnp.asarray(1.6)))
+    grad = float(jax.jit(jax.grad(_radius_of_L_f("reverse")))(jnp.asarray(1.6)))
     assert grad == pytest.approx(_central_difference(), rel=1e-4)
     assert grad == pytest.approx(1.0 / math.tan(GAMMA), rel=0.25)
 

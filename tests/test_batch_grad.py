@@ -70,7 +70,7 @@ def test_gradient_with_respect_to_the_whole_vehicle():
         return jnp.mean(solution.tire_force[:, 0] ** 2) * 1e-10
 
     truck = jh.PlanarDumpTruck(tire_contact="bilateral")
-    grads = eqx.filter_grad(loss)(truck)
+    grads = eqx.filter_jit(eqx.filter_grad(loss))(truck)
     assert isinstance(grads, jh.PlanarDumpTruck)
     h = 1e-4 * float(truck.c_w1)
     fd = finite_difference_grad(
@@ -86,7 +86,7 @@ def test_gradient_is_finite_and_correct_across_lift_off():
         jh.Scenario(speed=10.0, duration=1.5, save_every=0.005), SETTINGS,
     ).tire_force  # fmt: skip
     assert float(force.min()) == 0.0  # the wheel really leaves the road
-    grad = jax.grad(lambda c: _rms_body_acc(c, bump=0.12))(1500.0)
+    grad = jax.jit(jax.grad(lambda c: _rms_body_acc(c, bump=0.12)))(1500.0)
     assert np.isfinite(grad) and np.isfinite(value)
     fd = finite_difference_grad(lambda c: float(_rms_body_acc(c, bump=0.12)), 1500.0, 1.0)
     # 1e-3: the contact kink makes the metric only piecewise smooth in c_s; FD straddles it

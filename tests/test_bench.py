@@ -132,7 +132,8 @@ def _margin_gradient_error(f, **settings):
         car = QuarterBench(c_s=c_s, c_t=200.0)
         return bench_run(car, AMPLITUDE, f, settle, 3, 100, settings).force_margin
 
-    grad = float(jax.grad(margin)(1500.0))
+    margin = jax.jit(margin)  # one forward program for both differences (bench_run is eager)
+    grad = float(jax.jit(jax.grad(margin))(1500.0))
     fd = finite_difference_grad(lambda c: float(margin(c)), 1500.0, 0.5)
     assert np.isfinite(grad)
     return abs(grad / fd - 1)

@@ -163,7 +163,8 @@ def test_gradient_through_shared_steps_matches_central_differences():
                                    scenario, settings)  # fmt: skip
         return jnp.sum(jnp.sqrt(jnp.mean(sol.qdd[:, :, 0] ** 2, axis=1)))
 
-    grad = jax.grad(objective)(1.0)
+    objective = jax.jit(objective)  # one forward program for both differences
+    grad = jax.jit(jax.grad(objective))(1.0)
     fd = finite_difference_grad(lambda s: float(objective(s)), 1.0, 1e-3)
     # 1e-4: central-difference truncation (h² ~ 1e-6) and solver noise (1e-10 / h) are below it
     np.testing.assert_allclose(grad, fd, rtol=1e-4)

@@ -411,7 +411,9 @@ def assert_grad_matches_fd(
     x = np.asarray(x, dtype=float)
     if x.ndim > 1:
         raise ValueError(f"x must be a float or a 1-D array; got shape {x.shape}")
-    grad = np.asarray(jax.grad(f)(jnp.asarray(x)), dtype=float)
+    # one compiled program for the gradient (an eager grad of a function that runs a simulation
+    # compiles and runs its pieces separately)
+    grad = np.asarray(jax.jit(jax.grad(f))(jnp.asarray(x)), dtype=float)
     if grad.shape != x.shape:
         raise ValueError(f"jax.grad(f) has shape {grad.shape}, x has shape {x.shape}")
     failures = []
