@@ -71,7 +71,8 @@ def local_bounds(bound: MetricBound, points, lo, hi):
 def evaluate_designs(metric: Callable, designs):
     """(values, gradients) of `metric` at `designs` (n, n_p): one vmapped `jax.value_and_grad`
     through the solver."""
-    values, grads = jax.vmap(jax.value_and_grad(metric))(jnp.asarray(designs, dtype=float))
+    batched = jax.jit(jax.vmap(jax.value_and_grad(metric)))  # one program, not its pieces
+    values, grads = batched(jnp.asarray(designs, dtype=float))
     return np.asarray(values), np.asarray(grads)
 
 
