@@ -132,7 +132,7 @@ def test_hitched_truck_runs_as_the_truck_with_the_trailer_in_its_coordinates(run
     truck = HitchedTrailerTruck()
     assert int(plain.status) == 0 and int(hitched.status) == 0
     # two adaptive runs at rtol 1e-8, atol 1e-9 of different state vectors: they agree to the
-    # tolerance accumulated over ~800 steps (measured 2.6e-8 m, 8e-5 m/s², 0.07 N of 2e5 N)
+    # tolerance accumulated over ~800 steps (measured 4.9e-8 m, 2.1e-4 m/s², 0.16 N of 2e5 N)
     names = TrailerTruck.coordinate_names
     assert_trajectories_close(hitched.q[:, SHARED], plain.q, rtol=0.0, atol=1e-6, names=names)
     assert_trajectories_close(hitched.qdd[:, SHARED], plain.qdd, rtol=0.0, atol=1e-3, names=names)
@@ -154,7 +154,7 @@ def test_hitched_truck_runs_as_the_truck_with_the_trailer_in_its_coordinates(run
                                    - float(truck.b) * p(plain.qd[:, 2]))  # fmt: skip
     reference = float(truck.m_t) * (zt_dd + jh.GRAVITY) - float(truck.k_s3) * s3 - float(truck.c_s3) * s3_rate
     assert np.ptp(reference) > 1e4  # the bump loads the hitch
-    # 25 t times the runs' 8e-5 m/s² difference: 2 N; 20 N leaves a margin (1e-4 of λ)
+    # 25 t times the runs' 2.1e-4 m/s² difference: 5 N; 20 N leaves a margin (3e-4 of λ)
     np.testing.assert_allclose(-lam, reference, rtol=0.0, atol=20.0)
 
 

@@ -29,7 +29,9 @@ import jax.scipy.linalg as jsl
 from jaxtyping import Array, Float
 
 from .._custom_types import Coordinates, MassMatrix, ScalarLike, State, Velocities
-from .euler_lagrange import check_coordinates, generalized_force_balance, mass_cholesky, mass_matrix
+from .euler_lagrange import (
+    check_coordinates, generalized_force_balance, inverse_mass_matrix, mass_cholesky, mass_matrix,
+)  # fmt: skip
 from .system import AbstractLagrangianSystem
 
 ConstraintMatrix = Float[Array, "n_constraint n_dof"]
@@ -161,6 +163,7 @@ def constrained_accelerations(
     *,
     baumgarte: Baumgarte = (0.0, 0.0),
     mass: MassMatrix | None = None,
+    inverse_mass: MassMatrix | None = None,
 ) -> tuple[Coordinates, ConstraintVector]:
     """(q̈, λ) from the saddle-point system [[M, Aᵀ], [A, 0]] [q̈; −λ] = [f; c].
 
@@ -173,6 +176,9 @@ def constrained_accelerations(
     - `baumgarte`: (α, β) [1/s], both ≥ 0; (0, 0) is no stabilisation.
     - `mass`: M formed once, for a system whose mass matrix is constant (otherwise M(t, q) is
       formed at every call).
+    - `inverse_mass`: M⁻¹ formed once (constant M): then the Schur complement replaces the dense
+      solve, λ = (A M⁻¹ Aᵀ)⁻¹ (c − A M⁻¹ f), q̈ = M⁻¹ (f + Aᵀ λ): matrix products and an m × m
+      solve (a division for one constraint), which vectorise over a batch of designs.
     """
     t = jnp.asarray(t, dtype=q.dtype)
     alpha, beta = _baumgarte_pair(baumgarte)
@@ -180,9 +186,15 @@ def constrained_accelerations(
     c = -drift - 2.0 * alpha * r
     if g is not None:
         c = c - beta**2 * g
-    M = mass_matrix(system, t, q) if mass is None else mass
     f = generalized_force_balance(system, t, q, qd)
     m = A.shape[0]
+    if inverse_mass is not None:
+        inv_m_at = inverse_mass @ A.T  # M⁻¹ Aᵀ, (n, m)
+        free = inverse_mass @ f  # the unconstrained q̈
+        schur, rhs = A @ inv_m_at, c - A @ free
+        lam = rhs / schur[0, 0] if m == 1 else jnp.linalg.solve(schur, rhs)
+        return free + inv_m_at @ lam, lam
+    M = mass_matrix(system, t, q) if mass is None else mass
     K = jnp.concatenate(
         [
             jnp.concatenate([M, A.T], axis=1),
@@ -239,12 +251,15 @@ class ConstrainedNormalForm(eqx.Module):
     - `system`: the constrained system.
     - `alpha`, `beta` [1/s]: Baumgarte rates (differentiable leaves).
     - `mass`: constant M, or None to form M(t, q) at every call.
+    - `inverse_mass`: its inverse (constant M): the multipliers then come from the Schur
+      complement (`constrained_accelerations`).
     """
 
     system: AbstractConstrainedSystem
     alpha: Float[Array, ""]
     beta: Float[Array, ""]
     mass: MassMatrix | None
+    inverse_mass: MassMatrix | None = None
 
     def _split(self, x: State):
         n = self.system.n_dof
@@ -259,7 +274,8 @@ class ConstrainedNormalForm(eqx.Module):
         """(q̈, λ) at state x."""
         q, qd = self._split(x)
         return constrained_accelerations(
-            self.system, t, q, qd, baumgarte=(self.alpha, self.beta), mass=self.mass
+            self.system, t, q, qd, baumgarte=(self.alpha, self.beta), mass=self.mass,
+            inverse_mass=self.inverse_mass,
         )
 
     def multipliers(self, t: ScalarLike, x: State) -> ConstraintVector:
@@ -286,8 +302,10 @@ def constrained_normal_form(
         )
     alpha, beta = _baumgarte_pair(baumgarte)
     system = system.prepared()
-    mass = None
+    mass = inverse = None
     if system.has_constant_mass_matrix():
         q0 = jnp.zeros(system.n_dof)
-        mass = mass_matrix(system, jnp.asarray(t0, q0.dtype), q0)
-    return ConstrainedNormalForm(system, alpha, beta, mass)
+        t0 = jnp.asarray(t0, q0.dtype)
+        mass = mass_matrix(system, t0, q0)
+        inverse = inverse_mass_matrix(system, t0, q0, check=False)
+    return ConstrainedNormalForm(system, alpha, beta, mass, inverse)

@@ -118,14 +118,16 @@ def ride_field(system: AbstractLagrangianSystem, vehicle, *, check: bool = True)
 
 
 def _field_constant(field):
-    """The per-design constant of a field (M⁻¹, or M of a constrained one), or None."""
-    return field.mass if isinstance(field, ConstrainedNormalForm) else field.inverse_mass
+    """The per-design constant of a field (M⁻¹, or (M, M⁻¹) of a constrained one), or None."""
+    if isinstance(field, ConstrainedNormalForm):
+        return field.mass, field.inverse_mass
+    return field.inverse_mass
 
 
 def _with_constant(field, system, constant):
     """`field` for `system` (same kind and rates) with its constant replaced by `constant`."""
     if isinstance(field, ConstrainedNormalForm):
-        return ConstrainedNormalForm(system, field.alpha, field.beta, constant)
+        return ConstrainedNormalForm(system, field.alpha, field.beta, *constant)
     return NormalForm(system, constant)
 
 
