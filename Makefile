@@ -1,10 +1,11 @@
-# Two commands: `make demo` (the main study) and `make test` (the whole suite).
+# Two commands: `make demo` (the main study) and `make test` (the suite, slow end-to-end checks
+# apart); `make test-all` adds the tests marked slow.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test test-all bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -15,8 +16,13 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/python experiments/01_truck_on_grade.py --out out
 
+PYTEST := $(BIN)/python -m pytest -n 2 --dist loadfile -q --durations=15
+
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 --dist loadfile -q --durations=25
+	$(PYTEST) -m "not slow"
+
+test-all: $(STAMP)
+	$(PYTEST)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/b1_planar_truck_sweep.py --out benchmarks/out

@@ -2,6 +2,8 @@
 
 import dataclasses
 
+import numpy as np
+
 import jaxhaul as jh
 
 ALL_VEHICLES = (jh.QuarterCar, jh.PlanarDumpTruck, jh.SpatialDumpTruck)
@@ -20,3 +22,26 @@ def undamped(vehicle):
     """The same vehicle with every damping coefficient set to zero."""
     names = [n for n in ("c_s", "c_t", "mu_s1", "mu_s2", "mu_w1", "mu_w2") if hasattr(vehicle, n)]
     return dataclasses.replace(vehicle, **{n: 0.0 for n in names})
+
+
+def step_error_bound(n_state: int, rtol: float, atol: float, scale):
+    """Bound on one accepted step's local error in a state component of largest magnitude
+    `scale` (array: one per component): sqrt(n_state) (rtol scale + atol).
+
+    diffrax's PID controller accepts a step when the RMS over the n_state components of
+    error / (atol + rtol |y|) is at most 1, so one component carries at most sqrt(n_state) of it.
+    """
+    return n_state**0.5 * (rtol * np.asarray(scale) + atol)
+
+
+def global_error_bound(num_steps, n_state: int, settings, scale):
+    """Allowance for the global error of one adaptive run, per state component, in the units of
+    `scale` (the largest magnitude of that component over the run; an array gives one bound per
+    component): accepted steps x `step_error_bound`.
+
+    In a damped or conservative system (no growing mode) local errors are carried forward
+    without amplification and add at most linearly over the accepted steps. Two runs of the
+    same equations then differ by at most the sum of their bounds, whatever steps each took and
+    however XLA rounds.
+    """
+    return float(num_steps) * step_error_bound(n_state, settings.rtol, settings.atol, scale)

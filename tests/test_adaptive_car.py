@@ -17,6 +17,9 @@ from jaxhaul._vehicle.adaptive_car import (
 )  # fmt: skip
 from jaxhaul._vehicle.base import AIR_DENSITY
 
+from .helpers import finite_difference_grad
+from .helpers_solver_bounds import EPS, fd_allowance, local_error
+
 CAR = AdaptiveCar()
 FLAT = jh.make_road(jh.FlatProfile())
 G = float(jh.GRAVITY)
@@ -109,19 +112,35 @@ def test_wheel_leaves_the_road_over_a_high_bump_and_its_normal_force_is_zero():
     assert np.sum(normal[:, 0] == 0.0) >= 2  # front wheel airborne over several samples
 
 
-def test_gradient_of_speed_gain_wrt_gear_ratio_matches_finite_differences():
-    def gain(i_k):
-        car = dataclasses.replace(CAR, i_k=i_k)
-        sol = simulate_car(car, FLAT, 20.0, 0.3, duration=1.0,
-                           settings=jh.SolverSettings(rtol=1e-10, atol=1e-12))  # fmt: skip
-        return sol.speed[-1] - sol.speed[0]
+GAIN_SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
 
-    grad = float(jax.jit(jax.grad(gain))(5.0))
-    h = 1e-3
-    fd = (float(gain(5.0 + h)) - float(gain(5.0 - h))) / (2 * h)
-    # smooth in i_k (engine in the flat part of its curve): central differences to h² ~ 1e-6,
-    # solver noise 1e-10 / h; 1e-4 relative covers both
-    assert grad == pytest.approx(fd, rel=1e-4)
+
+def _gain_run(i_k):
+    car = dataclasses.replace(CAR, i_k=i_k)
+    return simulate_car(car, FLAT, 20.0, 0.3, duration=0.5, settings=GAIN_SETTINGS)
+
+
+def _gain(i_k):
+    sol = _gain_run(i_k)
+    return sol.speed[-1] - sol.speed[0]
+
+
+def test_gradient_of_speed_gain_wrt_gear_ratio_matches_finite_differences():
+    # the speed gained in 0.5 s from 20 m/s at throttle 0.3, smooth in i_k (the engine in the
+    # flat part of its curve)
+    i_k, h = 5.0, 1e-3
+    grad = float(eqx.filter_jit(jax.grad(_gain))(jnp.asarray(i_k)))
+    # the differences (and the run below) call simulate_car itself: one compiled forward
+    fd = finite_difference_grad(lambda x: float(_gain(jnp.asarray(x))), i_k, h)
+    # `fd_allowance`: truncation (h / i_k)² / 6; noise from one step's local error in the
+    # speed, sqrt(24) (rtol |Ẋ| + atol) (the start speed is exact)
+    sol = _gain_run(jnp.asarray(i_k))
+    assert int(sol.status) == 0
+    xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
+    value_error = float(local_error(GAIN_SETTINGS.rtol, GAIN_SETTINGS.atol, xs)[12])
+    allowed = fd_allowance(i_k, h, grad, value_error)
+    assert allowed < 1e-3, allowed
+    assert abs(grad / fd - 1) < allowed, (grad, fd, allowed)
 
 
 CAR_CONFIG = """
@@ -168,7 +187,11 @@ def test_cli_simulates_and_sweeps_the_car_over_a_bump(tmp_path):
     x_front = ds["q"].sel(coordinate="X").values + float(CAR.L1)
     u = np.clip((x_front - 5.0) / 0.5, 0.0, 1.0)
     bump = 0.5 * 0.06 * (1.0 - np.cos(2 * np.pi * u))
-    np.testing.assert_allclose(ds["road_height"].sel(tire="front").values, bump, atol=1e-12)
+    # the same formula rounded differently: x_front to eps of itself (up to 25 m) takes u to
+    # 2 eps 25 / 0.5 plus its own rounding, and the bump is π H-Lipschitz in u (H = 0.06),
+    # plus eps H for the cosine and the products
+    atol = 0.06 * EPS * (np.pi * (2 * 25.0 / 0.5 + 4) + 4)
+    np.testing.assert_allclose(ds["road_height"].sel(tire="front").values, bump, atol=atol)
     # a 6 cm bump at 20 m/s throws the front wheel off the road: both separation criteria
     # see it, after the bump is reached and within the run
     assert float(ds["tire_force_min"]) == 0.0

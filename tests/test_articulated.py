@@ -4,8 +4,9 @@ the mass matrix, energy, and jax.grad through the solver against central differe
 
 Every run is a steady turn at 30 degrees of articulation (1 s ramp, 2 s hold, Tsit5 at
 rtol = atol = 1e-9, Baumgarte alpha = 2 /s for the no-slip model). The runs of each model class
-share one compiled program (module fixtures), so the file costs two forward compiles and one
-reverse-mode compile.
+share one compiled program (module fixtures), so the default run costs two forward compiles
+and one forward-mode (jvp) derivative compile; the reverse-mode gradient (a ~60 s compile on
+2 cores) is behind `slow`.
 """
 
 import math
@@ -88,8 +89,12 @@ def test_noslip_axle_lateral_velocity_is_zero(noslip):
 def test_noslip_radii_match_the_closed_forms(noslip):
     # Path radius |v|^3 / |v x a| of each axle centre at the end against (L_r + L_f cos g)/sin g
     # and (L_f + L_r cos g)/sin g. No-slip kinematics is exact once gamma' = 0, whatever the
-    # speed does, so only the solver error is left: rel 1e-6 (measured ~1e-8) against a sign or
-    # assignment error (front/rear swapped: 3.5 % for the offset hinge).
+    # speed does, so only the solver error is left: each accepted step keeps its local error
+    # below sqrt(6) (rtol |x| + atol) <= 1e-8 (|x| <= 3 m, rtol = atol = 1e-9), and these runs
+    # take ~70 accepted steps (steady_turn_articulated does not return the count; a diffrax
+    # solve of the same field counts 66-69), so the end state is within ~1e-6 absolute of the
+    # O(1) kinematic quantities and the ~6 m radius |v|^3/|v x a| within ~2e-7 relative:
+    # rel 1e-6. A sign or assignment error (front/rear swapped) is 3.5 % for the offset hinge.
     for run, geometry in zip(noslip, ({"L_f": 1.6, "L_r": 1.6}, OFFSET)):
         L_f, L_r = geometry["L_f"], geometry["L_r"]
         got = _scalars(run)
@@ -212,15 +217,26 @@ def _central_difference(L_f=1.6, rel_step=1e-4):
 
 
 # d R_front / d L_f of the stiff-tire model at speed (slip included), through the adaptive
-# solve, against central differences with h = 1e-4 L_f: the truncation error is O(h^2) ~ 1e-8
-# relative and the solver's noise ~ rtol R / h ~ 4e-5 m/m on a derivative ~ 1.5: rel 1e-4. The
-# kinematic value, cot(g) = 1.73, is a sanity bound (rel 0.25: slip changes it).
+# solve, against central differences with h = 1e-4 L_f: the truncation error is
+# h^2 R_fff / 6 ~ (h / L_f)^2 ~ 1e-8 relative (R varies on the scale L_f), and the solver's
+# noise is rtol R / h ~ 1e-9 x 6 m / 1.6e-4 m ~ 4e-5 m/m on a derivative ~ 1.5, i.e. ~2.5e-5
+# relative: rel 1e-4. The kinematic value, cot(g) = 1.73, is a sanity bound (rel 0.25: slip
+# changes it).
 
 
-@pytest.mark.slow_numerical
+def test_forward_mode_derivative_of_radius_against_central_differences(stiff):
+    # The fast sibling of the reverse-mode test below: the same solve differentiated in forward
+    # mode (diffrax ForwardMode, jax.jvp: about half the compile), the same central differences.
+    radius = _radius_of_L_f("forward")
+    _, tangent = jax.jit(lambda x: jax.jvp(radius, (x,), (jnp.ones_like(x),)))(jnp.asarray(1.6))
+    assert float(tangent) == pytest.approx(_central_difference(), rel=1e-4)
+    assert float(tangent) == pytest.approx(1.0 / math.tan(GAMMA), rel=0.25)
+
+
+@pytest.mark.slow
 def test_grad_of_radius_against_central_differences(stiff):
     # jax.grad (reverse mode, RecursiveCheckpointAdjoint, the default adjoint): ~60 s of compile
-    # on 2 cores. (diffrax's ForwardMode gives the same derivative, to 4e-12, at half the cost.)
+    # on 2 cores; the forward-mode test above checks the same derivative in the default run.
     grad = float(jax.jit(jax.grad(_radius_of_L_f("reverse")))(jnp.asarray(1.6)))
     assert grad == pytest.approx(_central_difference(), rel=1e-4)
     assert grad == pytest.approx(1.0 / math.tan(GAMMA), rel=0.25)

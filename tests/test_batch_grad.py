@@ -9,94 +9,142 @@ import numpy as np
 
 import jaxhaul as jh
 
-from jaxhaul.testing import assert_batch_equals_single, assert_grad_matches_fd
-
 from .helpers import finite_difference_grad
+from .helpers_batchsweep import assert_pair_close, pair_allowances, sensitivities
 
 SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
 
 
-def _planar_batch(factors):
-    return eqx.filter_vmap(lambda f: jh.PlanarDumpTruck(c_s1=1.2e6 * f, mu_s2=1.2e5 / f))(factors)
+def _planar(f):
+    return jh.PlanarDumpTruck(c_s1=1.2e6 * f, mu_s2=1.2e5 / f)
 
 
 def test_batch_equals_single_runs_and_has_batch_shapes():
-    road = jh.make_road(jh.SumProfile((jh.Harmonic(0.02, 7.0), jh.CosineBump(0.2, 2.0, 15.0))))
-    scenario = jh.Scenario(speed=10.0, duration=2.0, save_every=0.02)
+    # 1 s over a 2 cm wave and a 20 cm bump (at 5 m, reached at 0.5 s), default tolerances
+    road = jh.make_road(jh.SumProfile((jh.Harmonic(0.02, 7.0), jh.CosineBump(0.2, 2.0, 5.0))))
+    scenario = jh.Scenario(speed=10.0, duration=1.0, save_every=0.02)
+    settings = jh.SolverSettings()  # rtol 1e-8, atol 1e-9
     factors = jnp.array([0.5, 1.0, 1.7])
-    batch = jh.simulate_ride_batch(_planar_batch(factors), road, scenario, SETTINGS)
-    assert batch.q.shape == (3, 101, 5) and batch.tire_force.shape == (3, 101, 2)
+    batch = jh.simulate_ride_batch(eqx.filter_vmap(_planar)(factors), road, scenario, settings)
+    assert batch.q.shape == (3, 51, 5) and batch.tire_force.shape == (3, 51, 2)
     assert batch.status.shape == (3,) and np.all(np.asarray(batch.status) == 0)
-    # vmap fuses ops differently; rounding then flips a few step accept/reject decisions
-    # (1140 vs 1150 steps seen), so the two agree to the solver tolerance, not bitwise:
-    # 1e-7 of each output's scale covers rtol 1e-10 accumulated over ~1000 steps.
-    assert_batch_equals_single(_planar_batch(factors), road, scenario, SETTINGS, rtol=1e-7)
+    for i in range(3):
+        truck = _planar(factors[i])  # traced factor: one compiled single run for the three
+        single = jh.simulate_ride(truck, road, scenario, settings)
+        design = jax.tree_util.tree_map(lambda x: x[i], batch)
+        # vmap fuses ops differently; rounding then flips step accept/reject decisions, so the
+        # two are two solutions of one problem, each within its global-error bound
+        # N sqrt(n) (atol + rtol max|y|) (helpers_batchsweep), q̈ and tire forces through the
+        # field's sensitivity at equilibrium: the allowance is the sum of the two bounds.
+        allowed = pair_allowances(single, design, sensitivities(truck, road, scenario),
+                                  settings.rtol, settings.atol)  # fmt: skip
+        assert_pair_close(design, single, allowed, what=f"design {i}: ")
+
+
+# One compiled batch for the failure tests: 3 quarter cars, 0.5 s over a 5 cm bump at 3 m
+BUMP = jh.make_road(jh.CosineBump(0.05, 1.0, 3.0))
+SHORT = jh.Scenario(speed=10.0, duration=0.5, save_every=0.01)
+# max_steps 2000: ample for k_t 2e5 N/m (steps capped at 10 ms), too few for 2e11 N/m (Tsit5's
+# stability limit ~3.5 / ω, ω = sqrt(2e11 / 40) = 7e4 rad/s: ~1e4 steps in 0.5 s)
+BUDGET = dataclasses.replace(jh.SolverSettings(), max_steps=2000)
+
+
+def _cars(**values):
+    (name, v), = values.items()
+    return eqx.filter_vmap(lambda x: jh.QuarterCar(**{name: x}))(jnp.array(v))
 
 
 def test_failed_design_is_flagged_and_does_not_disturb_the_others():
-    road = jh.make_road(jh.CosineBump(0.05, 1.0, 3.0))
-    scenario = jh.Scenario(speed=10.0, duration=1.0, save_every=0.01)
-    good = dataclasses.replace(jh.SolverSettings(), max_steps=2000)
-    cars = eqx.filter_vmap(lambda k: jh.QuarterCar(k_t=k))(jnp.array([2e5, 2e11, 3e5]))
-    batch = jh.simulate_ride_batch(cars, road, scenario, good)  # 2e11 N/m: too stiff for 2000 steps
+    batch = jh.simulate_ride_batch(_cars(k_t=[2e5, 2e11, 3e5]), BUMP, SHORT, BUDGET)
     assert [int(s) for s in batch.status] == [0, 1, 0]
     assert "max steps" in jh.status_reason(int(batch.status[1]))
-    alone = jh.simulate_ride_batch(
-        jax.tree_util.tree_map(lambda x: x[jnp.array([0, 2])], cars), road, scenario, good
-    )
-    np.testing.assert_array_equal(np.asarray(batch.q)[[0, 2]], np.asarray(alone.q))
+    # the same batch with the failing design replaced by a good one (same shape: no recompile)
+    alone = jh.simulate_ride_batch(_cars(k_t=[2e5, 2e5, 3e5]), BUMP, SHORT, BUDGET)
+    assert [int(s) for s in alone.status] == [0, 0, 0]
+    np.testing.assert_array_equal(np.asarray(batch.q)[[0, 2]], np.asarray(alone.q)[[0, 2]])
 
 
-def _rms_body_acc(c_s, contact="unilateral", bump=0.02):
-    car = jh.QuarterCar(c_s=c_s, tire_contact=contact)
+def test_non_positive_mass_in_a_batch_is_flagged_not_raised():
+    batch = jh.simulate_ride_batch(_cars(m_u=[40.0, -5.0, 40.0]), BUMP, SHORT, BUDGET)
+    assert [int(s) for s in batch.status] == [0, 22, 0]
+    assert "not positive definite" in jh.status_reason(22)
+
+
+def _rms_body_acc(c_s, bump):
+    car = jh.QuarterCar(c_s=c_s)  # unilateral tire
     road = jh.make_road(jh.CosineBump(bump, 1.0, 2.0))
-    scenario = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
+    scenario = jh.Scenario(speed=10.0, duration=0.6, save_every=0.005)  # the bump is at 0.2-0.3 s
     solution = jh.simulate_ride(car, road, scenario, SETTINGS)
-    return jnp.sqrt(jnp.mean(solution.qdd[:, 0] ** 2))
+    return jnp.sqrt(jnp.mean(solution.qdd[:, 0] ** 2)), solution.tire_force
+
+
+# one compiled program, (metric, tire forces) and d metric / d c_s, for the two tests below
+# (bump height traced); the finite differences evaluate it too
+_run = jax.jit(jax.value_and_grad(_rms_body_acc, has_aux=True))
+
+
+def _rms(c_s, bump):
+    return _run(c_s, bump)[0][0]
+
+
+def _rms_grad(c_s, bump):
+    return _run(c_s, bump)[1]
+
+
+def _force(c_s, bump):
+    return _run(c_s, bump)[0][1]
+
+
+def _fd(bump, c_s, h):
+    return finite_difference_grad(lambda c: float(_rms(c, bump)), c_s, h)
 
 
 def test_gradient_through_simulation_matches_central_differences():
     # a 2 cm bump: the tire stays in contact, so the metric is smooth in c_s
-    # 1e-4: central-difference truncation (h²) and solver noise (1e-10 / h) are both below it
-    assert_grad_matches_fd(_rms_body_acc, 1500.0, rtol=1e-4, h=1.0)
+    assert float(_force(1500.0, 0.02).min()) > 0.0
+    grad, fd = float(_rms_grad(1500.0, 0.02)), _fd(0.02, 1500.0, 10.0)
+    # rtol 1e-4 = truncation + noise of the central difference at h = 10 N s/m:
+    # truncation h² |f'''| / 6: the metric varies with c_s on the scale of c_s (it enters through
+    # the damping ratio), |f'''| ~ 6 |f'| / c_s², so (h / c_s)² = 4.4e-5 relative;
+    # noise: the solver's error of f, ~ N rtol |f| (N < 1e3 accepted steps, rtol 1e-10), enters
+    # as 2 · 1e-7 |f| / 2h against |f'| ~ |f| / c_s: 1e-7 c_s / h = 1.5e-5 relative.
+    np.testing.assert_allclose(grad, fd, rtol=1e-4)
+
+
+def test_gradient_is_finite_and_correct_across_lift_off():
+    value = float(_rms(1500.0, 0.12))
+    assert float(_force(1500.0, 0.12).min()) == 0.0  # the wheel really leaves the road
+    grad = float(_rms_grad(1500.0, 0.12))
+    assert np.isfinite(grad) and np.isfinite(value)
+    fd = _fd(0.12, 1500.0, 5.0)
+    # 1e-3: the contact kink makes the metric only piecewise smooth in c_s (the lift-off
+    # instants move with c_s), so f''' is larger than on the smooth side; at h = 5 the smooth
+    # parts give (h / c_s)² = 1.1e-5 (truncation, as above) and 1e-7 c_s / h = 3e-5 (noise),
+    # leaving 1e-3 for the curvature the lift-off adds between c_s ± h
+    np.testing.assert_allclose(grad, fd, rtol=1e-3)
 
 
 def test_gradient_with_respect_to_the_whole_vehicle():
     road = jh.make_road(jh.Harmonic(0.02, 5.0))
-    scenario = jh.Scenario(speed=10.0, duration=1.0, save_every=0.01)
+    scenario = jh.Scenario(speed=10.0, duration=0.5, save_every=0.01)
 
     def loss(truck):
         solution = jh.simulate_ride(truck, road, scenario, SETTINGS)
         return jnp.mean(solution.tire_force[:, 0] ** 2) * 1e-10
 
     truck = jh.PlanarDumpTruck(tire_contact="bilateral")
-    grads = eqx.filter_jit(eqx.filter_grad(loss))(truck)
+    # one compiled program for the gradient and the finite differences' values
+    value_and_grad = eqx.filter_jit(eqx.filter_value_and_grad(loss))
+    _, grads = value_and_grad(truck)
     assert isinstance(grads, jh.PlanarDumpTruck)
-    h = 1e-4 * float(truck.c_w1)
+    assert all(np.isfinite(g) for g in jax.tree_util.tree_leaves(eqx.filter(grads, eqx.is_array)))
+    h = 3e-3 * float(truck.c_w1)
     fd = finite_difference_grad(
-        lambda c: float(loss(dataclasses.replace(truck, c_w1=c))), float(truck.c_w1), h
-    )
+        lambda c: float(value_and_grad(dataclasses.replace(truck, c_w1=jnp.asarray(c)))[0]),
+        float(truck.c_w1), h,
+    )  # fmt: skip
+    # rtol 1e-4 = truncation + noise at the relative step h / c_w1 = 3e-3: the loss varies
+    # with the tire stiffness on the scale of c_w1, so truncation (h / c_w1)² = 9e-6 relative;
+    # the solver's error of the loss, ~ N rtol (N < 1e3, rtol 1e-10) = 1e-7 relative, enters
+    # the difference as 1e-7 / 3e-3 = 3.3e-5 relative
     np.testing.assert_allclose(grads.c_w1, fd, rtol=1e-4)
-
-
-def test_gradient_is_finite_and_correct_across_lift_off():
-    value = _rms_body_acc(1500.0, bump=0.12)
-    force = jh.simulate_ride(
-        jh.QuarterCar(), jh.make_road(jh.CosineBump(0.12, 1.0, 2.0)),
-        jh.Scenario(speed=10.0, duration=1.5, save_every=0.005), SETTINGS,
-    ).tire_force  # fmt: skip
-    assert float(force.min()) == 0.0  # the wheel really leaves the road
-    grad = jax.jit(jax.grad(lambda c: _rms_body_acc(c, bump=0.12)))(1500.0)
-    assert np.isfinite(grad) and np.isfinite(value)
-    fd = finite_difference_grad(lambda c: float(_rms_body_acc(c, bump=0.12)), 1500.0, 1.0)
-    # 1e-3: the contact kink makes the metric only piecewise smooth in c_s; FD straddles it
-    np.testing.assert_allclose(grad, fd, rtol=1e-3)
-
-
-def test_non_positive_mass_in_a_batch_is_flagged_not_raised():
-    road = jh.make_road(jh.CosineBump(0.05, 1.0, 3.0))
-    scenario = jh.Scenario(speed=10.0, duration=0.5, save_every=0.01)
-    cars = eqx.filter_vmap(lambda m: jh.QuarterCar(m_u=m))(jnp.array([40.0, -5.0]))
-    batch = jh.simulate_ride_batch(cars, road, scenario)
-    assert int(batch.status[0]) == 0 and int(batch.status[1]) == 22
-    assert "not positive definite" in jh.status_reason(22)

@@ -1,9 +1,9 @@
 """The bench stand (seed 002): separation onset, amplitudes and traces against closed forms."""
 
+import dataclasses
 import json
-import subprocess
-import sys
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -12,12 +12,17 @@ import xarray as xr
 from scipy.optimize import brentq
 
 import jaxhaul as jh
-from jaxhaul._analysis.bench import bench_run, bench_sweep, settle_time
+from jaxhaul._analysis.bench import (
+    bench_run, bench_sweep, BENCH_SETTINGS, MIN_SETTLE_PERIODS, settle_time,
+)  # fmt: skip
 from jaxhaul._analysis.bench_cli import parse_bench_config
 from jaxhaul._config import ConfigError
-from jaxhaul._vehicle.quarter_bench import QuarterBench
+from jaxhaul._simulate.integrate import integrate
+from jaxhaul._simulate.ride import _start
+from jaxhaul._vehicle.quarter_bench import bench_speed, bench_support, QuarterBench
 
 from .helpers import finite_difference_grad
+from .helpers_solver_bounds import fd_allowance, global_error
 
 CAR = QuarterBench(c_t=200.0)  # tire damping on: force and R > R0 criteria differ slightly
 AMPLITUDE = 0.05
@@ -50,9 +55,12 @@ def _closed_form_onset(car):
     return brentq(margin, fs[i - 1], fs[i], xtol=1e-12)
 
 
+SWEEP_RANGE, SWEEP_POINTS = (0.5, 25.0), 24  # the CLI test below runs the same shapes
+
+
 @pytest.fixture(scope="module")
 def sweep():
-    return bench_sweep(CAR, AMPLITUDE, np.geomspace(0.5, 25.0, 24))
+    return bench_sweep(CAR, AMPLITUDE, np.geomspace(*SWEEP_RANGE, SWEEP_POINTS))
 
 
 def test_separation_onset_matches_the_linear_closed_form(sweep):
@@ -91,19 +99,103 @@ def test_above_onset_the_wheel_separates_and_never_pulls(sweep):
     assert np.all(np.asarray(r.status) == 0)
 
 
+@eqx.filter_jit
+def _bench_steps(car, frequency, settle, periods, samples, settings):
+    """`bench_run`'s two integrations again, from the same arguments (so the same steps): the
+    accepted steps of both and the window's states (z_s, z_u, ż_s, ż_u), for error bounds."""
+    if settings.checkpoints is None:
+        settings = dataclasses.replace(settings, checkpoints=settings.max_steps)
+    frequency = jnp.asarray(frequency, dtype=float)
+    period = 1.0 / frequency
+    t_settle = jnp.maximum(settle, MIN_SETTLE_PERIODS * period)
+    ts = t_settle + jnp.linspace(0.0, periods, periods * samples + 1) * period
+    scenario = jh.Scenario(speed=bench_speed(frequency))
+    system, _, x0, _ = _start(car, bench_support(AMPLITUDE), scenario, False)
+    settling = integrate(system, jnp.stack([jnp.zeros(()), t_settle]), x0, settings, throw=False)
+    settled = jnp.concatenate([settling.q[-1], settling.qd[-1]])
+    traj = integrate(system, ts, settled, settings, throw=False)
+    return settling.num_steps + traj.num_steps, jnp.concatenate([traj.q, traj.qd], axis=1)
+
+
 def test_separation_is_resolved_not_stepped_over():
     # a fast return onto the support inside one step would leave the wheel in free flight: the
-    # separated fraction and the force must not change when steps and samples are halved
-    f = 12.0
-    settle = settle_time(CAR)
-    base = bench_run(CAR, AMPLITUDE, f, settle, 5, 200)
-    fine = bench_run(CAR, AMPLITUDE, f, settle, 5, 400,
-                     jh.SolverSettings(rtol=1e-11, atol=1e-12))  # fmt: skip
-    # one sample of 1000 (the coarser resolution) in the separated fraction
-    assert float(base.separated_fraction) == pytest.approx(float(fine.separated_fraction),
-                                                           abs=1.5e-3)  # fmt: skip
-    np.testing.assert_allclose(base.tire_force, fine.tire_force[::2], rtol=0,
-                               atol=1e-6 * float(np.max(fine.tire_force)))  # fmt: skip
+    # separated fraction and the force must not change when steps and samples are halved.
+    # Settling for MIN_SETTLE_PERIODS periods only (settle 0): a stepped-over return needs no
+    # steady state to show
+    f, settle, periods = 12.0, 0.0, 5
+    fine_settings = jh.SolverSettings(rtol=1e-11, atol=1e-12)
+    base = bench_run(CAR, AMPLITUDE, f, settle, periods, 200)
+    fine = bench_run(CAR, AMPLITUDE, f, settle, periods, 400, fine_settings)
+    assert int(base.status) == 0 and int(fine.status) == 0
+    # each run's global error (damped: accepted steps x one step's local error, per state
+    # component), summed: what the two may differ by
+    error = (_run_error(CAR, f, settle, periods, 200, BENCH_SETTINGS)
+             + _run_error(CAR, f, settle, periods, 400, fine_settings))  # fmt: skip
+    e_z, e_v = float(error[1]), float(error[3])  # the wheel's height and rate
+    # F = k_t δ + c_t δ' in contact (δ the support less z_u), 0 off: k_t e_z + c_t e_v, except
+    # at samples within e_z of a landing (δ = 0), where the damped tire's force jumps
+    e_force = float(CAR.k_t) * e_z + float(CAR.c_t) * e_v
+    force_base, force_fine = np.asarray(base.tire_force), np.asarray(fine.tire_force)[::2]
+    landing = np.abs(np.asarray(fine.wheel_support_distance)[::2]) <= e_z
+    assert landing.sum() <= 2 * (periods + 1)  # at most a sample per switch: the check is real
+    np.testing.assert_allclose(force_base[~landing], force_fine[~landing], rtol=0, atol=e_force)
+    assert e_force < 1e-3 * float(np.max(force_fine))  # a missed return is a missed impulse
+    # separated fraction (force <= 0 over the window's samples): on the common sample times
+    # the two runs classify a sample differently only where it is ambiguous, within e_z of a
+    # landing or a force within e_force of 0 in either run
+    common = slice(0, periods * 200)
+    ambiguous = landing | ((force_fine > 0) & (force_fine <= e_force)) | (
+        (force_base > 0) & (force_base <= e_force))
+    fine_mask = np.asarray(fine.tire_force)[: periods * 400] <= 0.0
+    fine_common = float(np.mean(fine_mask[::2]))
+    assert float(base.separated_fraction) == pytest.approx(
+        fine_common, abs=ambiguous[common].sum() / (periods * 200) + 1e-15)
+    # and the fine run's own fraction over twice the samples: each separated interval holds
+    # c samples of it and floor or ceil(c / 2) of the common ones, so <= 1/2 sample an interval
+    intervals = int(np.sum(np.diff(fine_mask.astype(int)) == 1) + fine_mask[0])
+    assert intervals >= periods - 1  # the wheel separates about every period
+    assert float(fine.separated_fraction) == pytest.approx(
+        fine_common, abs=intervals / (periods * 400) + 1e-15)
+
+
+def _run_error(car, f, settle, periods, samples, settings):
+    steps, xs = _bench_steps(car, f, settle, periods, samples, settings)
+    return global_error(steps, settings.rtol, settings.atol, np.asarray(xs))
+
+
+# central differences of the margin in c_s at 1500 N s/m; 3 periods at 100 samples and
+# MIN_SETTLE_PERIODS periods of settling (settle 0): the cost of the test, not its accuracy
+# (a derivative of the run needs no steady state). One compiled forward and one reverse
+# program per settings, shared by both frequencies (traced)
+GRAD_C_S, GRAD_H = 1500.0, 0.5
+
+
+def _margin_run(c_s, f, settings):
+    return bench_run(QuarterBench(c_s=c_s, c_t=200.0), AMPLITUDE, f, 0.0, 3, 100, settings)
+
+
+_margin_forward = eqx.filter_jit(_margin_run)
+_margin_grad = eqx.filter_jit(jax.grad(lambda c_s, f, s: _margin_run(c_s, f, s).force_margin))
+
+
+def _margin_gradient_error(f, contact_events):
+    """|grad / fd - 1| of the force margin and its allowance (`fd_allowance`), with the run."""
+    settings = jh.SolverSettings(rtol=1e-11, atol=1e-12, contact_events=contact_events)
+    f = jnp.asarray(f)
+    run = _margin_forward(jnp.asarray(GRAD_C_S), f, settings)
+    grad = float(_margin_grad(jnp.asarray(GRAD_C_S), f, settings))
+    fd = finite_difference_grad(
+        lambda c: float(_margin_forward(jnp.asarray(c), f, settings).force_margin), GRAD_C_S,
+        GRAD_H)  # fmt: skip
+    assert np.isfinite(grad)
+    # one step's local error in the margin (k_t δ + c_t δ') / F_static: sqrt(4) (rtol |x| +
+    # atol) in z_u and ż_u, with |z| < 1 m (static compression 0.13 m, support 0.05 m, flights
+    # of cm) and |ż| < 2π 20 Hz x 1 m (motions below 1 m at the support's frequency or the
+    # wheel-hop mode's, ~10 Hz)
+    e_z = 2 * (settings.rtol * 1.0 + settings.atol)
+    e_v = 2 * (settings.rtol * 2 * np.pi * 20.0 + settings.atol)
+    value_error = (float(CAR.k_t) * e_z + float(CAR.c_t) * e_v) / float(run.static_tire_force)
+    return abs(grad / fd - 1), fd_allowance(GRAD_C_S, GRAD_H, grad, value_error), run
 
 
 @pytest.mark.parametrize("f", [
@@ -111,32 +203,20 @@ def test_separation_is_resolved_not_stepped_over():
     9.0,  # above it: the wheel lands and lifts off every period
 ])  # fmt: skip
 def test_gradient_of_the_force_margin_wrt_damping_matches_finite_differences(f):
-    # central difference: h = 0.5 N s/m gives truncation ~h^2 f''' and solver noise 1e-11/h;
-    # the sampled minimum's argmin is piecewise constant in c_s. Measured: 1e-6 below onset,
-    # 5e-8 above (steps ended at the contact changes, saltation at the damped landing, every
-    # step stored), so 1e-5 relative
-    assert _margin_gradient_error(f, contact_events=True) < 1e-5
+    # the sampled minimum's argmin is piecewise constant in c_s; above onset steps end at the
+    # contact changes (saltation at the damped landing, every step stored)
+    error, allowed, run = _margin_gradient_error(f, contact_events=True)
+    separates = float(run.separated_fraction) > 0.0
+    assert separates == (f > 5.0) and (float(run.min_force_ratio) > 0.0) == (f < 5.0)
+    assert allowed < 1e-4, allowed
+    assert error < allowed, (error, allowed)
 
 
 def test_without_contact_events_the_gradient_above_onset_is_biased():
     # the check that the test above can fail: stepping over the damped tire's landings loses
-    # the saltation term (the force jumps by c_t δ' there): 0.86 % measured
-    assert _margin_gradient_error(9.0, contact_events=False) > 1e-3
-
-
-def _margin_gradient_error(f, **settings):
-    settle = settle_time(CAR)
-    settings = jh.SolverSettings(rtol=1e-11, atol=1e-12, **settings)
-
-    def margin(c_s):  # 3 periods at 100 samples: the cost of the test, not its accuracy
-        car = QuarterBench(c_s=c_s, c_t=200.0)
-        return bench_run(car, AMPLITUDE, f, settle, 3, 100, settings).force_margin
-
-    margin = jax.jit(margin)  # one forward program for both differences (bench_run is eager)
-    grad = float(jax.jit(jax.grad(margin))(1500.0))
-    fd = finite_difference_grad(lambda c: float(margin(c)), 1500.0, 0.5)
-    assert np.isfinite(grad)
-    return abs(grad / fd - 1)
+    # the saltation term (the force jumps by c_t δ' there): off by more than the allowance
+    error, allowed, _ = _margin_gradient_error(9.0, contact_events=False)
+    assert error > allowed, (error, allowed)
 
 
 def test_config_errors_name_the_field():
@@ -173,9 +253,13 @@ def test_simulate_and_sweep_run_the_bench_at_one_support_motion(tmp_path):
     assert main(["simulate", str(config), "--out", str(tmp_path / "run.nc")]) == 0
     ds = xr.open_dataset(tmp_path / "run.nc")
     t = ds["time"].values
-    # the support under the tire is the bench's motion A sin(2 pi f t)
+    # the support under the tire is the bench's motion A sin(2 pi f t): the same function
+    # rounded differently; the phase 2 pi f t (up to 2 pi 9 x 2 s) is a product of three
+    # factors (3 eps of itself, either way), and A sin is A-Lipschitz, plus eps A for the sine
+    # and the product by A in each
+    eps = np.finfo(float).eps
     np.testing.assert_allclose(ds["road_height"].values[:, 0], 0.05 * np.sin(2 * np.pi * 9.0 * t),
-                               atol=1e-12)  # fmt: skip
+                               atol=0.05 * eps * (6 * 2 * np.pi * 9.0 * 2.0 + 4))  # fmt: skip
     assert float(ds["tire_force"].min()) == 0.0  # 9 Hz is above the onset: the wheel separates
     assert float(ds["liftoff_time"]) > 0.05 and float(ds["separated_time_r0"]) > 0.05
     assert 0.0 < float(ds["liftoff_onset"]) < 2.0
@@ -185,21 +269,23 @@ def test_simulate_and_sweep_run_the_bench_at_one_support_motion(tmp_path):
     assert np.all(sweep["liftoff_time"].values > 0.0)
 
 
-def test_cli_prints_the_contract_json(tmp_path):
+def test_cli_prints_the_contract_json(tmp_path, capsys, sweep):
+    # in-process (`jaxhaul._cli.main`), over the sweep fixture's frequency count: the batched
+    # program compiled for the fixture (same car structure and shapes) runs this one too
+    from jaxhaul._cli import main
+
     config = tmp_path / "bench.toml"
     config.write_text(
-        '[vehicle]\nmodel = "quarter-bench"\n'
-        '[scenario]\namplitude = 0.05\nfrequencies = { range = [2.0, 9.0], points = 6 }\n'
+        '[vehicle]\nmodel = "quarter-bench"\n[scenario]\namplitude = 0.05\n'
+        f"frequencies = {{ range = [{SWEEP_RANGE[0]}, {SWEEP_RANGE[1]}], points = {SWEEP_POINTS} }}\n"
     )
-    out = subprocess.run([sys.executable, "-m", "jaxhaul", "bench", str(config), "--json",
-                          "--plot", str(tmp_path / "plots")],
-                         capture_output=True, text=True, timeout=300)  # fmt: skip
-    assert out.returncode == 0, out.stderr
-    report = json.loads(out.stdout)
+    assert main(["bench", str(config), "--json", "--plot", str(tmp_path / "plots")]) == 0
+    report = json.loads(capsys.readouterr().out)
     for key in ("frequencies_hz", "min_force_ratio", "separated_fraction", "body_acc_amplitude",
                 "body_disp_amplitude", "onset_hz"):  # fmt: skip
         assert key in report
-    assert len(report["frequencies_hz"]) == 6
+    assert len(report["frequencies_hz"]) == SWEEP_POINTS
+    # the onset's error budget: see test_separation_onset_matches_the_linear_closed_form
     assert report["onset_hz"] == pytest.approx(_closed_form_onset(QuarterBench()), rel=2e-4)
     assert (tmp_path / "plots" / "bench_traces.png").stat().st_size > 10_000
 
@@ -208,7 +294,7 @@ def test_cli_prints_the_contract_json(tmp_path):
 def test_adaptive_suspension_keeps_the_energy_balance(law):
     """ΔE + W_dissipated = W_road with the seed-002 elements on: progressive spring with a bump
     stop (engaged over the bump), adaptive damper and dry friction, the wheel lifting off."""
-    from .test_energy import _balance, _ride_powers
+    from .test_energy import _balance, _check_balance, _ride_powers
 
     # s is measured from the spring-free length: the static compression is about 0.13 m here,
     # so a 0.16 m clearance engages the stop over the bump
@@ -221,13 +307,15 @@ def test_adaptive_suspension_keeps_the_energy_balance(law):
     x0, ok = jh.initial_state(car, road, scenario)
     assert bool(ok)
     ts = jnp.linspace(0.0, 1.5, 301)
-    dE, w_diss, w_in = _balance(system, _ride_powers(system, system, lambda t, q, qd: (q, qd)),
-                                x0, ts)  # fmt: skip
+    balance = _balance(system, _ride_powers(system, system, lambda t, q, qd: (q, qd)), x0, ts)
+    w_diss, w_in = balance.w_diss, balance.w_in
     sol = jh.simulate_ride(car, road, scenario)
     assert float(jnp.max(sol.suspension_compression)) > 0.16  # the bump stop is reached
     assert float(jnp.min(sol.tire_force)) == 0.0  # and the wheel lifts off
-    scale = float(jnp.max(jnp.abs(w_in)))
+    scale = float(np.max(np.abs(w_in)))
     assert scale > 10.0
-    assert float(jnp.min(jnp.diff(w_diss))) >= -1e-9 * scale  # every element dissipates
-    # 1e-7 of the work scale, as for the plain models (tests/test_energy.py)
-    np.testing.assert_allclose(dE + w_diss, w_in, rtol=0, atol=1e-7 * scale)
+    # every element dissipates: W_diss never decreases by more than the error bounds of two
+    # of its samples (`_balance`)
+    assert float(np.min(np.diff(w_diss))) >= -2 * balance.w_diss_error
+    # the solver's bound on ΔE + W_diss - W_in, as for the plain models (tests/test_energy.py)
+    _check_balance(balance, scale)

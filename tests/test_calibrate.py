@@ -1,7 +1,6 @@
 """Calibration (`jaxhaul._analysis.calibrate`, `jaxhaul calibrate`): round trip on synthetic
 data, coverage of the Gauss-Newton standard errors, identifiability warnings, CLI and config."""
 
-import argparse
 import json
 
 import numpy as np
@@ -11,9 +10,7 @@ import jaxhaul as jh
 from jaxhaul._analysis.calibrate import (
     CalibrationProblem, gauss_newton_statistics, identifiability_warnings,
 )  # fmt: skip
-from jaxhaul._analysis.calibrate_cli import (
-    add_calibrate_parser, parse_calibrate_config, read_data_csv,
-)  # fmt: skip
+from jaxhaul._analysis.calibrate_cli import parse_calibrate_config, read_data_csv
 from jaxhaul._config import ConfigError
 
 TRUE = {"c_s": 1500.0, "k_s": 2.0e4}
@@ -50,7 +47,13 @@ def test_round_trip(truth):
     # s² ~ χ²_ν/ν with ν = 150: sd 0.115, so [0.6, 1.4] is > 3 sd either side
     assert 0.6 < result.residual_variance < 1.4
     assert result.warnings == []  # well-posed: must not warn
-    assert result.condition_number < 1e3  # two well-separated parameters (≈ 2 here)
+    # two parameters: the column-scaled normal matrix is [[1, c], [c, 1]], c the cosine of J's
+    # columns, so cond = (1 + |c|) / (1 - |c|) and the estimates' correlation is -c: the
+    # identity to rounding (eigenvalues 1 ± c of a 2x2 in float64, relative 1e-12 x cond), and
+    # no warning (|correlation| <= 0.99) bounds cond by 1.99 / 0.01 = 199
+    c = abs(result.correlation[0, 1])
+    np.testing.assert_allclose(result.condition_number, (1 + c) / (1 - c), rtol=1e-9)
+    assert result.condition_number <= 199
     report = result.report()
     json.dumps(report)  # JSON-ready
     assert report["log_space"] == {"c_s": True, "k_s": True}
@@ -80,7 +83,10 @@ def test_identifiability_warns_on_scaling_symmetry(truth):
     problem = CalibrationProblem(truth["car"], truth["road"], truth["scenario"], params=params,
                                  outputs=["body_acc"])  # fmt: skip
     r = problem.fit(truth["ts"], truth["clean"][:, :1], noise=[0.2], solve=False)
-    assert r.condition_number > 1e8  # exact symmetry: only solver rounding keeps it finite
+    # exact symmetry: J v = 0 for v = (1, ..., 1) but for the sensitivities' solver error,
+    # relative ~rtol = 1e-8 of each column, so the scaled J's singular values span at least
+    # ~1e7 and cond (their ratio squared) > 1e14; the warning's limit is 1e8
+    assert r.condition_number > 1e8
     assert any("ill-conditioned" in w for w in r.warnings)
 
 
@@ -98,7 +104,9 @@ def test_correlation_warning_and_statistics():
     s2 = r @ r / (200 - 3)
     cov_theta = s2 * np.linalg.inv(J.T @ J)
     D = np.diag([2.0, 1.0, 1.0])
-    np.testing.assert_allclose(st["covariance"], D @ cov_theta @ D, rtol=1e-8)  # float64 inverse
+    # two float64 inverses of normal matrices with cond ~ 2 / (1 - 0.9998) = 1e4 (the
+    # column scaling only lowers it): each relative error ~ eps x cond = 2e-12, within 1e-8
+    np.testing.assert_allclose(st["covariance"], D @ cov_theta @ D, rtol=1e-8)
     # a zero column (a parameter the outputs do not see) is singular: infinite cond, no cov
     st0 = gauss_newton_statistics(np.stack([a, 0 * a], axis=1), r, np.ones(2))
     assert st0["condition_number"] == np.inf and np.isnan(st0["covariance"]).all()
@@ -140,11 +148,9 @@ def test_cli(truth, tmp_path, capsys):
     acc = truth["clean"][:, 0] + np.random.default_rng(7).normal(size=len(ts)) * 0.2
     keep = ts <= truth["scenario"].duration  # the data must lie inside the simulated span
     cfg, csv = _write(tmp_path, ts[keep], acc[keep], params='["c_s", "time_shift"]')
-    parser = argparse.ArgumentParser()
-    add_calibrate_parser(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["calibrate", str(cfg), str(csv), "--json",
-                              "--plot", str(tmp_path / "plots")])  # fmt: skip
-    assert args.func(args) == 0
+    from jaxhaul._cli import main
+
+    assert main(["calibrate", str(cfg), str(csv), "--json", "--plot", str(tmp_path / "plots")]) == 0
     report = json.loads(capsys.readouterr().out)
     assert json.loads((tmp_path / "cal.calibrate.json").read_text()) == report  # results file
     for key in ("estimates", "std_errors", "correlation", "condition_number", "warnings", "cost"):

@@ -91,7 +91,15 @@ def _write(tmp_path, config: dict) -> str:
     return str(path)
 
 
-def test_cli_simulate_writes_the_contract_dataset(tmp_path):
+@pytest.fixture(scope="module")
+def direct():
+    """The CLI's run of QUARTER with a 15 cm bump, called directly (CLI runs use throw=False)."""
+    return jh.simulate_ride(jh.QuarterCar(), jh.make_road(jh.CosineBump(0.15, 1.0, 2.0)),
+                            jh.Scenario(speed=10.0, duration=0.5, save_every=0.01),
+                            throw=False)  # fmt: skip
+
+
+def test_cli_simulate_writes_the_contract_dataset(tmp_path, direct):
     config = _with(QUARTER, "road", height=0.15)  # big enough to lift the wheel off
     out = tmp_path / "run.nc"
     assert main(["simulate", _write(tmp_path, config), "--out", str(out)]) == 0
@@ -102,8 +110,9 @@ def test_cli_simulate_writes_the_contract_dataset(tmp_path):
         assert "units" in ds[name].attrs
     np.testing.assert_allclose(ds.time.values[[0, -1]], [0.0, 0.5], rtol=0, atol=1e-15)
     assert int(ds.status) == 0 and float(ds.tire_force.min()) == 0.0
-    direct = jh.simulate_ride(jh.QuarterCar(), jh.make_road(jh.CosineBump(0.15, 1.0, 2.0)),
-                              jh.Scenario(speed=10.0, duration=0.5, save_every=0.01))  # fmt: skip
+    # the same solve at the same settings, written as float64: equal but for the rounding of
+    # XLA's fusion of the two compiled programs (a few ulps per operation); 1e-12 is far below
+    # what a different step sequence would give (the solver tolerance, 1e-8)
     np.testing.assert_allclose(ds.q.values, direct.q, rtol=1e-12)
 
 
@@ -185,13 +194,14 @@ def test_cli_fills_the_persistent_compilation_cache(tmp_path):
     assert any(p.name.startswith("jit_simulate_ride") for p in cache.iterdir())
 
 
-def test_in_process_main_leaves_library_error_checks_raising(tmp_path):
+def test_in_process_main_leaves_library_error_checks_raising(tmp_path, direct):
     """main() called in-process must not leave equinox's checks in NaN mode (traces are cached)."""
     from jaxhaul._analysis.metrics import ride_metrics
 
     assert main(["simulate", _write(tmp_path, QUARTER), "--out", str(tmp_path / "r.nc")]) == 0
-    solution = jh.simulate_ride(jh.QuarterCar(), jh.make_road(jh.FlatProfile()),
-                                jh.Scenario(duration=0.1, save_every=0.01))  # fmt: skip
+    # a solution of the shapes main() just ran (0.5 s every 10 ms): a trace main() cached
+    # would be reused here
+    solution = direct
     uneven = jh.RideSolution(**{**{f: getattr(solution, f) for f in solution.__dataclass_fields__},
                                 "ts": solution.ts.at[5].add(1e-3)})  # fmt: skip
     with pytest.raises(Exception, match="uniformly spaced save times"):

@@ -13,6 +13,7 @@ import json
 import shutil
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 from typing import ClassVar
 
 import equinox as eqx
@@ -24,10 +25,7 @@ import xarray as xr
 
 import jaxhaul as jh
 from jaxhaul._cli import main
-from jaxhaul.testing import (
-    assert_batch_equals_single, assert_energy_balance, assert_grad_matches_fd,
-    assert_trajectories_close,
-)  # fmt: skip
+from jaxhaul.testing import assert_energy_balance
 
 EXAMPLE = Path(__file__).parents[1] / "experiments" / "trailer_truck"
 sys.path.insert(0, str(EXAMPLE))
@@ -35,10 +33,14 @@ from trailer_truck import HitchedTrailerTruck, TrailerTruck  # noqa: E402
 
 sys.path.remove(str(EXAMPLE))
 
+from .helpers import finite_difference_grad  # noqa: E402
+from .helpers_constrained import integrated_state_size, output_gaps, state_gap  # noqa: E402
+
 BUMP = jh.make_road(jh.CosineBump(0.1, 2.0, 10.0))  # 10 cm, 2 m long, 10 m ahead
 FLAT = jh.make_road(jh.FlatProfile())
 RUN = jh.Scenario(speed=15.0, duration=3.0, save_every=0.005)
 SHARED = [0, 1, 3, 4, 5, 6]  # the hitched truck's columns of TrailerTruck's coordinates
+EPS = float(np.finfo(float).eps)
 
 
 def _param(default):
@@ -130,32 +132,56 @@ def runs():
 def test_hitched_truck_runs_as_the_truck_with_the_trailer_in_its_coordinates(runs):
     plain, hitched = runs
     truck = HitchedTrailerTruck()
+    e, a, b = float(truck.e), float(truck.a), float(truck.b)
     assert int(plain.status) == 0 and int(hitched.status) == 0
-    # two adaptive runs at rtol 1e-8, atol 1e-9 of different state vectors: they agree to the
-    # tolerance accumulated over ~800 steps (measured 4.9e-8 m, 2.1e-4 m/s², 0.16 N of 2e5 N)
+    # two adaptive runs (rtol 1e-8, atol 1e-9) of different state vectors: each within its
+    # global error bound, N steps x sqrt(n) (rtol |x| + atol) per component (helpers_constrained;
+    # n = 12 plain states, 14 hitched ones); q̈ and the tire forces within that bound times
+    # their Lipschitz constants |M⁻¹ ∂f/∂x| and k_t (output_gaps, TrailerTruck's M, K, C)
+    settings = jh.SolverSettings()
+    n_plain, free = integrated_state_size(TrailerTruck(), BUMP, RUN)
+    n_hitched, _ = integrated_state_size(truck, BUMP, RUN)
+    as_plain = SimpleNamespace(q=hitched.q[:, SHARED], qd=hitched.qd[:, SHARED],
+                               num_steps=hitched.num_steps)  # fmt: skip
+    dq, dqd = state_gap([(plain, n_plain), (as_plain, n_hitched)], settings, free)
+    gaps = output_gaps(TrailerTruck(), BUMP, RUN, plain, dq, dqd)
     names = TrailerTruck.coordinate_names
-    assert_trajectories_close(hitched.q[:, SHARED], plain.q, rtol=0.0, atol=1e-6, names=names)
-    assert_trajectories_close(hitched.qdd[:, SHARED], plain.qdd, rtol=0.0, atol=1e-3, names=names)
-    assert_trajectories_close(hitched.tire_force, plain.tire_force, rtol=0.0, atol=1.0)
-    # the trailer's heave is the fifth wheel's less a theta_t (the constraint); Baumgarte keeps
-    # its drift at rounding (measured 2.6e-15 m)
+    for field, bound in (("q", dq), ("qd", dqd), ("qdd", gaps["qdd"])):
+        ours = np.asarray(getattr(hitched, field))[:, SHARED]
+        diff = np.max(np.abs(ours - np.asarray(getattr(plain, field))), axis=0)
+        assert np.all(diff <= bound), (field, dict(zip(names, diff)), dict(zip(names, bound)))
+    diff = np.max(np.abs(np.asarray(hitched.tire_force) - np.asarray(plain.tire_force)), axis=0)
+    assert np.all(diff <= gaps["tire_force"]), (diff, gaps["tire_force"])
+    # the trailer's heave is the fifth wheel's less a theta_t (the constraint). It is linear in
+    # q, so Runge-Kutta steps keep it (Baumgarte's g'' = −2α g' − β² g starts at g = g' = 0):
+    # only rounding, at most eps (1 + e + 1 + a) max|q| per stage of each step
     q = np.asarray(hitched.q)
-    drift = q[:, 0] - float(truck.e) * q[:, 1] - q[:, 2] - float(truck.a) * q[:, 3]
-    assert np.max(np.abs(drift)) < 1e-10
-    # λ along A = ∂g/∂q: −λ lifts the trailer; at rest it is the lever rule's hitch load
+    drift = q[:, 0] - e * q[:, 1] - q[:, 2] - a * q[:, 3]
+    rounding = int(hitched.num_steps) * 7 * EPS * (2 + e + a) * float(np.max(np.abs(q)))
+    assert np.max(np.abs(drift)) <= rounding, (np.max(np.abs(drift)), rounding)
+    # λ along A = ∂g/∂q: −λ lifts the trailer; at rest it is the lever rule's hitch load. The
+    # start is the equilibrium solve's (residual below its atol 1e-10 m/s²: 2.5e-6 N on 25 t,
+    # 1.5e-11 of the load); 1e-9 also covers rounding of the 7 + 1 dense solve (cond ~1e5, 2e-11)
     lam = np.asarray(hitched.multipliers[:, 0])
     np.testing.assert_allclose(-lam[0], _hitch_load(truck), rtol=1e-9)
     # through the bump, against the trailer's vertical balance in the parametrised run:
     # −λ = m_t (z_t'' + g) − k_s3 s_3 − c_s3 s_3'
     p = np.asarray
-    zt_dd = p(plain.qdd[:, 0]) - float(truck.e) * p(plain.qdd[:, 1]) - float(truck.a) * p(plain.qdd[:, 2])
+    zt_dd = p(plain.qdd[:, 0]) - e * p(plain.qdd[:, 1]) - a * p(plain.qdd[:, 2])
     s3 = p(plain.suspension_compression[:, 2])
-    s3_rate = p(plain.qd[:, 5]) - (p(plain.qd[:, 0]) - float(truck.e) * p(plain.qd[:, 1])
-                                   - float(truck.b) * p(plain.qd[:, 2]))  # fmt: skip
-    reference = float(truck.m_t) * (zt_dd + jh.GRAVITY) - float(truck.k_s3) * s3 - float(truck.c_s3) * s3_rate
+    s3_rate = p(plain.qd[:, 5]) - (p(plain.qd[:, 0]) - e * p(plain.qd[:, 1]) - b * p(plain.qd[:, 2]))
+    m_t, k_s3, c_s3 = float(truck.m_t), float(truck.k_s3), float(truck.c_s3)
+    reference = m_t * (zt_dd + jh.GRAVITY) - k_s3 * s3 - c_s3 * s3_rate
     assert np.ptp(reference) > 1e4  # the bump loads the hitch
-    # 25 t times the runs' 2.1e-4 m/s² difference: 5 N; 20 N leaves a margin (3e-4 of λ)
-    np.testing.assert_allclose(-lam, reference, rtol=0.0, atol=20.0)
+    # the same balance holds at the hitched run's states, off by m_t g'' of its drift; so −λ and
+    # the reference differ by the balance's terms at states within (dq, dqd) of each other
+    g_rate = p(hitched.qd[:, 0]) - e * p(hitched.qd[:, 1]) - p(hitched.qd[:, 2]) - a * p(hitched.qd[:, 3])
+    alpha, beta = truck.baumgarte
+    held = m_t * (2 * alpha * np.max(np.abs(g_rate)) + beta**2 * np.max(np.abs(drift)))
+    g = gaps["qdd"]
+    allowed = (m_t * (g[0] + e * g[1] + a * g[2]) + k_s3 * (dq[5] + dq[0] + e * dq[1] + b * dq[2])
+               + c_s3 * (dqd[5] + dqd[0] + e * dqd[1] + b * dqd[2]) + held)  # fmt: skip
+    np.testing.assert_allclose(-lam, reference, rtol=0.0, atol=allowed)
 
 
 def test_hitched_truck_energy_balance(runs):
@@ -194,12 +220,26 @@ def test_modes_and_frequency_response_eliminate_the_dependent_coordinate():
 
 
 def test_batches_of_constrained_designs_equal_single_runs():
-    designs = eqx.filter_vmap(lambda m: HitchedTrailerTruck(m_t=m))(jnp.array([8000.0, 25000.0]))
+    masses = jnp.array([8000.0, 25000.0])
+    designs = eqx.filter_vmap(lambda m: HitchedTrailerTruck(m_t=m))(masses)
     scenario = jh.Scenario(speed=15.0, duration=1.5, save_every=0.01)
-    # shared steps: every design meets the tolerance with the batch's steps, so batch and single
-    # runs agree to the accumulated tolerance, 1e-5 of each field's scale
-    assert_batch_equals_single(designs, BUMP, scenario, jh.SolverSettings(batch_steps="shared"),
-                               rtol=1e-5)  # fmt: skip
+    settings = jh.SolverSettings(batch_steps="shared")
+    batch = jh.simulate_ride_batch(designs, BUMP, scenario, settings)
+    n_state, free = integrated_state_size(HitchedTrailerTruck(), BUMP, scenario)
+    for i, m_t in enumerate(masses):
+        design = HitchedTrailerTruck(m_t=m_t)
+        single = jh.simulate_ride(design, BUMP, scenario, settings)
+        ours = jax.tree_util.tree_map(lambda x: x[i], batch)
+        assert int(ours.status) == int(single.status) == 0
+        # shared steps: every design meets the tolerance with the batch's steps, so batch and
+        # single runs are each within their global error bound (helpers_constrained), the
+        # outputs and multipliers within it times their Lipschitz constants
+        dq, dqd = state_gap([ours, single], settings, free, n_state)
+        allowed = output_gaps(design, BUMP, scenario, single, dq, dqd) | {"q": dq, "qd": dqd}
+        for name in ("q", "qd", "qdd", "tire_force", "suspension_power", "multipliers"):
+            diff = np.max(np.abs(np.asarray(getattr(ours, name)) - np.asarray(getattr(single, name))),
+                          axis=0)  # fmt: skip
+            assert np.all(diff <= allowed[name]), (i, name, diff, allowed[name])
 
 
 def test_rolling_wheel_with_a_free_x_follows_the_closed_form():
@@ -212,11 +252,16 @@ def test_rolling_wheel_with_a_free_x_follows_the_closed_form():
     m, J, r = 340.0, 1.2, 0.3
     accel = (torque / r) / (m + J / r**2)  # the wheel's inertia adds J / r² to the mass
     ts = np.asarray(sol.ts)
-    # the start is consistent (phi' = X' / r, projected), and X is the constant-acceleration
-    # parabola to rounding times the solver tolerance (measured 3e-14 m)
+    # the start is consistent (phi' = X' / r, projected: rounding of a 5 x 5 solve of O(1e3)
+    # entries, well below 1e-12 of the O(10) rates), and X is the constant-acceleration
+    # parabola, which Tsit5 integrates exactly: rounding only, N steps x (7 + 1) eps of max |X|
+    # (the rolling constraint, linear in the rates, is kept the same way)
     np.testing.assert_allclose(sol.qd[0], [speed, 0.0, 0.0, speed / r], rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(sol.q[:, 0], speed * ts + 0.5 * accel * ts**2, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(r * sol.qd[:, 3], sol.qd[:, 0], rtol=0, atol=1e-9)
+    rounding = (int(sol.num_steps) + 4) * 8 * EPS
+    X_max, Xd_max = float(np.max(np.abs(sol.q[:, 0]))), float(np.max(np.abs(sol.qd[:, 0])))
+    np.testing.assert_allclose(sol.q[:, 0], speed * ts + 0.5 * accel * ts**2, rtol=0,
+                               atol=rounding * X_max)  # fmt: skip
+    np.testing.assert_allclose(r * sol.qd[:, 3], sol.qd[:, 0], rtol=0, atol=2 * rounding * Xd_max)
     # λ: the road's tangential force on the wheel, −J X'' / r² [N]
     np.testing.assert_allclose(sol.multipliers[:, 0], -J * accel / r**2, rtol=1e-9)
     # driven X: phi' = v / r throughout and no tangential force on a flat road
@@ -235,8 +280,17 @@ def test_rolling_wheel_modes_and_vertical_run_equal_the_quarter_car():
     scenario = jh.Scenario(speed=10.0, duration=1.0, save_every=0.005)
     rolling = jh.simulate_ride(car, BUMP, scenario)
     quarter = jh.simulate_ride(reference, BUMP, scenario)
-    # two runs at rtol 1e-8: 1e-7 m is the accumulated tolerance with margin
-    assert_trajectories_close(rolling.q[:, 1:3], quarter.q, rtol=0.0, atol=1e-7)
+    # two runs at rtol 1e-8 of different state vectors: each within its global error bound
+    # (helpers_constrained: N steps x sqrt(n) (rtol |x| + atol) per component)
+    n_rolling, _ = integrated_state_size(car, BUMP, scenario)
+    n_quarter, free = integrated_state_size(reference, BUMP, scenario)
+    as_quarter = SimpleNamespace(q=rolling.q[:, 1:3], qd=rolling.qd[:, 1:3],
+                                 num_steps=rolling.num_steps)  # fmt: skip
+    dq, dqd = state_gap([(as_quarter, n_rolling), (quarter, n_quarter)], jh.SolverSettings(), free)
+    for field, bound in (("q", dq), ("qd", dqd)):
+        diff = np.max(np.abs(np.asarray(getattr(as_quarter, field))
+                             - np.asarray(getattr(quarter, field))), axis=0)  # fmt: skip
+        assert np.all(diff <= bound), (field, diff, bound)
 
 
 def test_gradient_through_a_constrained_run():
@@ -244,13 +298,28 @@ def test_gradient_through_a_constrained_run():
     scenario = jh.Scenario(speed=speed, duration=1.0, save_every=0.05, drive="torque",
                            drive_torque=torque)  # fmt: skip
 
-    def distance(J):
-        return jh.simulate_ride(RollingQuarterCar(J=J), FLAT, scenario).q[-1, 0]
+    def run(J):
+        sol = jh.simulate_ride(RollingQuarterCar(J=J), FLAT, scenario)
+        return sol.q[-1, 0], sol.num_steps
 
     J = 1.2
-    exact = -0.5 * (torque / r) / (m + J / r**2) ** 2 / r**2  # d/dJ of X(1) = v + a / 2
-    np.testing.assert_allclose(jax.grad(distance)(J), exact, rtol=1e-7)
-    assert_grad_matches_fd(distance, J, rtol=1e-6)
+    run = jax.jit(run)  # one forward program for the differences
+    grad = float(jax.jit(jax.grad(lambda J: run(J)[0]))(J))
+    inertia = m + J / r**2
+    exact = -0.5 * (torque / r) / inertia**2 / r**2  # d/dJ of X(1) = v + a / 2
+    # X is the constant-acceleration parabola, which Tsit5 integrates exactly: the discrete
+    # solve and its derivative are exact up to rounding, N steps x (7 + 1) eps of each value
+    # (the vertical coordinates rest at equilibrium throughout)
+    value, steps = (float(v) for v in run(J))
+    rounding = int(steps) * 8 * EPS
+    np.testing.assert_allclose(grad, exact, rtol=rounding)
+    # central differences, h = 1e-3 J: truncation h² |X'''| / 6 with X''' = −3 (T / r) /
+    # (r⁶ (m + J / r²)⁴); noise: each value's rounding, 2 of them over 2h
+    h = 1e-3 * J
+    fd = finite_difference_grad(lambda v: float(run(v)[0]), J, h)
+    truncation = h**2 / 6 * 3 * (torque / r) / (r**6 * inertia**4)
+    noise = rounding * abs(value) / h
+    assert abs(grad - fd) <= truncation + noise, (grad, fd, truncation, noise)
 
 
 def test_cli_runs_the_hitched_truck_by_import_path(tmp_path, capsys):

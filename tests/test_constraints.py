@@ -23,9 +23,11 @@ from jaxhaul._mechanics.constraints import (
 )
 from jaxhaul._mechanics.euler_lagrange import mass_matrix
 
-from .helpers import finite_difference_grad
+from .helpers import finite_difference_grad, global_error_bound
 
 G = jh.GRAVITY
+EPS = float(np.finfo(float).eps)
+ROUND = 8 * EPS  # rounding per step of a value: the update y + h Σ b_i k_i over Tsit5's 7 stages
 
 
 class RollingDisc(AbstractConstrainedSystem):
@@ -122,9 +124,14 @@ def _pendulum_start(system, theta0=1.0):
     return jnp.stack([L * jnp.sin(theta0), -L * jnp.cos(theta0), 0.0, 0.0])
 
 
-@eqx.filter_jit
 def _solve(field, ts, x0, rtol, atol, dt=None):
-    """Tsit5 over ts, adaptive with (rtol, atol) or fixed steps dt."""
+    """Tsit5 over ts, adaptive with (rtol, atol) or fixed steps dt: the states."""
+    return _solve_steps(field, ts, x0, rtol, atol, dt)[0]
+
+
+@eqx.filter_jit
+def _solve_steps(field, ts, x0, rtol, atol, dt=None):
+    """The states and the number of accepted steps."""
     if dt is None:
         controller, dt0 = dfx.PIDController(rtol=rtol, atol=atol), None
     else:
@@ -133,7 +140,7 @@ def _solve(field, ts, x0, rtol, atol, dt=None):
         dfx.ODETerm(field), dfx.Tsit5(), ts[0], ts[-1], dt0, x0,
         saveat=dfx.SaveAt(ts=ts), stepsize_controller=controller, max_steps=100_000,
     )  # fmt: skip
-    return solution.ys
+    return solution.ys, solution.stats["num_accepted_steps"]
 
 
 def _energy(system, ys):
@@ -208,30 +215,35 @@ def test_rolling_disc_trajectory_energy_and_drift():
     # a consistent start from an inconsistent guess
     x0 = jnp.array([0.0, 0.0])
     v0 = project_velocities(disc, 0.0, x0, jnp.array([0.5, 0.0]))
-    ys = _solve(field, ts, jnp.concatenate([x0, v0]), 1e-10, 1e-12)
+    ys, steps = _solve_steps(field, ts, jnp.concatenate([x0, v0]), 1e-10, 1e-12)
     a = disc.closed_form_acceleration()
     expected = v0[0] * ts + 0.5 * a * ts**2
     # The exact motion is quadratic in t, which Tsit5 (order 5) integrates exactly: only
-    # rounding remains (measured 4e-14 m on x(3 s) = 6.8 m). The bound is 10x the solver's
-    # rtol, the accuracy it promises for any motion.
-    np.testing.assert_allclose(ys[:, 0], expected, rtol=1e-9, atol=1e-12)
+    # rounding remains, at most N steps x (7 + 1) eps of the largest value (the closed form's
+    # own evaluation adds a few eps)
+    rounding = (int(steps) + 4) * ROUND
+    y_max = np.max(np.abs(np.asarray(ys)), axis=0)
+    np.testing.assert_allclose(ys[:, 0], expected, rtol=0, atol=rounding * y_max[0])
     residual = jax.vmap(lambda y: constraint_residual(disc, 0.0, y[:2], y[2:]))(ys)
     # Runge-Kutta methods conserve linear invariants exactly, and A q' = 0 is one: the residual
-    # is rounding of O(1) velocities (measured 1.1e-15 m/s), with or without Baumgarte.
-    assert float(jnp.max(jnp.abs(residual))) < 1e-13
+    # x' − r phi' is rounding of both velocities, with or without Baumgarte
+    residual_bound = rounding * (y_max[2] + float(disc.radius) * y_max[3])
+    assert float(jnp.max(jnp.abs(residual))) <= residual_bound
 
-    # ideal constraint: no work, so T + Pi is conserved. T grows to 27 J over the run, and
-    # rounding (measured 9e-14 J) is the only error for this polynomial motion; the bound is
-    # the solver's rtol on that scale.
+    # ideal constraint: no work, so T + Pi is conserved, to the rounding of the states (the
+    # motion is polynomial) times |∂E/∂x| = (|m v|, |J w|, |m g sin α|), and of E's own terms
     energy = _energy(disc, ys)
-    scale = float(disc.kinetic_energy(0.0, ys[-1, :2], ys[-1, 2:]))
-    assert float(jnp.max(jnp.abs(energy - energy[0]))) < 1e-10 * scale
-    # power of the constraint force lam . (A q'): lam ~ 1.3 N times the residual above
-    # (measured 1.4e-15 W)
+    m, J = float(disc.mass), float(disc.inertia)
+    gradient = np.array([m * G * np.sin(float(disc.incline)), 0.0, m * y_max[2], J * y_max[3]])
+    terms = 0.5 * m * y_max[2] ** 2 + 0.5 * J * y_max[3] ** 2 + gradient[0] * y_max[0]
+    allowed = rounding * float(gradient @ y_max) + 4 * EPS * terms
+    assert float(jnp.max(jnp.abs(energy - energy[0]))) <= allowed
+    # power of the constraint force lam . (A q'): |lam| times the residual bound
+    lam = jax.vmap(lambda y: field.multipliers(0.0, y))(ys)
     power = jax.vmap(
         lambda y: field.multipliers(0.0, y) @ constraint_residual(disc, 0.0, y[:2], y[2:])
     )(ys)
-    assert float(jnp.max(jnp.abs(power))) < 1e-13
+    assert float(jnp.max(jnp.abs(power))) <= float(jnp.max(jnp.abs(lam))) * residual_bound
 
 
 def test_baumgarte_decays_velocity_residual():
@@ -245,15 +257,21 @@ def test_baumgarte_decays_velocity_residual():
     def residual(ys):
         return jax.vmap(lambda y: constraint_residual(disc, 0.0, y[:2], y[2:])[0])(ys)
 
-    free = residual(_solve(constrained_normal_form(disc), ts, x0, 1e-10, 1e-12))
-    damped = residual(
-        _solve(constrained_normal_form(disc, baumgarte=(alpha, alpha)), ts, x0, 1e-10, 1e-12)
-    )
-    np.testing.assert_allclose(free, 0.5 * jnp.ones_like(ts), rtol=1e-12)  # linear invariant
-    # r is a difference of velocities of up to 3 m/s, each integrated to the solver's rtol
-    # 1e-10 per step: absolute bound 1e-9 (3 rtol x 3 m/s), plus 100 x rtol relative
-    # (measured: at most 7e-11 m/s, 4e-8 relative once r has decayed to 2e-3 r0)
-    np.testing.assert_allclose(damped, 0.5 * jnp.exp(-2 * alpha * ts), rtol=1e-8, atol=1e-9)
+    free_ys, free_steps = _solve_steps(constrained_normal_form(disc), ts, x0, 1e-10, 1e-12)
+    damped_ys, steps = _solve_steps(constrained_normal_form(disc, baumgarte=(alpha, alpha)), ts,
+                                    x0, 1e-10, 1e-12)  # fmt: skip
+    free, damped = residual(free_ys), residual(damped_ys)
+    radius = float(disc.radius)
+    # linear invariant: rounding of both velocities only
+    v_max = np.max(np.abs(np.asarray(free_ys[:, 2:])), axis=0)
+    free_bound = int(free_steps) * ROUND * (v_max[0] + radius * v_max[1])
+    np.testing.assert_allclose(free, 0.5 * jnp.ones_like(ts), rtol=0, atol=free_bound)
+    # r = x' − r phi' obeys r' = −2α r, which contracts errors: its error is at most the sum of
+    # the local errors of the two velocities it combines (helpers.global_error_bound, n = 4)
+    v_max = np.max(np.abs(np.asarray(damped_ys[:, 2:])), axis=0)
+    settings = jh.SolverSettings(rtol=1e-10, atol=1e-12)
+    bound = global_error_bound(steps, 4, settings, v_max) @ np.array([1.0, radius])
+    np.testing.assert_allclose(damped, 0.5 * jnp.exp(-2 * alpha * ts), rtol=0, atol=bound)
     assert float(damped[-1]) < 1e-2 * float(free[-1])
 
 
@@ -261,17 +279,17 @@ def _pendulum_drift(baumgarte, rtol):
     pendulum = _pendulum()
     ts = jnp.linspace(0.0, 10.0, 501)
     field = constrained_normal_form(pendulum, baumgarte=baumgarte)
-    ys = _solve(field, ts, _pendulum_start(pendulum), rtol, 1e-3 * rtol)
+    ys, steps = _solve_steps(field, ts, _pendulum_start(pendulum), rtol, 1e-3 * rtol)
     radius = jnp.sqrt(jnp.sum(ys[:, :2] ** 2, axis=1))
-    return pendulum, ys, jnp.max(jnp.abs(radius - pendulum.length))
+    return pendulum, ys, jnp.max(jnp.abs(radius - pendulum.length)), steps
 
 
 def test_pendulum_baumgarte_bounds_position_drift():
     """The rod at velocity level alone lets |r| − L drift with the integration error; the
     Baumgarte position term pulls it back to the constraint."""
     rtol = 1e-6  # loose on purpose, so that the unstabilised drift is well above rounding
-    pendulum, _, drift_free = _pendulum_drift((0.0, 0.0), rtol)
-    _, _, drift_damped = _pendulum_drift((10.0, 10.0), rtol)
+    pendulum, _, drift_free, _ = _pendulum_drift((0.0, 0.0), rtol)
+    _, _, drift_damped, _ = _pendulum_drift((10.0, 10.0), rtol)
     step_error = rtol * float(pendulum.length)  # what one step may leave off the constraint
     # measured over 10 s (3 periods): 1.7e-5 m (14 step errors) without, accumulating with
     # time; 1.4e-7 m (0.12 step errors) with alpha = beta = 10/s, which pulls each step's error
@@ -283,23 +301,38 @@ def test_pendulum_baumgarte_bounds_position_drift():
 
 def test_pendulum_tension_and_energy():
     rtol = 1e-10
-    pendulum, ys, drift = _pendulum_drift((10.0, 10.0), rtol)
-    field = constrained_normal_form(pendulum, baumgarte=(10.0, 10.0))
+    alpha = beta = 10.0
+    pendulum, ys, drift, steps = _pendulum_drift((alpha, beta), rtol)
+    field = constrained_normal_form(pendulum, baumgarte=(alpha, beta))
     lam = jax.vmap(lambda y: field.multipliers(0.0, y)[0])(ys)
-    L, m = pendulum.length, pendulum.mass
-    v2 = jnp.sum(ys[:, 2:] ** 2, axis=1)
-    cos_theta = -ys[:, 1] / L
+    L, m = float(pendulum.length), float(pendulum.mass)
+    p, v = np.asarray(ys[:, :2]), np.asarray(ys[:, 2:])
+    v2 = np.sum(v**2, axis=1)
+    cos_theta = -p[:, 1] / L
     tension = m * (v2 / L + G * cos_theta)
     # A^T lam = lam (x, y) is the rod force on the bob: tension T pulls it to the pivot, so
-    # lam = −T / L. The closed form holds on the constraint; off it (position drift 1.5e-11 m,
-    # velocity residual 2e-10 m²/s) the relative error is of that order (measured 2.6e-10):
-    # 1e-8 is 100x the solver rtol.
-    np.testing.assert_allclose(lam, -tension / L, rtol=1e-8)
-    assert float(drift) < rtol * float(L)
-    # constraint forces do no work on the constraint: T + Pi conserved to the solver tolerance
-    # on the energy scale m g L = 18 J (measured 7.9e-10 J; bound 10 x rtol x m g L = 1.8e-8 J)
+    # lam = −T / L on the constraint. At the run's states, q.q'' = −|v|² − 2α r − β² g gives
+    # lam = m (−|v|² + g y − 2α r − β² g) / |q|² exactly (r = q.v, g = (|q|² − L²) / 2): off the
+    # constraint lam and −T / L differ by m (g y − |v|²)(1/|q|² − 1/L²) − m (2α r + β² g) / |q|²,
+    # which bounds the difference, with rounding of the terms (a few eps of each)
+    r2 = np.sum(p**2, axis=1)
+    r, g = np.sum(p * v, axis=1), 0.5 * (r2 - L**2)
+    off = np.abs(m * (G * p[:, 1] - v2) * (1 / r2 - 1 / L**2))
+    off = off + m * np.abs(2 * alpha * r + beta**2 * g) / r2
+    terms = m * (v2 + G * np.abs(p[:, 1]) + 2 * alpha * np.abs(r) + beta**2 * np.abs(g)) / r2
+    diff = np.abs(np.asarray(lam) + tension / L)
+    assert np.all(diff <= off + 16 * EPS * terms), np.max(diff / (off + 16 * EPS * terms))
+    assert float(drift) < rtol * L
+    # constraint forces do no work on the constraint: T + Pi conserved, to the states' error
+    # bound (helpers.global_error_bound, n = 4) times |∂E/∂x| = (0, m g, m |v_x|, m |v_y|),
+    # plus the work of the Baumgarte force off the constraint, ∫ |lam r| dt
+    scale = np.max(np.abs(np.asarray(ys)), axis=0)
+    settings = jh.SolverSettings(rtol=rtol, atol=1e-3 * rtol)
+    gradient = np.array([0.0, m * G, m * scale[2], m * scale[3]])
+    work = float(np.max(np.abs(np.asarray(lam) * r))) * 10.0  # over the 10 s run
+    allowed = float(global_error_bound(steps, 4, settings, scale) @ gradient) + work
     energy = _energy(pendulum, ys)
-    assert float(jnp.max(jnp.abs(energy - energy[0]))) < 10 * rtol * float(m * G * L)
+    assert float(jnp.max(jnp.abs(energy - energy[0]))) <= allowed
 
 
 # --- gradients ------------------------------------------------------------------------------
@@ -311,22 +344,30 @@ def test_gradient_through_constrained_solve_matches_finite_differences():
     def disc_x1(inertia, incline):
         disc = _disc(inertia=inertia, incline=incline)
         x0 = jnp.zeros(4)
-        return _solve(constrained_normal_form(disc), ts, x0, 1e-10, 1e-12)[-1, 0]
+        return _solve_steps(constrained_normal_form(disc), ts, x0, 1e-10, 1e-12)
 
     J, incline = 0.09, 0.2
-    grads = jax.grad(disc_x1, argnums=(0, 1))(J, incline)
-    fwd = jax.jit(disc_x1)
-    fd_J = finite_difference_grad(lambda v: fwd(v, incline), J, 1e-4 * J)
-    fd_incline = finite_difference_grad(lambda v: fwd(J, v), incline, 1e-4 * incline)
-    # central differences with h = 1e-4 x: truncation O(h²) ~ 1e-8 relative, rounding
-    # eps / 1e-4 ~ 1e-12; the motion is polynomial, so the solver adds no step noise
-    # (measured 1.1e-9 for J, 6e-11 for the incline)
-    np.testing.assert_allclose(grads[0], fd_J, rtol=1e-7)
-    np.testing.assert_allclose(grads[1], fd_incline, rtol=1e-7)
-    # and the closed form: x(1) = a / 2, a = m g sin(incline) / (m + J / r²)
     m, r = 2.0, 0.3
-    exact = -0.5 * m * G * np.sin(incline) / r**2 / (m + J / r**2) ** 2
-    np.testing.assert_allclose(grads[0], exact, rtol=1e-9)  # measured 8e-15
+    grads = jax.grad(lambda *a: disc_x1(*a)[0][-1, 0], argnums=(0, 1))(J, incline)
+    fwd = jax.jit(disc_x1)
+    value, steps = float(fwd(J, incline)[0][-1, 0]), int(fwd(J, incline)[1])
+    # x(1) = a / 2, a = c / (m + J / r²), c = m g sin(incline): the motion is polynomial, so the
+    # solve is exact up to rounding (N steps x (7 + 1) eps) and has no step noise
+    rounding = (steps + 4) * ROUND
+    inertia = m + J / r**2
+    exact = -0.5 * m * G * np.sin(incline) / r**2 / inertia**2
+    np.testing.assert_allclose(grads[0], exact, rtol=rounding)
+    # central differences with h = 1e-4 x: truncation h² |x⁽³⁾| / 6, from the closed form
+    # (x⁽³⁾ in J: −3 c / (r⁶ (m + J / r²)⁴); in the incline: −m g cos(incline) / (2 (m + J/r²)));
+    # noise: the rounding of each value, 2 of them over 2h
+    third = {0: 3 * m * G * np.sin(incline) / (r**6 * inertia**4),
+             1: 0.5 * m * G * np.cos(incline) / inertia}  # fmt: skip
+    for k, x in enumerate((J, incline)):
+        h = 1e-4 * x
+        at = (lambda v: fwd(v, incline)) if k == 0 else (lambda v: fwd(J, v))
+        fd = finite_difference_grad(lambda v: float(at(v)[0][-1, 0]), x, h)
+        allowed = h**2 / 6 * third[k] + rounding * abs(value) / h
+        assert abs(float(grads[k]) - fd) <= allowed, (k, float(grads[k]), fd, allowed)
 
     def pendulum_x1(length, theta0):
         pendulum = CartesianPendulum(mass=1.5, length=length)
@@ -334,15 +375,18 @@ def test_gradient_through_constrained_solve_matches_finite_differences():
         return _solve(field, ts, _pendulum_start(pendulum, theta0), 0.0, 0.0, dt=1e-2)[-1, 0]
 
     # fixed steps: the discrete solution is a smooth function of the parameters, so central
-    # differences of it (h = 1e-5 x: truncation ~2e-11, from 2e-9 measured at h = 1e-4 x;
-    # rounding ~1e-11) check the gradient of the same computation, through A(q), the jvp
-    # drift terms, the Baumgarte terms and the dense solve (measured 4e-11 and 6e-11)
+    # differences of it check the gradient of the same computation, through A(q), the jvp
+    # drift terms, the Baumgarte terms and the dense solve. Truncation estimated from the
+    # differences at h and 2h (Richardson: fd(2h) − fd(h) = 3 x the truncation of fd(h));
+    # noise: rounding of each value over the 100 steps, 2 of them over 2h
     grads = jax.grad(pendulum_x1, argnums=(0, 1))(1.2, 1.0)
     fwd = jax.jit(pendulum_x1)
-    fd_length = finite_difference_grad(lambda v: fwd(v, 1.0), 1.2, 1.2e-5)
-    fd_theta = finite_difference_grad(lambda v: fwd(1.2, v), 1.0, 1e-5)
-    np.testing.assert_allclose(grads[0], fd_length, rtol=1e-8)
-    np.testing.assert_allclose(grads[1], fd_theta, rtol=1e-8)
+    for k, (x, h) in enumerate(((1.2, 1.2e-5), (1.0, 1e-5))):
+        at = (lambda v: fwd(v, 1.0)) if k == 0 else (lambda v: fwd(1.2, v))
+        fd, fd_2h = (finite_difference_grad(lambda v: float(at(v)), x, j * h) for j in (1, 2))
+        noise = (100 + 4) * ROUND * abs(float(at(x))) / h
+        allowed = abs(fd_2h - fd) / 3 + noise
+        assert abs(float(grads[k]) - fd) <= allowed, (k, float(grads[k]), fd, allowed)
 
 
 # --- consistent initial conditions ----------------------------------------------------------

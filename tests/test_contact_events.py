@@ -3,6 +3,7 @@ them, steps that end at the switches, gradients through lift-off right to the so
 
 import dataclasses
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -14,11 +15,23 @@ from jaxhaul._simulate.contact_events import contact_modes
 from jaxhaul._mechanics.euler_lagrange import normal_form
 
 from .helpers import finite_difference_grad
+from .helpers_solver_bounds import EPS, fd_allowance, global_error, local_error
 
 SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
 EVENTS = dataclasses.replace(SETTINGS, contact_events=True, checkpoints=20_000)
-BUMP = jh.make_road(jh.CosineBump(0.12, 1.0, 2.0))  # lifts the quarter car's wheel off
-SCENARIO = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
+BUMP_HEIGHT, BUMP_LENGTH, SPEED = 0.12, 1.0, 10.0
+BUMP = jh.make_road(jh.CosineBump(BUMP_HEIGHT, BUMP_LENGTH, 2.0))  # lifts the wheel off
+SCENARIO = jh.Scenario(speed=SPEED, duration=1.5, save_every=0.005)
+CAR = jh.QuarterCar(c_t=200.0)
+MODE_TOL = 1e-12  # [m]: contact_modes decides by the guard's sign where |g| exceeds this
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """The quarter car over the bump stepping over the switches and with them as events: one
+    pair of runs for the tests below."""
+    return jh.simulate_ride(CAR, BUMP, SCENARIO, SETTINGS), jh.simulate_ride(CAR, BUMP, SCENARIO,
+                                                                             EVENTS)  # fmt: skip
 
 
 def test_a_held_mode_gives_the_switching_law_where_it_agrees():
@@ -39,57 +52,95 @@ def test_a_held_mode_gives_the_switching_law_where_it_agrees():
                                jnp.where(mode, c * rate, 0.0))  # fmt: skip
 
 
-def test_values_are_those_of_stepping_over_the_switches():
-    car = jh.QuarterCar(c_t=200.0)
-    plain = jh.simulate_ride(car, BUMP, SCENARIO, SETTINGS)
-    events = jh.simulate_ride(car, BUMP, SCENARIO, EVENTS)
+def _state_error(sol):
+    """Per-component bound on a run's global error in (q, qd): damped, so accepted steps x one
+    step's local error (rtol 1e-10, atol 1e-12). A step across a switch (the plain run) is
+    accepted by the same error control."""
+    xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
+    return global_error(sol.num_steps, SETTINGS.rtol, SETTINGS.atol, xs)
+
+
+def test_values_are_those_of_stepping_over_the_switches(runs):
+    plain, events = runs
     assert float(plain.tire_force.min()) == 0.0  # the wheel leaves the road
-    assert int(events.status) == 0
-    # both are accurate to the tolerance: 1e-6 of each trace's scale (rtol 1e-10 over the
-    # ~1e3 steps, and the error of a step across a switch, which the error control bounds)
-    for name in ("q", "qd", "tire_force"):
+    assert int(events.status) == 0 and int(plain.status) == 0
+    # both are accurate to the tolerance: each within its global-error bound of the exact
+    # solution, so they differ by at most the sum of the two bounds, per coordinate
+    error = _state_error(plain) + _state_error(events)
+    n = plain.q.shape[1]
+    for name, e in (("q", error[:n]), ("qd", error[n:])):
         a, b = np.asarray(getattr(plain, name)), np.asarray(getattr(events, name))
-        np.testing.assert_allclose(b, a, rtol=0, atol=1e-6 * np.max(np.abs(a)), err_msg=name)
+        assert np.all(np.abs(b - a) <= e), (name, np.max(np.abs(b - a), axis=0), e)
+    # the tire force max(0, k_t δ + c_t δ') is Lipschitz in the wheel's height and rate (δ is
+    # the road less z_u): it inherits k_t e_z + c_t e_ż
+    e_force = float(CAR.k_t) * error[1] + float(CAR.c_t) * error[n + 1]
+    np.testing.assert_allclose(events.tire_force, plain.tire_force, rtol=0, atol=e_force)
+    # and the bounds are real: a step over a landing without its error control is off by
+    # c_t δ' (~100 N) in the force
+    assert e_force < 1e-3 * float(np.max(plain.tire_force))
 
 
-def test_every_step_ends_on_the_right_side_of_the_switches():
-    # the modes chosen at the saved states agree with the switching law wherever the guard is
-    # clear of zero: no sample is integrated in the wrong contact state
-    car = jh.QuarterCar(c_t=200.0)
-    sol = jh.simulate_ride(car, BUMP, SCENARIO, EVENTS)
-    system = jh.ride_system(car, BUMP, SCENARIO)
+@eqx.filter_jit
+def _guards_and_modes(system, ts, xs):
     field = normal_form(system)
     n = system.n_dof
-    xs = jnp.concatenate([sol.q, sol.qd], axis=1)
 
     def guard_and_mode(t, x):
         g = system.contact_guards(t, x[:n], x[n:])
-        return g, contact_modes(field, t, x, field(t, x), 1e-12)
+        return g, contact_modes(field, t, x, field(t, x), MODE_TOL)
 
-    g, mode = jax.vmap(guard_and_mode)(sol.ts, xs)
-    clear = np.abs(np.asarray(g)) > 1e-9
+    return jax.vmap(guard_and_mode)(ts, xs)
+
+
+def test_every_step_ends_on_the_right_side_of_the_switches(runs):
+    # the modes chosen at the saved states agree with the switching law wherever the guard is
+    # clear of zero: no sample is integrated in the wrong contact state
+    sol = runs[1]
+    system = jh.ride_system(CAR, BUMP, SCENARIO)
+    xs = jnp.concatenate([sol.q, sol.qd], axis=1)
+    g, mode = _guards_and_modes(system, sol.ts, xs)
+    # clear of zero: beyond MODE_TOL plus the rounding of g = min(δ, δ + (c/k) δ') computed
+    # twice (a sum of two terms, 2 eps of their sizes each time); |δ'| <= |ż_u| + the road's
+    # rate, at most v π H / L on the cosine bump
+    rate = np.max(np.abs(np.asarray(sol.qd[:, 1]))) + SPEED * np.pi * BUMP_HEIGHT / BUMP_LENGTH
+    size = np.max(np.abs(np.asarray(sol.tire_compression))) + float(CAR.c_t / CAR.k_t) * rate
+    clear = np.abs(np.asarray(g)) > MODE_TOL + 4 * EPS * size
     np.testing.assert_array_equal(np.asarray(mode)[clear], (np.asarray(g) > 0)[clear])
     assert (~np.asarray(mode)).any() and np.asarray(mode).any()  # both states occur
 
 
+def _wheel_after_landing(c_s, settings):  # the wheel's height 0.5 s after the bump: sees landing
+    return jh.simulate_ride(jh.QuarterCar(c_s=c_s, c_t=200.0), BUMP, SCENARIO, settings).q[-1, 1]
+
+
+_landing_grad = eqx.filter_jit(jax.grad(_wheel_after_landing))
+
+
+def _gradient_error(settings, runs):
+    """|grad / fd - 1| at c_s = 1500 N s/m (h = 0.5) and its allowance (`fd_allowance`): the
+    value error at a flipped step is one step's local error in z_u. The differences call
+    simulate_ride itself: the programs compiled for `runs` (same car structure and settings;
+    `checkpoints` is for reverse mode only)"""
+    grad = float(_landing_grad(jnp.asarray(1500.0), settings))
+    forward = EVENTS if settings.contact_events else SETTINGS
+    fd = finite_difference_grad(lambda c: float(_wheel_after_landing(jnp.asarray(c), forward)),
+                                1500.0, 0.5)  # fmt: skip
+    xs = np.concatenate([np.asarray(runs[0].q), np.asarray(runs[0].qd)], axis=1)
+    value_error = float(local_error(settings.rtol, settings.atol, xs)[1])
+    return abs(grad / fd - 1), fd_allowance(1500.0, 0.5, grad, value_error)
+
+
 @pytest.mark.parametrize("contact_events", [True, False])
-def test_gradient_across_lift_off(contact_events):
+def test_gradient_across_lift_off(contact_events, runs):
     settings = EVENTS if contact_events else dataclasses.replace(SETTINGS, checkpoints=20_000)
-
-    def wheel_after_landing(c_s):  # the wheel's height 0.5 s after the bump: sees the landing
-        sol = jh.simulate_ride(jh.QuarterCar(c_s=c_s, c_t=200.0), BUMP, SCENARIO, settings)
-        return sol.q[-1, 1]
-
-    grad = float(jax.jit(jax.grad(wheel_after_landing))(1500.0))
-    fd = finite_difference_grad(lambda c: float(wheel_after_landing(c)), 1500.0, 0.5)
-    error = abs(grad / fd - 1)
+    error, allowed = _gradient_error(settings, runs)
+    assert allowed < 1e-4  # the allowance is tight enough to see the missing saltation below
     if contact_events:
-        # measured 3e-8 (central difference h = 0.5 N s/m, rtol 1e-10): 1e-6
-        assert error < 1e-6
+        assert error < allowed, (error, allowed)
     else:
-        # the saltation at the damped landing is missing when a step crosses it: 2.4e-3
-        # measured, so the test above can fail
-        assert error > 5e-4
+        # the saltation at the damped landing is missing when a step crosses it: the gradient
+        # is off by more than the difference's allowance, so the test above can fail
+        assert error > allowed, (error, allowed)
 
 
 def test_contact_events_with_shared_steps_is_a_clear_error():

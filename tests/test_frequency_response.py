@@ -135,9 +135,14 @@ def _hand_response(hand, vehicle, freqs, shares):
     return w, np.array(out)
 
 
+# the frequencies of the hand-matrix checks; the superposition check uses them too, so that it
+# reuses their compiled programs (one per vehicle, track and number of frequencies)
+HAND_FREQS = np.array([0.5, 0.72, 1.14, 3.0, 5.75, 12.0])
+
+
 @pytest.mark.parametrize("track", ["both", "left", "anti"])
 def test_default_truck_frf_matches_hand_written_matrices(track):
-    freqs = np.array([0.5, 0.72, 1.14, 3.0, 5.75, 12.0])
+    freqs = HAND_FREQS
     scenario = jh.Scenario(speed=SPEED)
     cases = [(jh.PlanarDumpTruck(), hand_planar, np.full(2, {"both": 1.0, "left": 0.5,
                                                             "anti": 0.0}[track])),
@@ -164,13 +169,15 @@ def test_default_truck_frf_matches_hand_written_matrices(track):
 
 def test_left_track_is_half_both_plus_half_anti():
     truck = jh.SpatialDumpTruck()
-    freqs = jnp.asarray([0.9, 2.5, 7.0])
+    freqs = jnp.asarray(HAND_FREQS)
     scenario = jh.Scenario(speed=SPEED)
     left, both, anti = (frequency_response(truck, FLAT, scenario, freqs, track=t)
                         for t in ("left", "both", "anti"))  # fmt: skip
     for field in ("coordinates", "suspension_travel", "dynamic_tire_load"):
         expected = 0.5 * (np.asarray(getattr(both, field)) + np.asarray(getattr(anti, field)))
-        # linearity: exact up to rounding of the superposition (1e-12 of the largest entry)
+        # linearity: the three solves share K - w^2 M + i w C and differ in the right-hand side
+        # only, so the superposition is exact up to the solves' rounding, eps x cond (~1e2-1e3
+        # near resonance, as above) ~ 2e-13 of the largest entry: 1e-12
         np.testing.assert_allclose(getattr(left, field), expected, rtol=0,
                                    atol=1e-12 * np.abs(expected).max())  # fmt: skip
 

@@ -26,6 +26,11 @@ WHEELSET = DESCRIPTIONS / "restrained_wheelset.toml"
 LOCOMOTIVE = DESCRIPTIONS / "mine_locomotive.toml"
 HELD = ("Y", "chi", "Y1", "Y2")  # the general truck's lateral and yaw coordinates
 
+# One compiled program per system structure: the states are batched (vmap) and the numbers
+# that vary between calls (time, speed) are arrays, not static Python floats.
+_accelerations = eqx.filter_jit(jax.vmap(jh.accelerations, in_axes=(None, None, 0, 0)))
+_kinetic = eqx.filter_jit(lambda vehicle, q, qd: vehicle.kinetic_energy(q, qd))
+
 
 def _random_states(key, n, count=4, scale=(0.05, 0.3)):
     keys = jax.random.split(key, 2 * count)
@@ -45,14 +50,18 @@ def test_general_truck_with_coordinates_suspended_is_the_spatial_truck(contact):
     assert len(general.coordinate_names) == 12
     assert sorted(reduced.coordinate_names) == sorted(reference.coordinate_names)
     order = np.array([reduced.coordinate_names.index(n) for n in reference.coordinate_names])
-    f_ref = jax.jit(lambda t, q, qd: jh.accelerations(reference, t, q, qd))
-    f_gen = jax.jit(lambda t, q, qd: jh.accelerations(reduced, t, q, qd))
-    for q, qd in _random_states(jax.random.PRNGKey(3), 8):
-        scatter = lambda v: jnp.zeros(8).at[order].set(v)  # noqa: E731
-        expected = f_ref(0.4, q, qd)
-        # 1e-12: the same equations summed in a different order (float64 rounding only)
-        np.testing.assert_allclose(f_gen(0.4, scatter(q), scatter(qd))[order], expected,
-                                   rtol=1e-12, atol=1e-12 * float(jnp.max(jnp.abs(expected))))
+    states = _random_states(jax.random.PRNGKey(3), 8)
+    q, qd = (jnp.stack([s[i] for s in states]) for i in (0, 1))
+    scatter = jnp.zeros((len(states), 8)).at[:, order]
+    t = jnp.asarray(0.4)
+    expected = _accelerations(reference, t, q, qd)
+    got = _accelerations(reduced, t, scatter.set(q), scatter.set(qd))[:, order]
+    for g, e in zip(got, expected, strict=True):
+        # 1e-12: the same equations summed in a different order (float64 rounding only): each
+        # acceleration sums ~20 terms (springs, dampers, gravity, road rates) whose sizes the
+        # largest acceleration bounds within ~1e2 (the static spring and gravity forces cancel),
+        # so rounding is ~20 x 1e2 x eps = 4e-13 of max|q''| at most
+        np.testing.assert_allclose(g, e, rtol=1e-12, atol=1e-12 * float(jnp.max(jnp.abs(e))))
 
 
 def test_general_truck_couples_roll_to_an_offset_centre_of_mass():
@@ -67,9 +76,11 @@ def test_general_truck_couples_roll_to_an_offset_centre_of_mass():
     ref_names = spatial.coordinate_names
     q, qd = _random_states(jax.random.PRNGKey(4), 8, count=1)[0]
     full = lambda v: jnp.zeros(12).at[np.array([names.index(n) for n in ref_names])].set(v)  # noqa
-    t_gen = general.kinetic_energy(full(q), full(qd))
+    t_gen = _kinetic(general, full(q), full(qd))
     psi_d = qd[ref_names.index("psi")]
-    expected = spatial.kinetic_energy(q, qd) + 0.5 * spatial.m_B * h**2 * psi_d**2
+    expected = _kinetic(spatial, q, qd) + 0.5 * spatial.m_B * h**2 * psi_d**2
+    # 1e-13: a sum of ~10 positive quadratic terms formed in a different order (rounding,
+    # ~10 eps = 2e-15 relative: no cancellation among positive terms)
     np.testing.assert_allclose(t_gen, expected, rtol=1e-13)
     assert len(keep) == 8
 
@@ -77,11 +88,17 @@ def test_general_truck_couples_roll_to_an_offset_centre_of_mass():
 def test_described_wheelset_is_the_wheelset_model():
     described = described_rail_vehicle(WHEELSET)
     assert described.coordinate_names == ("y", "psi")
+    states = _random_states(jax.random.PRNGKey(5), 2, scale=(3e-3, 3e-2))
+    q, qd = (jnp.stack([s[i] for s in states]) for i in (0, 1))
+    t = jnp.asarray(0.0)
     for speed in (8.0, 30.0, 90.0):
-        a, b = described(speed=speed), jh.Wheelset(speed=speed)
-        for q, qd in _random_states(jax.random.PRNGKey(5), 2, scale=(3e-3, 3e-2)):
-            np.testing.assert_allclose(jh.accelerations(a, 0.0, q, qd),
-                                       jh.accelerations(b, 0.0, q, qd), rtol=1e-12)  # fmt: skip
+        v = jnp.asarray(speed)  # traced: the three speeds share one program per model
+        a, b = described(speed=v), jh.Wheelset(speed=v)
+        # 1e-12: the same five terms per row (two creep forces, two springs, inertia) in another
+        # order: ~5 eps x the terms' size over the result's (creep and spring partly cancel,
+        # < 1e2 here) ~ 1e-13
+        np.testing.assert_allclose(_accelerations(a, t, q, qd), _accelerations(b, t, q, qd),
+                                   rtol=1e-12)  # fmt: skip
     report = stability_over_speeds(described(), np.linspace(5.0, 120.0, 24))
     w = jh.Wheelset()
     closed = critical_speed_closed_form(w.m, w.I, w.r0, w.l0, w.gamma, w.k_y, w.k_psi, w.f11,
@@ -98,9 +115,16 @@ def test_locomotive_description_is_shipped_and_has_69_coordinates():
     loco = described_rail_vehicle(LOCOMOTIVE)()
     assert loco.n_dof == 69
     n = loco.n_dof
-    M = jax.hessian(lambda v: loco.kinetic_energy(0.0, jnp.zeros(n), v))(jnp.zeros(n))
-    assert float(jnp.linalg.eigvalsh(M).min()) > 0.0  # every coordinate carries inertia
-    p = jax.grad(lambda q: loco.potential_energy(0.0, q))(jnp.zeros(n))
+
+    @eqx.filter_jit
+    def mass_and_static_force(system):
+        zero = jnp.zeros(n)
+        M = jax.hessian(lambda v: system.kinetic_energy(0.0, zero, v))(zero)
+        return jnp.linalg.eigvalsh(M).min(), jax.grad(lambda q: system.potential_energy(0.0, q))(
+            zero)
+
+    smallest, p = mass_and_static_force(loco)
+    assert float(smallest) > 0.0  # every coordinate carries inertia
     np.testing.assert_array_equal(p, 0.0)  # coordinates measured from the static equilibrium
 
 
@@ -116,7 +140,7 @@ def test_locomotive_accelerations_and_their_gradient():
         return jh.accelerations(system, 0.2, q, qd)[loco.coordinate_names.index("bogie1_z")]
 
     k = jnp.asarray(loco.k_pz)
-    g = jax.grad(output)(k)
+    g = jax.jit(jax.grad(output))(k)
     h = 1e-4 * k
     fd = (output(k + h) - output(k - h)) / (2 * h)
     # 1e-6: central difference, truncation O(h^2) ~ 1e-8 relative, rounding ~ 1e-12 / 1e-4
@@ -148,11 +172,28 @@ def test_rail_energy_balance_with_creep_dissipation():
     sol = dfx.diffeqsolve(dfx.ODETerm(rhs), dfx.Tsit5(), 0.0, 1.0, None, y0,
                           stepsize_controller=dfx.PIDController(rtol=1e-10, atol=1e-13),
                           saveat=dfx.SaveAt(ts=jnp.linspace(0.0, 1.0, 11)), max_steps=200_000)
-    e = jax.vmap(lambda t, y: energy(t, y[:n], y[n:2 * n]))(sol.ts, sol.ys)
+
+    @jax.jit
+    @jax.vmap
+    def energy_and_slope(t, y):
+        e = energy(t, y[:n], y[n:2 * n])
+        slope = jax.grad(lambda x: energy(t, x[:n], x[n:]))(y[:2 * n])
+        return e, jnp.sum(jnp.abs(slope)), jnp.sum(jnp.abs(y[:2 * n] * slope))
+
+    e, slope_l1, euler = energy_and_slope(sol.ts, sol.ys)
     work = sol.ys[:, -1]
     assert float(work[-1]) < -0.5 * float(e[0])  # creep takes most of the energy in 1 s
-    # 1e-7 of the initial energy: the integrator's rtol 1e-10 over the run, with margin
-    np.testing.assert_allclose(e - e[0], work, rtol=0, atol=1e-7 * float(e[0]))
+    # The solver's bound: a step is accepted when the RMS over the 2n + 1 components of
+    # (local error / (atol + rtol |x_i|)) is <= 1, so each component's local error is
+    # <= sqrt(2n + 1) (atol + rtol |x_i|); the motion is damped (no amplification), so over N
+    # accepted steps |dx_i| <= N sqrt(2n + 1) (atol + rtol max|x_i|). Through E:
+    # |dE| <= sum |dE/dx_i| |dx_i| <= N sqrt(2n + 1) (atol |grad E|_1 + rtol sum |x_i dE/dx_i|)
+    # and W adds N sqrt(2n + 1) (atol + rtol max|W|); the sums are evaluated along the run.
+    steps = int(sol.stats["num_accepted_steps"])
+    per_step = np.sqrt(2 * n + 1) * (1e-13 * (float(slope_l1.max()) + 1.0)
+                                     + 1e-10 * (float(euler.max()) + float(np.abs(work).max())))
+    np.testing.assert_allclose(e - e[0], work, rtol=0, atol=steps * per_step)
+    assert steps * per_step < 1e-3 * float(e[0])  # far below the creep work (> 0.5 E(0))
 
 
 def test_description_errors_name_the_entry():
@@ -181,15 +222,20 @@ def test_polach_creep_in_a_described_wheelset():
     linear = described_rail_vehicle(raw)(speed=20.0)
     raw["wheelsets"][0].update(saturation="polach", mu=0.17)
     polach = described_rail_vehicle(raw)(speed=20.0)
-    q, qd = jnp.array([1e-8, -1e-8]), jnp.array([1e-7, 1e-7])
+    q, qd = jnp.array([[1e-8, -1e-8]]), jnp.array([[1e-7, 1e-7]])
+    t = jnp.asarray(0.0)
     # 1e-6: the law's first nonlinear term is O(eps^2) ~ (f xi / mu N)^2 ~ 1e-6 here
-    np.testing.assert_allclose(jh.accelerations(polach, 0.0, q, qd),
-                               jh.accelerations(linear, 0.0, q, qd), rtol=1e-6)  # fmt: skip
+    np.testing.assert_allclose(_accelerations(polach, t, q, qd),
+                               _accelerations(linear, t, q, qd), rtol=1e-6)  # fmt: skip
+
+    @eqx.filter_jit
+    def contact(system, q, qd):
+        return system.creep_forces(0.0, q, qd), system.normal_loads(0.0, q, qd)
+
     big = (jnp.array([0.01, 0.0]), jnp.array([0.0, 0.0]))
-    fx, fy = polach.creep_forces(0.0, *big)
-    load = polach.normal_loads(0.0, *big)
+    (fx, fy), load = contact(polach, *big)
     assert float(jnp.max(jnp.hypot(fx, fy) / (0.17 * load))) <= 1.0
     raw["wheelsets"][0].update(polach_ratio=0.4, polach_decay=0.6)
     falling = described_rail_vehicle(raw)(speed=20.0)
-    gx, gy = falling.creep_forces(0.0, *big)
+    (gx, gy), _ = contact(falling, *big)
     assert float(jnp.max(jnp.hypot(gx, gy))) < float(jnp.max(jnp.hypot(fx, fy)))

@@ -6,7 +6,7 @@ from scipy.stats import qmc
 
 import jaxhaul as jh
 from jaxhaul._analysis.generalize import (
-    check_bound, gronwall_factor, metric_bound,
+    check_bound, gronwall_factor, local_bounds, metric_bound, MetricBound,
 )  # fmt: skip
 from jaxhaul._analysis.metrics import ride_metrics
 
@@ -36,7 +36,9 @@ def test_the_bound_holds_on_a_dense_sample_for_a_smooth_metric():
     check = check_bound(bound, metric, _designs(64, 1), LO, HI)  # independent points
     assert check["holds"] and bound.consistent, check
     assert bound.lower <= check["values"].min() and check["values"].max() <= bound.upper
-    assert 0 < bound.covering_radius < 0.5  # 16 Sobol points in the unit square
+    # 16 scrambled Sobol points are a (0, 4, 2)-net: each 1/4 x 1/4 square of the grid holds
+    # one, so every point of the unit square is within its diagonal, sqrt(2)/4 = 0.354
+    assert 0 < bound.covering_radius <= np.sqrt(2) / 4
 
 
 def test_the_bound_fails_for_a_metric_that_jumps():
@@ -80,31 +82,21 @@ safety = 1.5
 """
 
 
-def _main(argv):
-    import argparse
-
-    from jaxhaul._analysis.bound_cli import add_bound_parser
-
-    parser = argparse.ArgumentParser(prog="jaxhaul")
-    add_bound_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
 def test_bound_cli_states_the_bound_and_checks_it(tmp_path, capsys):
     import json
 
     path = tmp_path / "bound.toml"
     path.write_text(BOUND_CONFIG)
-    assert _main(["bound", str(path), "--json", "--plot", str(tmp_path / "plots")]) == 0
+    from jaxhaul._cli import main
+
+    assert main(["bound", str(path), "--json", "--plot", str(tmp_path / "plots")]) == 0
     report = json.loads(capsys.readouterr().out)
     assert json.loads((tmp_path / "bound.bound.json").read_text()) == report
-    # adaptive designs: 6 added to 4 Sobol ones (tolerance 0: the whole budget) shrink the
-    # largest gap by more than 30 % (measured 0.678 -> 0.395 m/s²). Not monotone: an added
-    # design with a steeper gradient raises L for all (0.625 -> 0.642 at the 4th)
+    # adaptive designs: 6 added to 4 Sobol ones (tolerance 0: the whole budget)
     assert report["designs"] == 10 and report["adaptive"]["added"] == 6
     gaps = report["adaptive"]["gap_history"]
-    assert len(gaps) == 7 and gaps[-1] < 0.7 * gaps[0]
+    assert len(gaps) == 7
+    _check_adaptive_steps(report, gaps)
     c = report["check"]
     # the bound at each independent point brackets the value computed there (smooth metric)
     assert c["points"] == 8 and c["holds"] and report["consistent"], report["statement"]
@@ -112,9 +104,47 @@ def test_bound_cli_states_the_bound_and_checks_it(tmp_path, capsys):
         assert s["lower"] <= s["value"] <= s["upper"]
         assert report["lower"] <= s["value"] <= report["upper"]
     assert "holds at all 8 independent points" in report["statement"]
-    assert 0 < report["covering_radius"] < 0.5
+    # the 4 Sobol designs are a (0, 2, 2)-net, one per quarter of the square, so every point is
+    # within a quarter's diagonal, sqrt(2)/2; added designs only bring points closer
+    assert 0 < report["covering_radius"] <= np.sqrt(2) / 2
     for name in ("bound_check.png", "bound_gap.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 10_000, name
+
+
+def _check_adaptive_steps(report, gaps):
+    """Each added design is the dense point where the previous bound was loosest, and each gap
+    obeys the bound's algebra. The bound after k designs is rebuilt from the report (designs,
+    values, gradient norms; L = safety x the largest norm so far) on the dense points of
+    `adapt_designs` (uniform, seed + 1) and of `metric_bound` (uniform, seed)."""
+    names = list(report["param_box"])
+    lo = np.array([report["param_box"][k][0] for k in names])
+    hi = np.array([report["param_box"][k][1] for k in names])
+    rows = report["design_points"]
+    designs = np.array([[r[k] for k in names] for r in rows])
+    values = np.array([r[report["metric"]] for r in rows])
+    norms = np.array([r["gradient_norm"] for r in rows])
+    uniform = np.random.default_rng(1).uniform  # seed 0 + 1: the candidates
+    candidates = lo + (hi - lo) * uniform(size=(1024, 2))
+    dense = lo + (hi - lo) * np.random.default_rng(0).uniform(size=(1024, 2))  # the gaps' points
+    first = len(designs) - report["adaptive"]["added"]
+    lipschitz = [1.5 * norms[:n].max() for n in range(first, len(designs) + 1)]
+    for k, n in enumerate(range(first, len(designs) + 1)):
+        bound = MetricBound(designs[:n], values[:n], norms[:n], float(lipschitz[k]), 1.5, 0.0, 0.0,
+                            0.0, 0.0)  # fmt: skip
+        low, up = local_bounds(bound, dense, lo, hi)
+        # the same float64 arithmetic on the same points as adapt_designs: equal to rounding
+        # (a max of ~1024 differences of O(1) values: a few ulps of the largest, 1e-12 rel.)
+        assert abs((up - low).max() - gaps[k]) <= 1e-12 * max(abs(values).max(), 1.0), k
+        if n < len(designs):  # the next design is the candidate of the largest upper - lower
+            low_c, up_c = local_bounds(bound, candidates, lo, hi)
+            np.testing.assert_array_equal(designs[n], candidates[np.argmax(up_c - low_c)])
+        if k:
+            # more designs and a larger L: at every point the upper bound rises by at most
+            # (L' - L) times the distance to a design (<= the unit square's diagonal, sqrt 2)
+            # and the lower one falls by as much, so gap' <= gap + 2 sqrt(2) (L' - L)
+            grow = 2 * np.sqrt(2) * (lipschitz[k] - lipschitz[k - 1])
+            assert gaps[k] <= gaps[k - 1] + grow + 1e-12 * max(abs(values).max(), 1.0), k
+    assert report["lipschitz"] == lipschitz[-1]
 
 
 @pytest.mark.parametrize("table, field", [

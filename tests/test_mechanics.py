@@ -11,7 +11,7 @@ import pytest
 
 import jaxhaul as jh
 
-from .helpers import ALL_VEHICLES, flat_road
+from .helpers import ALL_VEHICLES, flat_road, global_error_bound
 
 
 class Oscillator(jh.AbstractLagrangianSystem):
@@ -84,10 +84,12 @@ def _osc(**kw):
 def test_one_dof_frequency_matches_sqrt_k_over_m():
     osc = _osc()
     ts = jnp.linspace(0.0, 3.0, 301)
-    traj = jh.integrate(osc, ts, jnp.array([0.1, 0.0]), jh.SolverSettings(rtol=1e-11, atol=1e-13))
+    settings = jh.SolverSettings(rtol=1e-11, atol=1e-13)
+    traj = jh.integrate(osc, ts, jnp.array([0.1, 0.0]), settings)
     omega = np.sqrt(50.0 / 2.0)
-    # 1e-9: solver tolerance 1e-11 accumulated over ~12 periods
-    np.testing.assert_allclose(traj.q[:, 0], 0.1 * np.cos(omega * np.asarray(ts)), rtol=0, atol=1e-9)
+    # the run's global-error bound (accepted steps x tolerance; conservative: no growth), |q| <= 0.1
+    error = np.abs(traj.q[:, 0] - 0.1 * np.cos(omega * np.asarray(ts)))
+    assert error.max() <= global_error_bound(traj.num_steps, 2, settings, 0.1), error.max()
 
 
 def test_damped_one_dof_matches_closed_form_and_virtual_work_agrees_with_rayleigh():
@@ -101,8 +103,12 @@ def test_damped_one_dof_matches_closed_form_and_virtual_work_agrees_with_rayleig
     wd = wn * np.sqrt(1 - zeta**2)
     t = np.asarray(ts)
     exact = 0.1 * np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t))
-    np.testing.assert_allclose(rayleigh.q[:, 0], exact, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(element.q[:, 0], rayleigh.q[:, 0], rtol=0, atol=1e-11)
+    # each run within its global-error bound (damped: no growth) of the closed form, |q| <= 0.1;
+    # the two formulations are the same ODE, so they differ by at most the sum of the bounds
+    bounds = [global_error_bound(r.num_steps, 2, settings, 0.1) for r in (rayleigh, element)]
+    for run, bound in zip((rayleigh, element), bounds):
+        assert np.abs(run.q[:, 0] - exact).max() <= bound
+    assert np.abs(element.q[:, 0] - rayleigh.q[:, 0]).max() <= sum(bounds)
 
 
 def test_non_constant_mass_matrix_conserves_energy():

@@ -89,11 +89,14 @@ def test_gradients_of_every_float_metric_match_central_differences():
             assert np.isnan(float(plus[name])) and float(grad) == 0.0
             continue
         fd = (float(plus[name]) - float(minus[name])) / (2 * h)
-        # rtol 1e-4: central-difference truncation ~ (h/c_s)² = 4e-7 and solver noise
-        # ~ 1e-10 / (2h/c_s) = 1e-7 lie well below it (worst measured: 8e-6, the energy). The
-        # peaks and extremes keep their argmax sample over ±h (no lift-off on this bump), so
-        # they are smooth there too. atol for the metrics that are constant in c_s (tire
-        # damper energy with c_t = 0: rounding-level values; lift-off times: 0).
+        # rtol 1e-4: central-difference truncation ~ (h/c_s)² = 4e-7 (the metrics vary on the
+        # scale c_s), and the solver's noise: the runs at c_s ± h take the same steps (no event
+        # or lift-off to flip a decision), so their errors e differ by a smooth function of c_s
+        # and add e'(c_s) ~ e / c_s to the difference quotient: the global error's relative
+        # size, <= 2 N rtol = 2e-7 per 1e3 accepted steps, of the derivative's scale metric/c_s.
+        # The peaks and extremes keep their argmax sample over ±h (no lift-off on this bump), so
+        # they are smooth there too. atol for the metrics that are constant in c_s (tire damper
+        # energy with c_t = 0: rounding-level values; lift-off times: 0).
         np.testing.assert_allclose(grad, fd, rtol=1e-4, atol=1e-12, err_msg=name)
     assert float(grads["energy_dissipated"]) != 0.0 and float(grads["iso2631_wk_rms"]) != 0.0
 
@@ -118,6 +121,10 @@ def test_vmap_over_a_batch_equals_per_design_metrics():
     batched = jax.jit(jax.vmap(lambda s: ride_metrics(s, jh.QuarterCar())))(batch)
     single = jax.jit(lambda s: ride_metrics(s, jh.QuarterCar()))
     assert all(v.shape == (3,) for v in batched.values())
+    steps = int(jnp.max(batch.num_steps))
+    bound = 4 * steps * SETTINGS.rtol
+    stiffness = float(jh.QuarterCar().k_t / jh.QuarterCar().m_u)  # [1/s²]
+    assert bound < 1e-5  # the check stays far below a design's effect (c_s x2: tens of %)
     for i, c in enumerate(c_s):
         one = single(jax.tree_util.tree_map(lambda x: x[i], batch))
         alone = _metrics(jh.QuarterCar(c_s=c), SMALL_BUMP, SCENARIO)
@@ -126,11 +133,15 @@ def test_vmap_over_a_batch_equals_per_design_metrics():
             np.testing.assert_allclose(
                 batched[name][i], one[name], rtol=1e-12, atol=1e-12, err_msg=name
             )
-            # a separate solve: vmap flips a few step decisions, so batch and single runs agree to
-            # the solver tolerance accumulated over ~1000 steps (as in test_batch_grad), not bitwise
-            np.testing.assert_allclose(
-                batched[name][i], alone[name], rtol=1e-6, atol=1e-9, err_msg=name
-            )
+            # a separate solve: vmap may flip step decisions, so batch and single runs are not
+            # bitwise equal; each is within its global bound of the exact solution (per step
+            # sqrt(4) (rtol |x| + atol), summed over the N accepted steps of this damped run),
+            # so they differ by at most 2 x 2 N rtol relative, plus the atols, 2 x 2 N atol in
+            # the states, which reach the accelerations through at most k_t / m_u (the tire
+            # forces and travels take them within the rtol term: k_t 4 N atol << 4 N rtol F)
+            np.testing.assert_allclose(batched[name][i], alone[name], rtol=bound,
+                                       atol=4 * steps * SETTINGS.atol * stiffness,
+                                       err_msg=name)  # fmt: skip
 
 
 def _reference_dissipation(car, height, length, position, speed, duration):
@@ -169,11 +180,26 @@ def test_energy_dissipated_matches_an_independent_integration_and_converges():
     solution = jh.simulate_ride(car, road, scenario, SETTINGS)
     metrics = ride_metrics(solution, car)
     e_susp, e_tire = _reference_dissipation(car, 0.05, 1.0, 2.0, 10.0, 0.4)
-    # Simpson over 1 ms samples: O(dt⁴) error, 6e-8 measured; the reference is good to ~1e-12
-    np.testing.assert_allclose(metrics["energy_dissipated_suspension"], e_susp, rtol=1e-6)
-    np.testing.assert_allclose(metrics["energy_dissipated_tire"], e_tire, rtol=1e-6)
-    np.testing.assert_allclose(metrics["energy_dissipated"], e_susp + e_tire, rtol=1e-6)
     power = jnp.concatenate([solution.suspension_power, solution.tire_damper_power], axis=1)
+    # Allowance from the run itself: (1) quadrature. A rule that converges (error(2 dt) >=
+    # 2 error(dt), order >= 1; checked below to be ~4) has error(dt) <= |S(2 dt) - S(dt)|, the
+    # same samples integrated at both spacings. (2) the samples: each accepted step keeps the
+    # local error below sqrt(4) (atol + rtol |x|), summed over N steps (damped: no
+    # amplification) that is <= 2 N rtol relative on the velocities (atol 1e-12 is below rtol
+    # |v| wherever c v^2 contributes), i.e. 4 N rtol on the powers c v^2. (3) the reference:
+    # DOP853 at rtol 1e-13 on the same equations, 1e-12 relative.
+    steps = int(solution.num_steps)
+    for k, (got, ref) in enumerate([(metrics["energy_dissipated_suspension"], e_susp),
+                                    (metrics["energy_dissipated_tire"], e_tire)]):  # fmt: skip
+        coarse = float(dissipated_energy(power[::2, k:k + 1], 0.002, "simpson")[0])
+        fine = float(dissipated_energy(power[:, k:k + 1], 0.001, "simpson")[0])
+        allowance = abs(coarse - fine) + (4 * steps * SETTINGS.rtol + 1e-12) * abs(ref)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=allowance)
+        assert allowance < 1e-4 * abs(ref)  # a check that can fail: far below a wrong c or v²
+    # the total is the sum of the parts (rounding)
+    np.testing.assert_allclose(metrics["energy_dissipated"],
+                               metrics["energy_dissipated_suspension"]
+                               + metrics["energy_dissipated_tire"], rtol=1e-14)  # fmt: skip
 
     def error(rule, step):
         energy = jnp.sum(dissipated_energy(power[::step], 0.001 * step, rule))

@@ -133,3 +133,22 @@ def test_plot_coordinates_returns_the_axes(quarter_car_ds):
     assert len(ax.get_lines()) == 2 and "[m/s]" in ax.get_ylabel()
     with pytest.raises(ValueError, match="not in the dataset"):
         plotting.plot_coordinates(quarter_car_ds, ["phi"])
+
+
+def test_plot_tune_labels_held_out_members_that_lack_a_grid_key(tmp_path):
+    # a held-out family names only some of the grid's keys (here speed, not m_s)
+    row = lambda value, **keys: {"body_acc_rms": value, "status": 0, **keys}  # noqa: E731
+    members = [row(1.0, speed=10.0, m_s=300.0), row(1.2, speed=15.0, m_s=300.0)]
+    report = {
+        "objective": "body_acc_rms", "aggregate": "mean", "constraints": {},
+        "objective_history": [1.1, 1.0, None], "loss_history": [1.0, 0.9, 0.95],
+        "best_iteration": 1,
+        "baseline": {"members": members}, "tuned": {"members": members},
+        "held_out": {"baseline": {"members": [row(1.5, speed=20.0)]},
+                     "tuned": {"members": [row(1.4, speed=20.0)]}},
+    }  # fmt: skip
+    paths = plotting.plot_tune(report, tmp_path)
+    assert [p.name for p in paths] == ["tune_history.png", "tune_members.png"]
+    assert all(p.read_bytes()[:8] == PNG_SIGNATURE for p in paths)
+    assert plotting.member_label(report["held_out"]["baseline"]["members"][0],
+                                 ["speed", "m_s"]) == "speed=20"  # fmt: skip

@@ -7,7 +7,7 @@ import scipy.linalg
 
 import jaxhaul as jh
 
-from .helpers import flat_road
+from .helpers import flat_road, global_error_bound
 
 M_S, M_U, K_S, K_T, C_S, C_T = 300.0, 40.0, 2.0e4, 2.0e5, 1.5e3, 50.0
 TIGHT = jh.SolverSettings(rtol=1e-11, atol=1e-13)
@@ -43,8 +43,11 @@ def test_free_response_matches_matrix_exponential():
     A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Minv @ K, -Minv @ C]])
     exact = np.stack([scipy.linalg.expm(A * t) @ dx0 for t in np.asarray(ts)])
     got = np.concatenate([np.asarray(traj.q) - np.asarray(q_eq), traj.qd], axis=1)
-    # 1e-9 m: solver tolerance 1e-11 over ~30 oscillations of the wheel-hop mode
-    np.testing.assert_allclose(got, exact, rtol=0, atol=1e-9)
+    # the run's global-error bound from its accepted steps and tolerances (damped: no growth),
+    # per component scale (q includes the sag: |q| ~ 0.1 m); the expm reference is exact to eps
+    scale = np.abs(np.concatenate([traj.q, traj.qd], axis=1)).max(axis=0)
+    allowed = global_error_bound(traj.num_steps, 4, TIGHT, scale)
+    assert np.all(np.abs(got - exact) <= allowed), (np.abs(got - exact).max(axis=0), allowed)
 
 
 def test_natural_frequencies_match_closed_form():

@@ -6,6 +6,8 @@ import pytest
 
 import jaxhaul as jh
 
+from .helpers import global_error_bound
+
 SETTINGS = jh.SolverSettings(rtol=1e-11, atol=1e-13)
 
 
@@ -36,8 +38,12 @@ def test_spatial_truck_with_roll_suspended_is_the_planar_truck(contact):
     a = jh.integrate(reduced, ts, start, SETTINGS)
     b = jh.integrate(planar_system, ts, start, SETTINGS)
     assert float(jnp.max(jnp.abs(b.q[:, 2] - q_eq[2]))) > 0.05  # the bump really moves the axle
-    # 1e-8: the two integrate the same ODE with different rounding, at solver rtol 1e-11
-    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-8)
+    # the same ODE with different rounding, so possibly different steps: each run is within its
+    # global-error bound of the exact solution (helpers.global_error_bound, from the accepted
+    # steps and the tolerances, per coordinate scale), so they differ by at most the sum
+    scale = np.abs(np.asarray(b.q)).max(axis=0)
+    allowed = sum(global_error_bound(r.num_steps, 8, SETTINGS, scale) for r in (a, b))
+    assert np.all(np.abs(np.asarray(a.q) - np.asarray(b.q)) <= allowed), allowed
 
     forces = lambda sys, q, qd: sys.system.tire_forces(
         0.7, sys.full_coordinates(0.7, q), sys.full_velocities(qd)

@@ -1,6 +1,7 @@
 """Sweeps: plans give the stated designs, results equal single runs, failures are data, resume."""
 
 import json
+import types
 
 import numpy as np
 import pytest
@@ -14,6 +15,8 @@ from jaxhaul._sweep import run as sweep_run
 from jaxhaul._sweep.cli import main as sweep_main
 from jaxhaul._sweep.config import parse_sweep_config
 from jaxhaul._sweep.run import run_sweep, sweep_designs
+
+from .helpers_batchsweep import run_bounds, sensitivities
 
 # One family shape for the solving tests (parameters k_s, c_s, k_t; chunks of 4; q and
 # tire_force saved; the same scenario and solver), so they share one compiled chunk function.
@@ -181,24 +184,45 @@ def test_sweep_equals_single_runs_with_units_and_coordinates(batch_steps):
     assert list(ds.status.values) == [0] * 8 and list(ds.reason.values) == [""] * 8
     assert float(ds.liftoff_time.max()) > 0  # the family includes lift-off
     run = config.run
+    rtol, atol = run.settings.rtol, run.settings.atol
     for i in range(8):
         params = {k: float(ds[k][i]) for k in ("k_s", "c_s", "k_t")}
         car = jh.QuarterCar(**{**jh.parameter_defaults(jh.QuarterCar), **params})
         single = jh.simulate_ride(car, run.road, run.scenario, run.settings)
         metrics = ride_metrics(single, car)
         # Independent steps: vmap fuses ops differently, which can flip a step accept/reject
-        # decision (169 against 168 steps seen); shared steps: other steps altogether. Either
-        # way the sweep and the single run are two solutions at rtol 1e-8, agreeing to the
-        # solver's accuracy: the single runs' own error against an rtol 1e-12 reference was
-        # up to 7.5e-7 relative here (energy dissipated across lift-off), and 3.8e-7 of max |q|
-        # in q, so 2e-6 relative of each value (or of the design's largest tire force for values
-        # that are 0 at lift-off) and 1e-6 of max |q|.
+        # decision; shared steps: other steps altogether. Either way the sweep and the single
+        # run are two solutions of one ride, each within its global-error bound N sqrt(n)
+        # (atol + rtol max|y|) (helpers_batchsweep; shared steps: the RMS norm runs over the
+        # whole chunk, n = 4 x 4 states). Their sum bounds |δq|, |δq̇|; q̈ and the tire force
+        # through the field's sensitivity.
+        in_sweep = types.SimpleNamespace(q=single.q, qd=single.qd, num_steps=ds.num_steps[i])
+        n_sweep = 4 * (4 if batch_steps == "shared" else 1)
+        dq, dv = (a + b for a, b in zip(run_bounds(single, 4, rtol, atol),
+                                        run_bounds(in_sweep, n_sweep, rtol, atol)))  # fmt: skip
+        sens = sensitivities(car, run.road, run.scenario)
+        dqdd = sens["qdd"][0] * dq + sens["qdd"][1] * dv
+        dforce = sens["tire_force"][0] * dq + sens["tire_force"][1] * dv
+        force = np.asarray(single.tire_force)
+        dt = float(run.scenario.save_every)
+        speed = np.abs(np.diff(np.asarray(single.qd), axis=1)).max()  # |ż_u − ż_s|
+        allowed = {
+            # rms and peak are 1-Lipschitz in the max norm of the signal
+            "body_acc_rms": dqdd, "body_acc_peak": dqdd,
+            "tire_force_min": dforce, "tire_force_max": dforce,
+            # trapezoid of the indicator F <= 0: a sample can flip only where |F| <= δF,
+            # each flip moves the integral by at most dt
+            "liftoff_time": dt * np.sum((force > 0) & (force <= dforce)),
+            # |s − s(0)|, s = z_u − z_s: 2 δq for s, 2 δq for s(0)
+            "suspension_travel_max": 4 * dq,
+            # Simpson (weights >= 0, summing to T) of c_s (Δv)², δΔv <= 2 δq̇
+            "energy_dissipated": float(car.c_s) * run.scenario.duration
+                                 * (2 * speed * 2 * dv + (2 * dv) ** 2),
+        }  # fmt: skip
         for name in CONTRACT_METRICS:
-            scale = float(single.tire_force.max()) if name.startswith("tire") else 0.0
-            np.testing.assert_allclose(ds[name].values[i], metrics[name], rtol=2e-6,
-                                       atol=2e-6 * scale, err_msg=name)  # fmt: skip
-        np.testing.assert_allclose(ds["q"].values[i], single.q, rtol=0,
-                                   atol=1e-6 * np.abs(single.q).max())  # fmt: skip
+            diff = abs(float(ds[name].values[i]) - float(metrics[name]))
+            assert diff <= allowed[name], f"design {i} {name}: {diff:.3e} > {allowed[name]:.3e}"
+        assert np.abs(ds["q"].values[i] - np.asarray(single.q)).max() <= dq
 
 
 def _family():

@@ -4,13 +4,31 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
-
 import numpy as np
 
 import jaxhaul as jh
 
-CONFIG = Path(__file__).resolve().parents[1] / "experiments" / "configs" / "quarter_car_sweep.toml"
+# The split over devices is what is checked; the sweep is small: the shipped example's family
+# (passenger-car corner over a 5 cm bump, c_s log-spaced, k_s on a grid) on 3 x 2 designs over
+# 0.5 s, one chunk of 6 rows (3 per device).
+CONFIG = """
+[vehicle]
+preset = "passenger-car-corner"
+[road]
+type = "bump"
+height = 0.05
+length = 1.0
+position = 2.0
+[scenario]
+speed = 10.0
+duration = 0.5
+save_every = 0.01
+[sweep]
+plan = "grid"
+[sweep.params]
+c_s = { scale = [0.5, 2.0], spacing = "log", points = 3 }
+k_s = { range = [1.2e4, 3.6e4], points = 2 }
+"""
 
 SCRIPT = """
 import json, sys
@@ -28,15 +46,17 @@ print(json.dumps({"devices": jax.local_device_count(),
 """
 
 
-def test_two_forced_host_devices_give_the_single_device_sweep():
+def test_two_forced_host_devices_give_the_single_device_sweep(tmp_path):
+    config = tmp_path / "sweep.toml"
+    config.write_text(CONFIG)
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
-    result = subprocess.run([sys.executable, "-c", SCRIPT, str(CONFIG)], env=env,
+    result = subprocess.run([sys.executable, "-c", SCRIPT, str(config)], env=env,
                             capture_output=True, text=True, timeout=300)  # fmt: skip
     assert result.returncode == 0, result.stderr
     two = json.loads(result.stdout.strip().splitlines()[-1])
     assert two["devices"] == 2 and two["row_devices"] == 2  # the rows really are split
-    one = jh.run_sweep(jh.load_sweep(CONFIG), None, chunk_size=6, progress=False)
-    assert two["status"] == one.status.values.tolist()
+    one = jh.run_sweep(jh.load_sweep(config), None, chunk_size=6, progress=False)
+    assert two["status"] == one.status.values.tolist() == [0] * 6
     # designs do not interact and each device runs the same program on its rows: bit-identical
     np.testing.assert_array_equal(two["body_acc_rms"], one.body_acc_rms.values)
     np.testing.assert_array_equal(two["energy"], one.energy_dissipated.values)

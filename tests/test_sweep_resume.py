@@ -25,11 +25,11 @@ speed = 10.0
 duration = 1.0
 save_every = 0.01
 [solver]                 # tight tolerances: each chunk takes long enough (~50 ms) to be
-rtol = 1e-10             # killed in the middle of the sweep
+rtol = 1e-10             # killed in the middle of the sweep (7 chunks after the first)
 atol = 1e-12
 [sweep]
 plan = "sobol"
-samples = 128
+samples = 32
 seed = 3
 save_histories = ["q", "suspension_compression"]
 [sweep.params]
@@ -37,7 +37,7 @@ k_s = { range = [1.0e4, 4.0e4] }
 c_s = { scale = [0.5, 2.0], spacing = "log" }
 """
 CHUNK = 4
-N = 128
+N = 32  # 8 chunks: the real processes are what is checked, the sweep is small
 
 
 def _done(path) -> int:
@@ -73,7 +73,7 @@ def test_sigkill_after_the_first_chunk_then_resume_gives_the_uninterrupted_file(
     assert CHUNK <= killed_at < N and killed_at % CHUNK == 0  # whole chunks only, not finished
 
     second = _sweep(config, out, env)
-    stdout, stderr = second.communicate(timeout=120)
+    stdout, stderr = second.communicate(timeout=300)  # it compiles again: slow beside other tests
     assert second.returncode == 0, stderr
     assert f"resuming {out}: {killed_at}/{N} designs done" in stderr
     assert f"{N}/{N}" in stderr and f"wrote {out}: quarter-car, {N} designs" in stdout

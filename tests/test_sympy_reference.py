@@ -14,6 +14,7 @@ road-rate term or a missing cos(alpha) changes the result by more than 1e-6 rela
 
 import functools
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -204,13 +205,16 @@ def as_jax(tt, q, qd):
     return jnp.asarray(tt, dtype=float), jnp.asarray(q, dtype=float), jnp.asarray(qd, dtype=float)
 
 
+@eqx.filter_jit
+def _eom(system, tt, q, qd):
+    """One compiled program per model, kinematics and contact: the draws' designs, roads,
+    times and states are arrays, so they reuse it."""
+    return (jh.mass_matrix(system, tt, q), jh.generalized_force_balance(system, tt, q, qd),
+            jh.accelerations(system, tt, q, qd))  # fmt: skip
+
+
 def jaxhaul_eom(system, tt, q, qd):
-    tt, q, qd = as_jax(tt, q, qd)
-    return (
-        np.asarray(jh.mass_matrix(system, tt, q)),
-        np.asarray(jh.generalized_force_balance(system, tt, q, qd)),
-        np.asarray(jh.accelerations(system, tt, q, qd)),
-    )
+    return tuple(np.asarray(a) for a in _eom(system, *as_jax(tt, q, qd)))
 
 
 def assert_rel(actual, expected, rtol, what):

@@ -14,6 +14,8 @@ import sympy as sp
 import jaxhaul as jh
 import jaxhaul.testing as jht
 
+from .helpers_batchsweep import pair_allowances, sensitivities
+
 CAR = jh.QuarterCar()
 BUMP = jh.make_road(jh.CosineBump(0.05, 1.0, 3.0))  # 5 cm: the tire lifts off (F = 0)
 SCENARIO = jh.Scenario(speed=10.0, duration=1.0, save_every=0.005)
@@ -23,15 +25,23 @@ DEFAULT = jh.SolverSettings()  # rtol 1e-8, atol 1e-9
 
 @functools.cache
 def ride(settings=TIGHT, vehicle=CAR):
-    return jh.simulate_ride(vehicle, BUMP, SCENARIO, settings)
+    # throw=False, as `assert_batch_equals_single` runs its single designs: one compiled program
+    return jh.simulate_ride(vehicle, BUMP, SCENARIO, settings, throw=False)
+
+
+@functools.cache
+def _sensitivities():
+    return sensitivities(CAR, BUMP, SCENARIO)
 
 
 # ---------------------------------------------------------------- trajectories
 def test_trajectories_close_passes_between_solver_tolerances():
-    # the default run is off the tight one by up to ~2e-7 of each field's peak (0.17 m, 1.8 m/s,
-    # 113 m/s², 8 kN; largest at lift-off): atol 1e-5 of the peak (and rtol 1e-5) leave x50
-    atol = {"q": 2e-6, "qd": 2e-5, "qdd": 1e-3, "tire_force": 0.1}
-    jht.assert_trajectories_close(ride(DEFAULT), ride(TIGHT), rtol=1e-5, atol=atol,
+    # two solutions of one ride: each within its global-error bound N sqrt(n) (atol + rtol
+    # max|y|) (N its accepted steps; the car is damped, its flow does not amplify errors), q̈ and
+    # the tire force through the field's sensitivity (helpers_batchsweep); atol = the sum
+    atol = pair_allowances(ride(DEFAULT), ride(TIGHT), _sensitivities(),
+                           DEFAULT.rtol, DEFAULT.atol, TIGHT.rtol, TIGHT.atol)  # fmt: skip
+    jht.assert_trajectories_close(ride(DEFAULT), ride(TIGHT), rtol=0.0, atol=atol,
                                   names=CAR.coordinate_names)  # fmt: skip
 
 
@@ -69,9 +79,15 @@ def test_trajectories_close_on_arrays_reports_the_worst_element():
 
 # ---------------------------------------------------------------- energy balance
 def test_energy_balance_holds_over_a_bump_with_liftoff():
-    assert float(jnp.min(ride(DEFAULT).tire_force)) == 0.0  # the tire leaves the road
-    # default rtol 1e-6: the residual of a default-settings run is ~2e-8 of the energy scale
-    jht.assert_energy_balance(CAR, BUMP, SCENARIO, ride(DEFAULT))
+    run = ride(DEFAULT)
+    assert float(jnp.min(run.tire_force)) == 0.0  # the tire leaves the road
+    # the residual comes from the run's state error: E is quadratic in the deviations from
+    # equilibrium (springs, masses; gravity linear), so δE / E <= 2 δx / x, and the works
+    # over each interval start from the run's states: as much again. δx <= N sqrt(n) (atol +
+    # rtol x) (helpers_batchsweep) with x the bump height 5 cm, the scale of the deviations.
+    x, n_state = 0.05, 4
+    rtol = 2 * 2 * float(run.num_steps) * np.sqrt(n_state) * (DEFAULT.atol / x + DEFAULT.rtol)
+    jht.assert_energy_balance(CAR, BUMP, SCENARIO, run, rtol=rtol)
 
 
 def test_energy_balance_fails_for_the_wrong_damper():
@@ -114,7 +130,8 @@ def _wrong_jvp(primals, tangents):
 
 
 def test_grad_matches_fd_passes_with_step_selection():
-    # rtol 1e-6: Richardson-corrected central differences reach ~1e-9 on these smooth functions
+    # rtol 1e-6: Richardson's estimate errs by O(h⁴ f⁽⁵⁾) ~ (6e-6)⁴ relative at h ~ eps^(1/3) |x|
+    # and by rounding eps |f| / h ~ 2e-11 relative: both far below 1e-6
     jht.assert_grad_matches_fd(lambda x: jnp.sum(jnp.sin(x) * jnp.exp(x[::-1])),
                                jnp.array([0.3, -1.2, 2.0]), rtol=1e-6)  # fmt: skip
     jht.assert_grad_matches_fd(lambda x: x**3 * jnp.log(x), 1500.0, rtol=1e-6)
@@ -205,8 +222,8 @@ TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-9)
 
 
 def test_convergence_order_of_an_adaptive_run_in_its_tolerance():
-    # Tsit5 under error-per-step control: error ∝ tol^1.0 here (measured 0.99-1.08);
-    # slack 0.25 allows the usual q/(q+1) = 5/6 of a fifth-order method
+    # Tsit5 under error-per-step control: error ∝ tol^p with p between q/(q+1) = 5/6 (q = 5,
+    # the order of the method) and 1 (tolerance proportionality); slack 0.25 allows p >= 0.75
     jht.assert_convergence_order(_body_heave, TOLERANCES, expected_order=1.0, slack=0.25)
 
 
@@ -226,20 +243,34 @@ def _cars(c_s):
 
 
 def test_batch_equals_single_runs():
-    # rtol 1e-7 of each field's max: the solver's 1e-10 accumulated over ~800 steps, with margin
-    jht.assert_batch_equals_single(_cars([1000.0, 1500.0, 2500.0]), BUMP, SCENARIO, TIGHT,
-                                   rtol=1e-7)  # fmt: skip
+    cars = _cars([1000.0, 1500.0, 2500.0])
+    batch = jh.simulate_ride_batch(cars, BUMP, SCENARIO, DEFAULT)  # the helper's own runs
+    rtol = 0.0
+    for i in range(3):
+        design = jax.tree_util.tree_map(lambda x: x[i], cars)
+        single = jh.simulate_ride(design, BUMP, SCENARIO, DEFAULT, throw=False)
+        # batch and single: two solutions of one ride, each within its global-error bound
+        # (helpers_batchsweep); the helper's rtol is relative to each field's max |single|:
+        # the largest of the fields' bounds over their scales
+        allowed = pair_allowances(single, jax.tree_util.tree_map(lambda x: x[i], batch),
+                                  sensitivities(design, BUMP, SCENARIO), DEFAULT.rtol,
+                                  DEFAULT.atol)  # fmt: skip
+        for field, allow in allowed.items():
+            rtol = max(rtol, allow / float(np.abs(np.asarray(getattr(single, field))).max()))
+    jht.assert_batch_equals_single(cars, BUMP, SCENARIO, DEFAULT, rtol=rtol)
 
 
 def test_batch_equals_single_fails_for_shared_steps_at_a_tight_tolerance():
-    # shared steps at solver rtol 1e-5 differ from independent steps by ~1e-5: rtol 1e-9 fails
-    shared = jh.SolverSettings(rtol=1e-5, atol=1e-7, batch_steps="shared")
+    # shared steps (sized by the whole batch) are other steps than each design's own: the
+    # solutions differ by the truncation error of different step sequences, of the order of
+    # the solver tolerance 1e-8, far above rtol 1e-12 (rounding alone gives ~1e-16 per step)
+    shared = dataclasses.replace(DEFAULT, batch_steps="shared")
     pattern = (r"batch and single runs differ:\n  design 0 of 3: q\[z_[su]\] at time index \d+ "
                r"\(t = [\d.]+ s\): batch -?[\d.e+-]+, single -?[\d.e+-]+, \|diff\| [\d.e+-]+ > "
-               r"allowed [\d.e+-]+ \(rtol 1e-09 \* max\|single q\| 0.1\d+\)")
+               r"allowed [\d.e+-]+ \(rtol 1e-12 \* max\|single q\| 0.1\d+\)")
     with pytest.raises(AssertionError, match=pattern):
         jht.assert_batch_equals_single(_cars([1000.0, 1500.0, 2500.0]), BUMP, SCENARIO, shared,
-                                       rtol=1e-9)  # fmt: skip
+                                       rtol=1e-12)  # fmt: skip
 
 
 # ---------------------------------------------------------------- generalization bounds

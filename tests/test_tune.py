@@ -1,6 +1,5 @@
 """Gradient-based tuning over a family (jaxhaul._analysis.tune, `jaxhaul tune`)."""
 
-import argparse
 import json
 
 import jax
@@ -17,7 +16,7 @@ from jaxhaul._analysis.tune import (
     to_unconstrained,
     tune,
 )
-from jaxhaul._analysis.tune_cli import add_tune_parser, parse_tune_config
+from jaxhaul._analysis.tune_cli import parse_tune_config
 from jaxhaul._config import ConfigError
 
 # A 5 cm cosine bump at 10 m/s: the 1.5 s record holds the bump (0.2-0.3 s) and the decay.
@@ -47,10 +46,18 @@ def test_tuned_damping_reaches_the_grid_search_optimum(grid_search):
     assert 0 < i < len(cs) - 1  # an interior optimum: the bump's ringing vs. its harshness
     result = tune(_problem(), iterations=40, learning_rate=0.2)
     tuned = result.report()["tuned"]["objective"]
-    # 1 %: the grid steps c_s by 7 %, so near the smooth minimum the grid's best is within
-    # ~0.1 % of the true minimum; the rest is room for Adam's last iterate (40 steps).
+    # below: no design beats the true minimum f*, and the grid's best lies within half a grid
+    # step h/2 (in log c_s) of it, so f(best) - f* <= f'' (h/2)^2 / 2, with f'' estimated at
+    # run time from the grid's second difference at its best (twice it: f'' varies over the
+    # step). Each run's own error: a global-error bound of accepted steps x rtol (the damped
+    # car does not amplify errors), at most 1e4 steps (Tsit5 at rtol 1e-8 on the 11 Hz wheel
+    # hop takes steps of 0.3 ms or more) x 1e-8: 1e-4 relative each, 2e-4 for the two.
+    h = np.log(cs[1] / cs[0])
+    curvature = (acc[i - 1] - 2 * acc[i] + acc[i + 1]) / h**2
+    assert curvature > 0
+    assert tuned >= acc[i] - 2 * curvature * (h / 2) ** 2 / 2 - 2e-4 * acc[i]
+    # above: the requirement on the tuner, its best of 40 Adam iterates within 1 % of the optimum
     assert tuned <= acc[i] * 1.01
-    assert tuned >= acc[i] * 0.99
     assert result.report()["baseline"]["objective"] > acc[i] * 1.1  # default c_s is far off
 
 
@@ -61,9 +68,16 @@ def test_travel_constraint_is_respected(grid_search):
     result = tune(_problem(constraints={"suspension_travel_max": limit}, penalty=1e4),
                   iterations=40, learning_rate=0.2)  # fmt: skip
     tuned = result.tuned_metrics
-    # 0.5 % slack: a quadratic penalty of weight 1e4 balances the objective's relative slope
-    # (~0.3) at a relative violation of order 1e-4; 0.5 % leaves room for the last Adam steps.
-    assert float(tuned["suspension_travel_max"][0]) <= limit * 1.005
+    # 0.5 %: a quadratic penalty of weight w balances the objective's relative slope s at a
+    # relative violation v = s / (2 w); s is estimated at run time from the grid (the relative
+    # change of body_acc_rms per relative change of travel between the two grid points around
+    # the limit), and the tuner is required to come within 0.5 % of the limit beyond that.
+    above = int(np.argmax(travel <= limit))  # first grid point (c_s rising) within the limit
+    assert 0 < above and travel[above] <= limit < travel[above - 1]
+    slope = abs(np.log(acc[above] / acc[above - 1]) / np.log(travel[above] / travel[above - 1]))
+    allowed = slope / (2 * 1e4)
+    assert allowed < 5e-3  # the penalty's balance is below the tuner's allowance
+    assert float(tuned["suspension_travel_max"][0]) <= limit * (1 + allowed + 5e-3)
     # and it is the constrained optimum, not any feasible design: the best feasible grid point
     feasible = travel <= limit
     assert float(tuned["body_acc_rms"][0]) <= acc[feasible].min() * 1.01  # 1 %: as above
@@ -85,26 +99,13 @@ def test_reparameterization_stays_in_bounds_and_family_gradient_is_finite():
     np.testing.assert_allclose(float(aggregate(v, "cvar", cvar_fraction=0.25)), 4.0, rtol=1e-12)
     np.testing.assert_allclose(float(aggregate(v, "cvar", cvar_fraction=0.375)), 11 / 3, rtol=1e-12)
 
-    problem = TuneProblem(
-        vehicle=jh.QuarterCar(), roads=ROAD, scenario=SCENARIO,
-        params={"c_s": BOUNDS, "k_s": (1.5e4, 3e4)}, log=("c_s",), aggregate="cvar",
-        cvar_fraction=0.5, members={"speed": [8.0, 12.0], "m_s": [250.0, 350.0]},
-        constraints={"suspension_travel_max": 0.05, "dynamic_load_coefficient": 0.2},
-    )  # fmt: skip
-    u0 = jnp.asarray(problem.unconstrained(problem.baseline_design()))
-    (loss, (obj, pen, m)), g = jax.jit(jax.value_and_grad(
-        problem.loss_fn(problem_grid(problem), 1.0, 1.0), has_aux=True))(u0)  # fmt: skip
-    assert m["body_acc_rms"].shape == (4,)
-    assert np.isfinite(float(loss)) and float(pen) > 0
-    assert bool(jnp.all(jnp.isfinite(g))) and bool(jnp.all(g != 0))
+    # the family gradient (a vmapped grid of 4 members, cvar, two constraints, two design
+    # parameters) is checked on the CLI's run: test_cli_writes_results_and_plots
 
 
-def problem_grid(problem):
-    from jaxhaul._analysis.tune import member_grid
-
-    return member_grid(problem.members)
-
-
+# Through the CLI, the whole family: a grid of 4 members (speed x payload m_s), cvar over them,
+# two constraints that bind at the baseline and one that does not, two design parameters (one
+# on a log scale), held-out members.
 CONFIG = """
 [vehicle]
 model = "quarter-car"
@@ -117,39 +118,60 @@ position = 2.0
 duration = 1.5
 save_every = 0.005
 [tune]
-params = { c_s = [300.0, 5000.0] }
+params = { c_s = [300.0, 5000.0], k_s = [1.5e4, 3.0e4] }
 log = ["c_s"]
-aggregate = "worst"
-members = { speed = [8.0, 12.0] }
-held_out = { speed = [10.0] }
-constraints = { suspension_travel_max = 0.08, tire_force_ratio_min = 0.0 }
+aggregate = "cvar"
+cvar_fraction = 0.5
+members = { speed = [8.0, 12.0], m_s = [250.0, 350.0] }
+held_out = { speed = [10.0], m_s = [300.0] }  # between the members on both keys
 iterations = 4
 learning_rate = 0.2
+[tune.constraints]
+suspension_travel_max = 0.05
+dynamic_load_coefficient = 0.2
+tire_force_ratio_min = 0.0
 """
 
 
-def _cli(argv):
-    parser = argparse.ArgumentParser()
-    add_tune_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
 def test_cli_writes_results_and_plots(tmp_path, capsys):
+    from jaxhaul._cli import main
+
     config = tmp_path / "tune.toml"
     config.write_text(CONFIG)
     out = tmp_path / "r.json"
-    assert _cli(["tune", str(config), "--json", "--out", str(out), "--plot", str(tmp_path / "p")]) == 0
+    assert main(["tune", str(config), "--json", "--out", str(out), "--plot", str(tmp_path / "p")]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report == json.loads(out.read_text())
     for key in ("baseline", "tuned", "objective_history", "held_out"):
         assert key in report
     assert len(report["objective_history"]) == 5
-    assert len(report["tuned"]["members"]) == 2 and len(report["held_out"]["tuned"]["members"]) == 1
-    assert report["tuned"]["objective"] <= report["baseline"]["objective"]  # the best iterate
+    assert len(report["tuned"]["members"]) == 4 and len(report["held_out"]["tuned"]["members"]) == 1
+    assert all(row["status"] == 0 for row in report["baseline"]["members"])
+    # the family's loss and gradient: finite at every iterate, the constraints binding at the
+    # baseline (penalty > 0). Adam's first update is -lr g / (|g| + eps) per component: a
+    # design parameter moves iff its gradient component is finite (a non-finite gradient skips
+    # the update) and non-zero
+    losses = report["loss_history"]
+    assert all(x is not None for x in losses) and report["penalty_history"][0] > 0
+    for name, history in report["param_history"].items():
+        assert history[1] != history[0], name
+    # the best iterate is the one of least loss (objective + penalty), never worse than the start
+    assert losses[report["best_iteration"]] == min(losses) <= losses[0]
+    assert report["tuned"]["design"] == {k: h[report["best_iteration"]]
+                                         for k, h in report["param_history"].items()}  # fmt: skip
     assert (tmp_path / "p" / "tune_history.png").stat().st_size > 0
     assert (tmp_path / "p" / "tune_members.png").stat().st_size > 0
     assert (tmp_path / "p" / "tune_response.png").stat().st_size > 10_000  # two traces drawn
+
+
+def test_config_reads_the_smooth_max():
+    import tomllib
+
+    raw = tomllib.loads(CONFIG)
+    raw["tune"].update({"aggregate": "worst", "temperature": 0.1})
+    problem = parse_tune_config(raw).problem
+    assert (problem.aggregate, problem.temperature) == ("worst", 0.1)
+    assert list(problem.params) == ["c_s", "k_s"] and problem.log == ("c_s",)
 
 
 @pytest.mark.parametrize("patch, field", [
@@ -160,7 +182,7 @@ def test_cli_writes_results_and_plots(tmp_path, capsys):
     ({"members": {"speeds": [1.0]}}, "speeds"),
     ({"members": {"c_s": [1.0]}}, "members.c_s"),
     ({"constraints": {"travel": 0.1}}, "travel"),
-    ({"log": ["k_s"]}, "log"),
+    ({"log": ["m_u"]}, "log"),
     ({"iterations": -1}, "iterations"),
     ({"cvar_fraction": 2.0}, "cvar_fraction"),
     ({"learning_rate": "fast"}, "learning_rate"),

@@ -10,7 +10,8 @@ from matplotlib.figure import Figure
 
 
 def member_label(row, grid_keys):
-    parts = [f"{k}={row[k]:g}" for k in grid_keys]
+    """A member's label from its grid values (held-out members may lack some keys)."""
+    parts = [f"{k}={row[k]:g}" for k in grid_keys if k in row]
     if "road" in row:
         parts.append(f"road {row['road']}")
     return ", ".join(parts) or "design"
