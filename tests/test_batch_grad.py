@@ -116,12 +116,15 @@ def test_gradient_is_finite_and_correct_across_lift_off():
     assert float(_force(1500.0, 0.12).min()) == 0.0  # the wheel really leaves the road
     grad = float(_rms_grad(1500.0, 0.12))
     assert np.isfinite(grad) and np.isfinite(value)
-    fd = _fd(0.12, 1500.0, 5.0)
-    # 1e-3: the contact kink makes the metric only piecewise smooth in c_s (the lift-off
-    # instants move with c_s), so f''' is larger than on the smooth side; at h = 5 the smooth
-    # parts give (h / c_s)² = 1.1e-5 (truncation, as above) and 1e-7 c_s / h = 3e-5 (noise),
-    # leaving 1e-3 for the curvature the lift-off adds between c_s ± h
-    np.testing.assert_allclose(grad, fd, rtol=1e-3)
+    h = 5.0
+    fd, fd_2h = _fd(0.12, 1500.0, h), _fd(0.12, 1500.0, 2 * h)
+    # the lift-off instants move with c_s, so the third derivative is not known in advance: the
+    # central difference's truncation error (~h²) is estimated at run time by Richardson,
+    # |fd(2h) - fd(h)| / 3; noise: the solver's error of f, <= N rtol |f| = 1e-7 |f| (N < 1e3
+    # accepted steps, rtol 1e-10), enters fd(h) as 1e-7 |f| / h, and the estimate with half that
+    allowed = abs(fd_2h - fd) / 3 + 2 * 1e-7 * abs(value) / h
+    assert allowed < 1e-3 * abs(grad), (allowed, grad)  # a check that a wrong gradient fails
+    np.testing.assert_allclose(grad, fd, rtol=0, atol=allowed)
 
 
 def test_gradient_with_respect_to_the_whole_vehicle():
