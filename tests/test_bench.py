@@ -1,6 +1,5 @@
 """The bench stand (seed 002): separation onset, amplitudes and traces against closed forms."""
 
-import dataclasses
 import json
 
 import equinox as eqx
@@ -12,14 +11,10 @@ import xarray as xr
 from scipy.optimize import brentq
 
 import jaxhaul as jh
-from jaxhaul._analysis.bench import (
-    bench_run, bench_sweep, BENCH_SETTINGS, MIN_SETTLE_PERIODS, settle_time,
-)  # fmt: skip
+from jaxhaul._analysis.bench import bench_run, bench_sweep, BENCH_SETTINGS
 from jaxhaul._analysis.bench_cli import parse_bench_config
 from jaxhaul._config import ConfigError
-from jaxhaul._simulate.integrate import integrate
-from jaxhaul._simulate.ride import _start
-from jaxhaul._vehicle.quarter_bench import bench_speed, bench_support, QuarterBench
+from jaxhaul._vehicle.quarter_bench import QuarterBench
 
 from .helpers import finite_difference_grad
 from .helpers_solver_bounds import fd_allowance, global_error
@@ -99,24 +94,6 @@ def test_above_onset_the_wheel_separates_and_never_pulls(sweep):
     assert np.all(np.asarray(r.status) == 0)
 
 
-@eqx.filter_jit
-def _bench_steps(car, frequency, settle, periods, samples, settings):
-    """`bench_run`'s two integrations again, from the same arguments (so the same steps): the
-    accepted steps of both and the window's states (z_s, z_u, ż_s, ż_u), for error bounds."""
-    if settings.checkpoints is None:
-        settings = dataclasses.replace(settings, checkpoints=settings.max_steps)
-    frequency = jnp.asarray(frequency, dtype=float)
-    period = 1.0 / frequency
-    t_settle = jnp.maximum(settle, MIN_SETTLE_PERIODS * period)
-    ts = t_settle + jnp.linspace(0.0, periods, periods * samples + 1) * period
-    scenario = jh.Scenario(speed=bench_speed(frequency))
-    system, _, x0, _ = _start(car, bench_support(AMPLITUDE), scenario, False)
-    settling = integrate(system, jnp.stack([jnp.zeros(()), t_settle]), x0, settings, throw=False)
-    settled = jnp.concatenate([settling.q[-1], settling.qd[-1]])
-    traj = integrate(system, ts, settled, settings, throw=False)
-    return settling.num_steps + traj.num_steps, jnp.concatenate([traj.q, traj.qd], axis=1)
-
-
 def test_separation_is_resolved_not_stepped_over():
     # a fast return onto the support inside one step would leave the wheel in free flight: the
     # separated fraction and the force must not change when steps and samples are halved.
@@ -129,8 +106,7 @@ def test_separation_is_resolved_not_stepped_over():
     assert int(base.status) == 0 and int(fine.status) == 0
     # each run's global error (damped: accepted steps x one step's local error, per state
     # component), summed: what the two may differ by
-    error = (_run_error(CAR, f, settle, periods, 200, BENCH_SETTINGS)
-             + _run_error(CAR, f, settle, periods, 400, fine_settings))  # fmt: skip
+    error = _run_error(base, BENCH_SETTINGS) + _run_error(fine, fine_settings)
     e_z, e_v = float(error[1]), float(error[3])  # the wheel's height and rate
     # F = k_t δ + c_t δ' in contact (δ the support less z_u), 0 off: k_t e_z + c_t e_v, except
     # at samples within e_z of a landing (δ = 0), where the damped tire's force jumps
@@ -158,9 +134,11 @@ def test_separation_is_resolved_not_stepped_over():
         fine_common, abs=intervals / (periods * 400) + 1e-15)
 
 
-def _run_error(car, f, settle, periods, samples, settings):
-    steps, xs = _bench_steps(car, f, settle, periods, samples, settings)
-    return global_error(steps, settings.rtol, settings.atol, np.asarray(xs))
+def _run_error(run, settings):
+    """The run's global-error bound per state component (z_s, z_u, ż_s, ż_u) from its own
+    accepted steps and window states."""
+    xs = np.concatenate([np.asarray(run.q), np.asarray(run.qd)], axis=1)
+    return global_error(run.num_steps, settings.rtol, settings.atol, xs)
 
 
 # central differences of the margin in c_s at 1500 N s/m; 3 periods at 100 samples and

@@ -54,6 +54,9 @@ class BenchRun(eqx.Module):
     - `separated_fraction_r0`: the same by the seed's criterion R > R0 (δ < 0).
     - `body_acc_amplitude` [m/s²], `body_disp_amplitude` [m]: half the peak-to-peak values.
     - `static_tire_force` [N]; `status`: 0 ok (see `jaxhaul.status_reason`).
+    - `q`, `qd`: the window's coordinates [m] and rates [m/s], (n_time, n_dof);
+      `num_steps`: accepted steps, settling and window together (for error bounds: each step
+      meets the tolerance, `settings.rtol` |x| + `settings.atol` per component).
     """
 
     frequency: Float[Array, ""]
@@ -70,6 +73,9 @@ class BenchRun(eqx.Module):
     body_disp_amplitude: Float[Array, ""]
     static_tire_force: Float[Array, ""]
     status: Int[Array, ""]
+    q: Float[Array, "n_time n_dof"]
+    qd: Float[Array, "n_time n_dof"]
+    num_steps: Int[Array, ""]
 
 
 def settle_time(car: QuarterCar) -> float:
@@ -164,6 +170,9 @@ def bench_run(
         body_disp_amplitude=half_range(z),
         static_tire_force=static,
         status=sol.status,
+        q=traj.q,
+        qd=traj.qd,
+        num_steps=settling.num_steps + traj.num_steps,
     )
 
 

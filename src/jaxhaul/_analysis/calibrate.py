@@ -176,8 +176,9 @@ class CalibrationProblem:
         self.max_steps = max_steps
         self._solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol)
         self._solve = eqx.filter_jit(self._solve_impl)
-        self._jacobian = eqx.filter_jit(jax.jacrev(self._residuals, argnums=0))
-        self._model_at = eqx.filter_jit(self._model_at_impl)
+        # the statistics at an estimate in one program: J by reverse mode, with the residuals,
+        # the fitted outputs and the run's status from the same forward pass
+        self._statistics = eqx.filter_jit(jax.jacrev(self._residuals_and_fit, has_aux=True))
 
     # θ -> p: exp where log_mask, identity elsewhere
     def _physical(self, theta, log_mask):
@@ -193,11 +194,17 @@ class CalibrationProblem:
         fitted = jax.vmap(lambda col: jnp.interp(t_model, sol.ts, col), in_axes=1, out_axes=1)(out)
         return fitted, sol.status
 
-    def _residuals(self, theta, args):
+    def _residuals_and_fit(self, theta, args):
+        """(r, (r, fitted, status)): the weighted residuals, and as auxiliary output the same
+        with the model outputs at the data times and the run's status."""
         times, data, sigma, log_mask = args
         fitted, status = self._model_at_impl(self._physical(theta, log_mask), times)
         r = ((fitted - data) / sigma[None, :]).reshape(-1)
-        return jnp.where(status == 0, r, jnp.inf)  # a failed run is never accepted
+        r = jnp.where(status == 0, r, jnp.inf)  # a failed run is never accepted
+        return r, (r, fitted, status)
+
+    def _residuals(self, theta, args):
+        return self._residuals_and_fit(theta, args)[0]
 
     def _solve_impl(self, theta0, args):
         sol = optx.least_squares(
@@ -230,11 +237,10 @@ class CalibrationProblem:
             theta, ok, steps = self._solve(theta0, args)
         else:
             theta, ok, steps = theta0, True, 0
-        r = np.asarray(self._residuals(theta, args))
-        J = np.asarray(self._jacobian(theta, args))
-        p = np.asarray(self._physical(theta, jnp.asarray(log_mask)))
-        fitted, status = self._model_at(jnp.asarray(p), jnp.asarray(times))
-        fitted = np.asarray(fitted)
+        J, (r, fitted, status) = self._statistics(theta, args)
+        J, r, fitted = np.asarray(J), np.asarray(r), np.asarray(fitted)
+        theta = np.asarray(theta)
+        p = np.where(log_mask, np.exp(np.where(log_mask, theta, 0.0)), theta)
         diag = gauss_newton_statistics(J, r, dp_dtheta=np.where(log_mask, p, 1.0))
         warnings = identifiability_warnings(self.params, diag["condition_number"], diag["correlation"])
         if int(status) != 0:

@@ -231,10 +231,12 @@ class TuneProblem:
         return aggregate(values, self.aggregate, cvar_fraction=self.cvar_fraction,
                          temperature=self.temperature * scale)  # fmt: skip
 
-    def loss_fn(self, grid: Mapping, scale: float, tau_scale: float):
-        """u -> (J(u), (metric aggregate, penalty, member metrics))."""
+    def loss_fn(self, grid: Mapping):
+        """(u, scale, tau_scale) -> (J(u), (metric aggregate, penalty, member metrics)); the
+        baseline's aggregate `scale` and mean metric `tau_scale` are arguments (traced), so one
+        compiled program evaluates the baseline and every iterate."""
 
-        def loss(u):
+        def loss(u, scale, tau_scale):
             m = self.metrics(self.design(u), grid)
             obj = self._aggregate(m[self.objective], tau_scale)
             pen = constraint_penalty(m, self.constraints)
@@ -343,20 +345,21 @@ def tune(problem: TuneProblem, iterations: int = 100, learning_rate: float = 0.1
     base = problem.baseline_design()
     u = jnp.asarray(problem.unconstrained(base))
     base_clipped = {k: float(v) for k, v in problem.design(u).items()}
-    base_metrics = jax.jit(problem.metrics)(base_clipped, grid)
+    step = jax.jit(jax.value_and_grad(problem.loss_fn(grid), has_aux=True))
+    # the baseline's metrics from the same program (unit scales: only its metrics are used)
+    (_, (_, _, base_metrics)), _ = step(u, 1.0, 1.0)
     base_values = np.asarray(base_metrics[problem.objective])
     mean0 = float(np.nanmean(base_values)) if np.isfinite(base_values).any() else 1.0
     tau_scale = abs(mean0) if mean0 else 1.0
     agg0 = float(problem._aggregate(jnp.asarray(base_values), tau_scale))
     scale = abs(agg0) if math.isfinite(agg0) and agg0 != 0 else 1.0
 
-    step = jax.jit(jax.value_and_grad(problem.loss_fn(grid, scale, tau_scale), has_aux=True))
     opt = optax.adam(learning_rate)
     state = opt.init(u)
     history = {"loss": [], "objective": [], "penalty": [], **{k: [] for k in problem.params}}
     best = (math.inf, u, 0, None)
     for i in range(iterations + 1):
-        (loss, (obj, pen, m)), g = step(u)
+        (loss, (obj, pen, m)), g = step(u, scale, tau_scale)
         loss = float(loss)
         design = {k: float(v) for k, v in problem.design(u).items()}
         history["loss"].append(loss)

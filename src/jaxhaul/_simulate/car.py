@@ -67,7 +67,6 @@ def car_initial_state(car: AdaptiveCar, road: Road, speed, *, throw: bool = True
     return jnp.concatenate([q, qd]), ok
 
 
-@eqx.filter_jit
 def simulate_car(
     car: AdaptiveCar,
     road: Road,
@@ -81,7 +80,14 @@ def simulate_car(
 
     The constraints (no slip, clutch, gearbox) are solved with the equations at every stage;
     the clutch and gearbox angles get Baumgarte drift control (`BAUMGARTE`). jit-, vmap- and
-    grad-safe; failures in `status`."""
+    grad-safe; failures in `status`. `speed` and `throttle` are traced (runs that differ in them
+    share one compiled program); `duration` and `save_every` set the save grid (static)."""
+    return _simulate_car(car, road, jnp.asarray(speed, dtype=float),
+                         jnp.asarray(throttle, dtype=float), duration, save_every, settings)  # fmt: skip
+
+
+@eqx.filter_jit
+def _simulate_car(car, road, speed, throttle, duration, save_every, settings) -> CarSolution:
     system = AdaptiveCarSystem(car, road, throttle)
     x0, ok = car_initial_state(car, road, speed, throw=False)
     field = constrained_normal_form(system, baumgarte=BAUMGARTE)
