@@ -12,7 +12,7 @@ from jaxtyping import Array, Float, Int
 from .._mechanics.constraints import constrained_accelerations, constrained_normal_form
 from .._road.base import Road
 from .._vehicle.adaptive_car import AdaptiveCar, AdaptiveCarSystem
-from .fused_rk import FusedERK
+from .integrate import solver_of
 from .ride import RideSolution, simulate_ride
 from .settings import Scenario, SolverSettings
 from .status import NO_EQUILIBRIUM, NON_FINITE, OK
@@ -96,7 +96,7 @@ def _simulate_car(car, road, speed, throttle, duration, save_every, settings) ->
     dtmax = settings.dtmax if settings.dtmax is not None else save_every
     sol = dfx.diffeqsolve(
         dfx.ODETerm(lambda t, x, args: field(t, x)),
-        FusedERK(settings.method) if FusedERK.supports(settings.method) else settings.solver(),
+        solver_of(settings, constrained=True),
         0.0, duration, None, x0, saveat=dfx.SaveAt(ts=ts),
         stepsize_controller=dfx.PIDController(rtol=settings.rtol, atol=settings.atol, dtmax=dtmax),
         max_steps=settings.max_steps, throw=False,

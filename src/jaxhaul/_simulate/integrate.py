@@ -72,7 +72,8 @@ def integrate(
                 "contacts still switch, within the step-size control's accuracy)"
             )
         field = constrained_normal_form(system, t_start, baumgarte=baumgarte)
-        solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start)
+        solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start,
+                          solver=solver_of(settings, constrained=True))  # fmt: skip
         return Trajectory(ts, solution.ys[:, :n], solution.ys[:, n:], solution.result,
                           solution.stats["num_accepted_steps"])  # fmt: skip
     field = normal_form(system, t_start, check=throw)
@@ -83,10 +84,16 @@ def integrate(
     )
 
 
-def solver_of(settings: SolverSettings) -> dfx.AbstractSolver:
+def solver_of(settings: SolverSettings, *, constrained: bool = False) -> dfx.AbstractSolver:
     """The diffrax solver for `settings.method`; Tsit5 and Dopri5 with their stages fused
-    (`FusedERK`: the same steps, several times cheaper per step on small systems)."""
-    if FusedERK.supports(settings.method):
+    (`FusedERK`: the same steps, several times cheaper per step on small systems), except for
+    a `constrained` normal form. There every stage solves for the multipliers, the
+    per-stage overhead that fusing removes is small beside that solve, and the stages written
+    out inline the field once per stage: diffrax's own loop over the stages traces it once.
+    Measured on the 2-core machine (one run, rtol 1e-8): the hitched trailer truck compiles in
+    3.0 s instead of 5.0 s and runs in 9.9 ms instead of 15.4 ms; the seed-002 car in 4.6 s
+    instead of 10.3 s, and 44 ms instead of 88 ms."""
+    if FusedERK.supports(settings.method) and not constrained:
         return FusedERK.of(settings.method)
     return settings.solver()
 
@@ -100,13 +107,13 @@ def worst_design_rms(scaled_error: Array) -> Array:
     return jnp.max(jnp.where(jnp.isfinite(rms), rms, 0.0))
 
 
-def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False):
+def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False, solver=None):
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]
     controller_norm = {} if norm is None else dict(norm=norm)
     term = dfx.ODETerm(lambda t, y, args: field(t, y))
-    solver = solver_of(settings)
+    solver = solver_of(settings) if solver is None else solver
     controller = dfx.PIDController(
         rtol=settings.rtol, atol=settings.atol, dtmax=dtmax, **controller_norm
     )
