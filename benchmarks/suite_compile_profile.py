@@ -1,0 +1,94 @@
+"""Where the test suite's time goes: JAX tracing, lowering and XLA compilation per test.
+
+A pytest plugin and its summary. Run the suite with it (from the repository root):
+
+    PYTHONPATH=benchmarks .venv/bin/python -m pytest -p suite_compile_profile -n 2 \
+        --dist loadfile -q -m "not slow"
+    .venv/bin/python benchmarks/suite_compile_profile.py
+
+Each pytest process (every xdist worker) writes `benchmarks/out/suite_profile_<worker>.json`:
+per test (setup and call), its wall time [s] and the durations [s] and counts of JAX's
+monitoring events (`/jax/core/compile/jaxpr_trace_duration`, `jaxpr_to_mlir_module_duration`,
+`backend_compile_duration`). The summary prints the totals and the files that cost most.
+"""
+
+import collections
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+OUT = Path(__file__).resolve().parent / "out"
+EVENTS = {
+    "trace": "/jax/core/compile/jaxpr_trace_duration",
+    "lower": "/jax/core/compile/jaxpr_to_mlir_module_duration",
+    "compile": "/jax/core/compile/backend_compile_duration",
+}
+
+_durations = collections.Counter()
+_counts = collections.Counter()
+_rows = []
+
+
+def _listener(event, duration, **_):
+    _durations[event] += duration
+    _counts[event] += 1
+
+
+def pytest_configure(config):
+    import jax.monitoring
+
+    if not hasattr(config, "workerinput"):  # the controller: a fresh set of files per run
+        for old in OUT.glob("suite_profile_*.json"):
+            old.unlink()
+    jax.monitoring.register_event_duration_secs_listener(_listener)
+
+
+def _measured(nodeid):
+    import pytest
+
+    @pytest.hookimpl(hookwrapper=True)
+    def wrapper(item, *args):
+        before, counted = dict(_durations), dict(_counts)
+        start = time.perf_counter()
+        yield
+        row = {"id": item.nodeid + nodeid, "wall": time.perf_counter() - start}
+        for name, event in EVENTS.items():
+            row[name] = _durations[event] - before.get(event, 0.0)
+            row["n_" + name] = _counts[event] - counted.get(event, 0)
+        _rows.append(row)
+
+    return wrapper
+
+
+pytest_runtest_setup = _measured("[setup]")
+pytest_runtest_call = _measured("")
+
+
+def pytest_sessionfinish(session):
+    OUT.mkdir(exist_ok=True)
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+    (OUT / f"suite_profile_{worker}.json").write_text(json.dumps(_rows))
+
+
+def summarise(folder: Path = OUT, top: int = 25) -> None:
+    """Print the suite's totals and the `top` files by wall time, from the workers' files."""
+    rows = [r for f in sorted(folder.glob("suite_profile_*.json")) for r in json.loads(f.read_text())]
+    if not rows:
+        sys.exit(f"no suite_profile_*.json in {folder}: run the suite with -p suite_compile_profile")
+    keys = ("wall", *EVENTS)
+    total = {k: sum(r[k] for r in rows) for k in keys}
+    print("test time [s]: " + ", ".join(f"{k} {total[k]:.1f}" for k in keys)
+          + f"; XLA compiles {sum(r['n_compile'] for r in rows)}")  # fmt: skip
+    files = collections.defaultdict(collections.Counter)
+    for r in rows:
+        files[r["id"].split("::")[0]].update({k: r[k] for k in (*keys, "n_compile")})
+    print(f"{'wall':>8} {'trace':>7} {'lower':>7} {'compile':>8} {'n':>5}  file")
+    for name, c in sorted(files.items(), key=lambda kv: -kv[1]["wall"])[:top]:
+        print(f"{c['wall']:8.1f} {c['trace']:7.1f} {c['lower']:7.1f} {c['compile']:8.1f} "
+              f"{c['n_compile']:5d}  {name}")  # fmt: skip
+
+
+if __name__ == "__main__":
+    summarise()
