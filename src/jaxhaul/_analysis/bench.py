@@ -170,9 +170,9 @@ def bench_run(
         body_disp_amplitude=half_range(z),
         static_tire_force=static,
         status=sol.status,
-        q=traj.q,
-        qd=traj.qd,
-        num_steps=settling.num_steps + traj.num_steps,
+        q=sol.q,
+        qd=sol.qd,
+        num_steps=sol.num_steps,
     )
 
 

@@ -177,7 +177,7 @@ class CalibrationProblem:
         self._solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol)
         self._solve = eqx.filter_jit(self._solve_impl)
         # the statistics at an estimate in one program: J by reverse mode, with the residuals,
-        # the fitted outputs and the run's status from the same forward pass
+        # the parameters, the fitted outputs and the run's status from the same forward pass
         self._statistics = eqx.filter_jit(jax.jacrev(self._residuals_and_fit, has_aux=True))
 
     # θ -> p: exp where log_mask, identity elsewhere
@@ -195,13 +195,15 @@ class CalibrationProblem:
         return fitted, sol.status
 
     def _residuals_and_fit(self, theta, args):
-        """(r, (r, fitted, status)): the weighted residuals, and as auxiliary output the same
-        with the model outputs at the data times and the run's status."""
+        """(r, (r, p, fitted, status)): the weighted residuals, and as auxiliary output the
+        same with the physical parameters, the model outputs at the data times and the run's
+        status."""
         times, data, sigma, log_mask = args
-        fitted, status = self._model_at_impl(self._physical(theta, log_mask), times)
+        p = self._physical(theta, log_mask)
+        fitted, status = self._model_at_impl(p, times)
         r = ((fitted - data) / sigma[None, :]).reshape(-1)
         r = jnp.where(status == 0, r, jnp.inf)  # a failed run is never accepted
-        return r, (r, fitted, status)
+        return r, (r, p, fitted, status)
 
     def _residuals(self, theta, args):
         return self._residuals_and_fit(theta, args)[0]
@@ -237,10 +239,8 @@ class CalibrationProblem:
             theta, ok, steps = self._solve(theta0, args)
         else:
             theta, ok, steps = theta0, True, 0
-        J, (r, fitted, status) = self._statistics(theta, args)
-        J, r, fitted = np.asarray(J), np.asarray(r), np.asarray(fitted)
-        theta = np.asarray(theta)
-        p = np.where(log_mask, np.exp(np.where(log_mask, theta, 0.0)), theta)
+        J, (r, p, fitted, status) = self._statistics(theta, args)
+        J, r, p, fitted = (np.asarray(a) for a in (J, r, p, fitted))
         diag = gauss_newton_statistics(J, r, dp_dtheta=np.where(log_mask, p, 1.0))
         warnings = identifiability_warnings(self.params, diag["condition_number"], diag["correlation"])
         if int(status) != 0:
