@@ -17,7 +17,7 @@ from jaxhaul._mechanics.euler_lagrange import normal_form
 from .helpers import finite_difference_grad
 from .helpers_solver_bounds import EPS, fd_allowance, global_error, local_error
 
-SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
+SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12, contact_events=False)  # steps over switches
 EVENTS = dataclasses.replace(SETTINGS, contact_events=True, checkpoints=20_000)
 BUMP_HEIGHT, BUMP_LENGTH, SPEED = 0.12, 1.0, 10.0
 BUMP = jh.make_road(jh.CosineBump(BUMP_HEIGHT, BUMP_LENGTH, 2.0))  # lifts the wheel off
@@ -147,3 +147,69 @@ def test_contact_events_with_shared_steps_is_a_clear_error():
     with pytest.raises(jh.ConfigError, match=r"\[solver\] contact_events needs batch_steps"):
         jh.parse_config({"vehicle": {"model": "quarter-car"},
                          "solver": {"contact_events": True, "batch_steps": "shared"}})  # fmt: skip
+
+
+# -- gradients with the default settings (contact_events unset: on wherever a tire can switch)
+DEFAULT_EVENTS = jh.SolverSettings(rtol=1e-10, atol=1e-12)  # contact_events left at its default
+OUTPUTS = ("wheel height", "body height", "suspension energy")  # at the end of the run
+
+
+def _outputs_after_landing(c_s, settings):
+    """(z_u, z_s) at the end and the suspension damper's energy E = ∫ c_s ṡ² dt over the run."""
+    car = jh.QuarterCar(c_s=c_s, c_t=200.0)
+    sol = jh.simulate_ride(car, BUMP, SCENARIO, settings)
+    energy = jnp.sum(jh.dissipated_energy(sol.suspension_power, SCENARIO.save_every))
+    return jnp.stack([sol.q[-1, 1], sol.q[-1, 0], energy]), sol
+
+
+_outputs_forward = eqx.filter_jit(_outputs_after_landing)
+_outputs_jacobian = eqx.filter_jit(jax.jacrev(lambda c, s: _outputs_after_landing(c, s)[0]))
+
+
+def _two_step_allowance(grad, fd_h, fd_10h, h, value_error):
+    """Allowed |grad / fd_h - 1| from central differences at h and 10 h (the issue's two step
+    sizes). Truncation: fd(h) = f' + c h² + O(h⁴), so fd(10 h) - fd(h) = 99 c h² and the
+    truncation at h is |fd(10 h) - fd(h)| / 99, less the noise of the two differences (at most
+    value_error / h and value_error / 10 h: one step's local error flipping in each
+    evaluation, `fd_allowance`), which is added back; plus fd(h)'s own noise."""
+    noise_h, noise_10h = value_error / h, value_error / (10 * h)
+    truncation = (abs(fd_10h - fd_h) + noise_h + noise_10h) / 99
+    return (truncation + noise_h) / abs(grad)
+
+
+def test_default_settings_resolve_the_switches_and_their_gradients_are_right():
+    assert DEFAULT_EVENTS.contact_events is None  # the default: events wherever contacts switch
+    c_s, h = 1500.0, 0.5
+    values, sol = _outputs_forward(jnp.asarray(c_s), DEFAULT_EVENTS)
+    assert float(sol.tire_force.min()) == 0.0 and int(sol.status) == 0  # the wheel lifts off
+    grad = np.asarray(_outputs_jacobian(jnp.asarray(c_s), DEFAULT_EVENTS))
+
+    def fd(step):
+        value = lambda c: np.asarray(_outputs_forward(jnp.asarray(c), DEFAULT_EVENTS)[0])  # noqa: E731
+        return (value(c_s + step) - value(c_s - step)) / (2 * step)
+
+    fd_h, fd_10h = fd(h), fd(10 * h)
+    # one step's local error (rtol 1e-10, atol 1e-12) in each output, the value noise of the
+    # differences: z_u and z_s directly; the energy through its integrand c_s ṡ², whose
+    # first-order change is 2 c_s |ṡ| |δṡ|, |δṡ| <= e(ż_s) + e(ż_u) after the flipped step (a
+    # damped system does not amplify it): at most 2 c_s (e(ż_s) + e(ż_u)) ∫ |ṡ| dt
+    xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
+    e = local_error(DEFAULT_EVENTS.rtol, DEFAULT_EVENTS.atol, xs)
+    travel = float(np.trapezoid(np.abs(np.asarray(sol.qd[:, 0] - sol.qd[:, 1])),
+                                dx=SCENARIO.save_every))  # fmt: skip
+    value_error = [e[1], e[0], 2 * c_s * travel * (e[2] + e[3])]
+    for name, g, d, d10, ve in zip(OUTPUTS, grad, fd_h, fd_10h, value_error):
+        allowed = _two_step_allowance(float(g), float(d), float(d10), h, float(ve))
+        assert allowed < 1e-4, (name, allowed)  # tighter than the error without events below
+        assert abs(g / d - 1) < allowed, (name, g, d, allowed)
+
+
+def test_without_events_the_default_outputs_gradients_are_off():
+    # the same outputs with contact_events = false: a step over the damped landing misses the
+    # saltation term; the wheel height's gradient then fails the allowance above
+    settings = dataclasses.replace(DEFAULT_EVENTS, contact_events=False)
+    c_s, h = 1500.0, 0.5
+    grad = np.asarray(_outputs_jacobian(jnp.asarray(c_s), settings))
+    fd = (np.asarray(_outputs_forward(jnp.asarray(c_s + h), settings)[0])
+          - np.asarray(_outputs_forward(jnp.asarray(c_s - h), settings)[0])) / (2 * h)  # fmt: skip
+    assert abs(grad[0] / fd[0] - 1) > 1e-4, (grad, fd)

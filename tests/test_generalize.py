@@ -154,6 +154,8 @@ def _check_adaptive_steps(report, gaps):
     ("param_box = {}", "param_box"),
     ("param_box = { c_s = [1.0, 2.0] }\ndesigns = 1", "designs"),
     ("param_box = { c_s = [1.0, 2.0] }\nsafety = 0", "safety"),
+    ("metric = \"liftoff_count\"\nparam_box = { c_s = [1.0, 2.0] }",
+     r"\[bound\] metric 'liftoff_count' has no gradient"),
 ])  # fmt: skip
 def test_bound_config_errors_name_the_field(table, field):
     import tomllib

@@ -239,3 +239,22 @@ def test_separation_intervals_onset_and_r0_time_on_a_known_record():
                                [(0.1, 0.3), (0.3, 0.5), (0.6, 0.7)])  # fmt: skip
     assert float(liftoff_onset(jnp.asarray(ts), jnp.asarray(force))) == pytest.approx(0.1)
     assert np.isnan(float(liftoff_onset(jnp.asarray(ts), jnp.ones((8, 2)))))
+
+
+def test_metrics_without_a_gradient_are_marked_and_refused_as_objectives():
+    from jaxhaul._analysis.metrics import (DIFFERENTIABLE_METRICS, metric_attributes,
+                                           METRIC_UNITS, NON_DIFFERENTIABLE_METRICS)  # fmt: skip
+
+    # every metric counted from the saved samples, and nothing else
+    assert set(NON_DIFFERENTIABLE_METRICS) == {"liftoff_count", "liftoff_time",
+                                               "liftoff_time_total", "liftoff_onset",
+                                               "separated_time_r0"}  # fmt: skip
+    assert set(DIFFERENTIABLE_METRICS) | set(NON_DIFFERENTIABLE_METRICS) == set(METRIC_UNITS)
+    attrs = metric_attributes("liftoff_time")
+    assert attrs["units"] == "s" and attrs["differentiable"] == "false"
+    assert "piecewise constant" in attrs["gradient_note"]
+    assert metric_attributes("energy_dissipated")["differentiable"] == "true"
+    with pytest.raises(ValueError, match="objective 'liftoff_onset' has no gradient"):
+        jh.TuneProblem(vehicle=jh.QuarterCar(), roads=jh.make_road(jh.FlatProfile()),
+                       scenario=jh.Scenario(duration=0.1), params={"c_s": (1e3, 2e3)},
+                       objective="liftoff_onset")  # fmt: skip

@@ -178,6 +178,7 @@ def test_config_reads_the_smooth_max():
     ({"params": {"c_x": [1.0, 2.0]}}, "c_x"),
     ({"params": {"c_s": [5000.0, 300.0]}}, "params.c_s"),
     ({"objective": "comfort"}, "objective"),
+    ({"objective": "liftoff_time"}, r"\[tune\] objective 'liftoff_time' has no gradient"),
     ({"aggregate": "median"}, "aggregate"),
     ({"members": {"speeds": [1.0]}}, "speeds"),
     ({"members": {"c_s": [1.0]}}, "members.c_s"),

@@ -152,7 +152,8 @@ def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
     else:
         road = build_road(raw.get("road", {"type": "flat"}), base_dir)
     scenario = build_scenario(scenario_table, vehicle)
-    settings = build_solver(raw.get("solver", {}), contact_events=model in BENCH_MODELS)
+    events = True if model in BENCH_MODELS else None  # the bench: every landing resolved
+    settings = build_solver(raw.get("solver", {}), contact_events=events)
     return RunConfig(model, vehicle, design_params, road, scenario, settings, raw, n)
 
 
@@ -384,15 +385,16 @@ def build_scenario(table: dict, vehicle=None) -> Scenario:
     )
 
 
-def _flag(table: dict, key: str, where: str, default: bool) -> bool:
+def _flag(table: dict, key: str, where: str, default: bool | None) -> bool | None:
     value = table.get(key, default)
-    if not isinstance(value, bool):
+    if not (isinstance(value, bool) or (value is None and default is None)):
         raise ConfigError(f"[{where}] {key} must be true or false; got {value!r}")
     return value
 
 
-def build_solver(table: dict, *, contact_events: bool = False) -> SolverSettings:
-    """SolverSettings from a [solver] table (`contact_events`: the default of that key)."""
+def build_solver(table: dict, *, contact_events: bool | None = None) -> SolverSettings:
+    """SolverSettings from a [solver] table (`contact_events`: the default of that key; None:
+    on wherever a contact can switch, `SolverSettings`)."""
     where = "solver"
     _check_keys(table, ("rtol", "atol", "method", "dtmax", "max_steps", "batch_steps",
                         "contact_events", "checkpoints"), where)  # fmt: skip

@@ -8,7 +8,8 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from ._analysis.metrics import dissipated_energy, METRIC_UNITS, ride_metrics, separation_intervals
+from ._analysis.metrics import (dissipated_energy, metric_attributes, ride_metrics,
+                                separation_intervals)
 from ._config import RunConfig
 from ._simulate.car import car_ride_solution, simulate_car
 from ._simulate.dataset import to_dataset
@@ -81,7 +82,7 @@ def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Datas
     metrics, (e_susp, e_tire) = jax.tree_util.tree_map(np.asarray, fn(solution))
     lead = ("design",) if batched else ()
     for name, value in metrics.items():
-        ds[name] = xr.Variable(lead, value, {"units": METRIC_UNITS[name]})
+        ds[name] = xr.Variable(lead, value, metric_attributes(name))
     ds["suspension_energy"] = xr.Variable(lead + ("suspension",), e_susp,
                                           {"units": "J", "long_name": "energy dissipated per damper"})
     ds["tire_damper_energy"] = xr.Variable(lead + ("tire",), e_tire, {"units": "J"})

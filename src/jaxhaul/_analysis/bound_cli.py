@@ -40,7 +40,7 @@ from .._config import (
 from .._models import parameter_defaults, STRUCTURAL_FIELDS
 from .lipschitz_cli import _interval
 from .metrics import METRIC_UNITS
-from .tune_cli import METRIC_KEYS
+from .tune_cli import metric_key
 
 CHUNK = 8  # designs per compiled batch (the last one padded); added designs reuse it
 
@@ -76,10 +76,7 @@ def parse_bound_config(raw: dict, base_dir: Path = Path(".")) -> BoundConfig:
                                  designs="chooses its designs in [bound] param_box (give "
                                          "single values)")  # fmt: skip
     _check_keys(table, BOUND_KEYS, "bound")
-    metric = table.get("metric", "body_acc_rms")
-    if metric not in METRIC_KEYS:
-        raise ConfigError(f"[bound] metric must be a ride metric, one of {list(METRIC_KEYS)}; "
-                          f"got {metric!r}")  # fmt: skip
+    metric = metric_key(table, "metric", "bound", "body_acc_rms")
     names = [k for k in parameter_defaults(type(run.vehicle)) if k not in STRUCTURAL_FIELDS]
     box = table.get("param_box", {})
     _check_keys(box, names, "bound.param_box")

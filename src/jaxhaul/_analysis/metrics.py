@@ -2,9 +2,10 @@
 
 Every function takes the arrays of ONE run over its saved times (time on axis 0) and returns
 arrays without a time axis; batches are `jax.vmap` at the edge. Float results are differentiable
-(`jax.grad` through `simulate_ride`); lift-off counts are integers (no gradient) and lift-off
-times are piecewise constant in the parameters (gradient 0), and neither puts NaN into the
-gradients of the others. Samples must be uniform in time (as `Scenario.save_times` gives).
+(`jax.grad` through `simulate_ride`), except those in `NON_DIFFERENTIABLE_METRICS`: lift-off
+counts are integers and lift-off times are counted from the saved samples, piecewise constant in
+the parameters (gradient 0 almost everywhere); neither puts NaN into the gradients of the others.
+Samples must be uniform in time (as `Scenario.save_times` gives).
 """
 
 import equinox as eqx
@@ -146,6 +147,40 @@ METRIC_UNITS = {
     "energy_dissipated_suspension": "J", "energy_dissipated_tire": "J",
     "power_dissipated_mean": "W", "liftoff_onset": "s", "separated_time_r0": "s",
 }  # fmt: skip
+
+# metrics whose derivative in the design carries no information: name -> why
+_SAMPLED = "counted from the saved samples: piecewise constant in the design, gradient 0"
+NON_DIFFERENTIABLE_METRICS = {
+    "liftoff_count": "an integer count of contact losses",
+    "liftoff_time": _SAMPLED,
+    "liftoff_time_total": _SAMPLED,
+    "liftoff_onset": "the first saved sample off the ground: " + _SAMPLED,
+    "separated_time_r0": _SAMPLED,
+}
+DIFFERENTIABLE_METRICS = tuple(k for k in METRIC_UNITS if k not in NON_DIFFERENTIABLE_METRICS)
+
+
+def metric_attributes(name: str) -> dict:
+    """netCDF attributes of a ride metric: `units`, and `differentiable` ("true" or "false",
+    with `gradient_note` saying why not)."""
+    attrs = {"units": METRIC_UNITS[name], "differentiable": "true"}
+    if name in NON_DIFFERENTIABLE_METRICS:
+        attrs.update(differentiable="false", gradient_note=NON_DIFFERENTIABLE_METRICS[name])
+    return attrs
+
+
+def check_differentiable_metric(name: str, role: str) -> None:
+    """Raise a ValueError naming `role` (e.g. "[tune] objective") unless `name` is a ride metric
+    with a meaningful gradient (`DIFFERENTIABLE_METRICS`)."""
+    if name in NON_DIFFERENTIABLE_METRICS:
+        raise ValueError(
+            f"{role} {name!r} has no gradient to follow ({NON_DIFFERENTIABLE_METRICS[name]}); "
+            f"use a differentiable metric, one of {list(DIFFERENTIABLE_METRICS)} (e.g. "
+            "tire_force_ratio_min for separation)"
+        )
+    if name not in METRIC_UNITS:
+        raise ValueError(f"{role} must be a ride metric, one of {list(DIFFERENTIABLE_METRICS)}; "
+                         f"got {name!r}")  # fmt: skip
 
 
 def ride_metrics(

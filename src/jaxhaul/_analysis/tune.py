@@ -25,7 +25,7 @@ import numpy as np
 
 from .._simulate.ride import simulate_ride
 from .._simulate.settings import Scenario, SolverSettings
-from .metrics import ride_metrics
+from .metrics import check_differentiable_metric, ride_metrics
 
 AGGREGATES = ("mean", "worst", "cvar")
 
@@ -206,6 +206,7 @@ class TuneProblem:
             raise ValueError(f"aggregate must be one of {AGGREGATES}; got {self.aggregate!r}")
         if not 0 < self.cvar_fraction <= 1:
             raise ValueError(f"cvar_fraction must be in (0, 1]; got {self.cvar_fraction}")
+        check_differentiable_metric(self.objective, "objective")
         for name in self.constraints:
             if name not in CONSTRAINTS:
                 raise ValueError(f"constraints: {name!r} is not one of {list(CONSTRAINTS)}")

@@ -41,19 +41,22 @@ from .._config import (
     single_ride_run,
 )  # fmt: skip
 from .._models import parameter_defaults, STRUCTURAL_FIELDS
+from .metrics import check_differentiable_metric
 from .tune import AGGREGATES, CONSTRAINTS, TuneProblem
 
 TUNE_KEYS = ("params", "log", "objective", "aggregate", "cvar_fraction", "temperature",
              "members", "held_out", "constraints", "iterations", "learning_rate", "penalty",
              "roads")  # fmt: skip
 
-# ride_metrics keys (float-valued; liftoff_count is an integer, without gradient)
-METRIC_KEYS = ("body_acc_rms", "body_acc_peak", "iso2631_wk_rms", "iso2631_wk_vdv",
-               "tire_force_min", "tire_force_max", "tire_force_ratio_min",
-               "dynamic_load_coefficient", "liftoff_time", "liftoff_time_total",
-               "separated_time_r0", "suspension_travel_max", "suspension_compression_max",
-               "suspension_extension_max", "energy_dissipated", "energy_dissipated_suspension",
-               "energy_dissipated_tire", "power_dissipated_mean")  # fmt: skip
+def metric_key(table: dict, key: str, where: str, default: str) -> str:
+    """A ride metric named by `table[key]` that has a gradient to follow (tune's objective,
+    bound's metric): a ConfigError naming `[where] key` otherwise."""
+    name = table.get(key, default)
+    try:
+        check_differentiable_metric(name, f"[{where}] {key}")
+    except ValueError as e:
+        raise ConfigError(str(e)) from e
+    return name
 
 
 @dataclasses.dataclass
@@ -114,10 +117,7 @@ def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
             raise ConfigError(f"[tune] log: {name!r} is not one of params {list(params)}")
         if params[name][0] <= 0:
             raise ConfigError(f"[tune] log: {name!r} needs lo > 0; got {params[name][0]:g}")
-    objective = table.get("objective", "iso2631_wk_rms")
-    if objective not in METRIC_KEYS:
-        raise ConfigError(f"[tune] objective must be a ride metric, one of {list(METRIC_KEYS)}; "
-                          f"got {objective!r}")  # fmt: skip
+    objective = metric_key(table, "objective", "tune", "iso2631_wk_rms")
     agg = table.get("aggregate", "mean")
     if agg not in AGGREGATES:
         raise ConfigError(f"[tune] aggregate must be one of {list(AGGREGATES)}; got {agg!r}")

@@ -65,10 +65,12 @@ def integrate(
     t_start = ts[0] if t0 is None else t0
     if isinstance(system, AbstractConstrainedSystem):
         # the constraints by multipliers (docs/constraints.md), never dropped
-        if settings.contact_events and system.contact_guards(t_start, x0[:n], x0[n:]) is not None:
+        # explicit events only: by default a constrained run switches within the step control
+        guards = system.contact_guards(t_start, x0[:n], x0[n:])
+        if settings.contact_events is True and guards is not None:
             raise ValueError(
                 "SolverSettings.contact_events: steps ending at contact changes are not built for "
-                f"constrained systems ({type(system).__name__}); set contact_events=False (the "
+                f"constrained systems ({type(system).__name__}); leave contact_events unset (the "
                 "contacts still switch, within the step-size control's accuracy)"
             )
         field = constrained_normal_form(system, t_start, baumgarte=baumgarte)
@@ -77,7 +79,7 @@ def integrate(
         return Trajectory(ts, solution.ys[:, :n], solution.ys[:, n:], solution.result,
                           solution.stats["num_accepted_steps"])  # fmt: skip
     field = normal_form(system, t_start, check=throw)
-    events = settings.contact_events and has_contact_events(field, t_start, x0)
+    events = settings.contact_events is not False and has_contact_events(field, t_start, x0)
     solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, events=events)
     return Trajectory(
         ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]

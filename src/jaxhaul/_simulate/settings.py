@@ -79,8 +79,11 @@ class SolverSettings(eqx.Module):
       the tolerances; several times faster on small models, docs/sweeps.md).
     - `contact_events`: end steps where a unilateral tire lands or lifts off (to within `atol`
       [m]) and hold each tire's contact state over a step, so gradients through contact changes
-      are right (docs/bench.md); off by default: values are accurate either way, and the ride
-      batches step faster without. Independent steps only.
+      are right (docs/bench.md, "Gradients through separation"). None (default): on wherever a contact can switch and
+      the run supports it (independent steps of an unconstrained system); off for shared steps
+      and constrained systems, where steps ending at switches are not built. True: on, and an
+      error where it cannot be. False: off; values stay accurate to the tolerances, but the
+      gradient of a run in which a contact switches is then off by up to tens of per cent.
     - `checkpoints`: states stored for reverse-mode gradients (diffrax's
       `RecursiveCheckpointAdjoint`); None: diffrax's choice, which recomputes steps from a few
       stored states. Give at least the number of steps a run takes when differentiating through
@@ -94,7 +97,7 @@ class SolverSettings(eqx.Module):
     dtmax: float | None = eqx.field(static=True, default=None)
     max_steps: int = eqx.field(static=True, default=200_000)
     batch_steps: str = eqx.field(static=True, default="independent")
-    contact_events: bool = eqx.field(static=True, default=False)
+    contact_events: bool | None = eqx.field(static=True, default=None)
     checkpoints: int | None = eqx.field(static=True, default=None)
 
     def __check_init__(self):
@@ -103,7 +106,10 @@ class SolverSettings(eqx.Module):
         if self.batch_steps not in BATCH_STEPS:
             raise ValueError(f"solver.batch_steps must be one of {BATCH_STEPS}; "
                              f"got {self.batch_steps!r}")  # fmt: skip
-        if self.contact_events and self.batch_steps == "shared":
+        if self.contact_events not in (None, True, False):
+            raise ValueError(f"solver.contact_events must be true, false or unset; "
+                             f"got {self.contact_events!r}")
+        if self.contact_events is True and self.batch_steps == "shared":
             raise ValueError("solver.contact_events needs batch_steps = \"independent\" (shared "
                              "steps do not end at each design's contact changes)")  # fmt: skip
         if not (self.rtol > 0 and self.atol > 0):

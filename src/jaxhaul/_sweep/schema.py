@@ -10,7 +10,7 @@ import dataclasses
 
 import numpy as np
 
-from .._analysis.metrics import METRIC_UNITS
+from .._analysis.metrics import METRIC_UNITS, metric_attributes
 from .._vehicle.kinds import AnyVehicle
 
 PENDING = -1
@@ -78,7 +78,7 @@ def make_layout(
         Field("num_steps", ("design",), "int64", 0, {"long_name": "accepted solver steps"}),
     ]  # fmt: skip
     for name in METRIC_NAMES:
-        fields.append(Field(name, ("design",), "float64", np.nan, {"units": METRIC_UNITS[name]}))
+        fields.append(Field(name, ("design",), "float64", np.nan, metric_attributes(name)))
     labels = {}
     names = {"coordinate": vehicle.coordinate_names, "tire": vehicle.tire_names,
              "suspension": vehicle.suspension_names}  # fmt: skip
