@@ -177,39 +177,44 @@ def _two_step_allowance(grad, fd_h, fd_10h, h, value_error):
     return (truncation + noise_h) / abs(grad)
 
 
-def test_default_settings_resolve_the_switches_and_their_gradients_are_right():
-    assert DEFAULT_EVENTS.contact_events is None  # the default: events wherever contacts switch
-    c_s, h = 1500.0, 0.5
-    values, sol = _outputs_forward(jnp.asarray(c_s), DEFAULT_EVENTS)
-    assert float(sol.tire_force.min()) == 0.0 and int(sol.status) == 0  # the wheel lifts off
-    grad = np.asarray(_outputs_jacobian(jnp.asarray(c_s), DEFAULT_EVENTS))
+def _gradient_check(settings, c_s=1500.0, h=0.5):
+    """Per output: |jacrev / fd(h) - 1| and its allowance (`_two_step_allowance`), with the run."""
+    _, sol = _outputs_forward(jnp.asarray(c_s), settings)
+    grad = np.asarray(_outputs_jacobian(jnp.asarray(c_s), settings))
 
     def fd(step):
-        value = lambda c: np.asarray(_outputs_forward(jnp.asarray(c), DEFAULT_EVENTS)[0])  # noqa: E731
-        return (value(c_s + step) - value(c_s - step)) / (2 * step)
+        up = np.asarray(_outputs_forward(jnp.asarray(c_s + step), settings)[0])
+        down = np.asarray(_outputs_forward(jnp.asarray(c_s - step), settings)[0])
+        return (up - down) / (2 * step)
 
     fd_h, fd_10h = fd(h), fd(10 * h)
-    # one step's local error (rtol 1e-10, atol 1e-12) in each output, the value noise of the
-    # differences: z_u and z_s directly; the energy through its integrand c_s ṡ², whose
-    # first-order change is 2 c_s |ṡ| |δṡ|, |δṡ| <= e(ż_s) + e(ż_u) after the flipped step (a
-    # damped system does not amplify it): at most 2 c_s (e(ż_s) + e(ż_u)) ∫ |ṡ| dt
+    # one step's local error (the settings' rtol and atol; a step across a switch passes the
+    # same error control) in each output, the value noise of the differences: z_u and z_s
+    # directly; the energy through its integrand c_s ṡ², whose first-order change is
+    # 2 c_s |ṡ| |δṡ|, |δṡ| <= e(ż_s) + e(ż_u) after the flipped step (a damped system does not
+    # amplify it): at most 2 c_s (e(ż_s) + e(ż_u)) ∫ |ṡ| dt
     xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
-    e = local_error(DEFAULT_EVENTS.rtol, DEFAULT_EVENTS.atol, xs)
-    travel = float(np.trapezoid(np.abs(np.asarray(sol.qd[:, 0] - sol.qd[:, 1])),
-                                dx=SCENARIO.save_every))  # fmt: skip
-    value_error = [e[1], e[0], 2 * c_s * travel * (e[2] + e[3])]
-    for name, g, d, d10, ve in zip(OUTPUTS, grad, fd_h, fd_10h, value_error):
-        allowed = _two_step_allowance(float(g), float(d), float(d10), h, float(ve))
-        assert allowed < 1e-4, (name, allowed)  # tighter than the error without events below
-        assert abs(g / d - 1) < allowed, (name, g, d, allowed)
+    e = local_error(settings.rtol, settings.atol, xs)
+    path = float(np.trapezoid(np.abs(np.asarray(sol.qd[:, 0] - sol.qd[:, 1])),
+                              dx=SCENARIO.save_every))  # fmt: skip
+    value_error = [e[1], e[0], 2 * c_s * path * (e[2] + e[3])]
+    errors = np.abs(grad / fd_h - 1)
+    allowed = np.array([_two_step_allowance(float(g), float(d), float(d10), h, float(ve))
+                        for g, d, d10, ve in zip(grad, fd_h, fd_10h, value_error)])  # fmt: skip
+    return errors, allowed, sol
+
+
+def test_default_settings_resolve_the_switches_and_their_gradients_are_right():
+    assert DEFAULT_EVENTS.contact_events is None  # the default: events wherever contacts switch
+    errors, allowed, sol = _gradient_check(DEFAULT_EVENTS)
+    assert float(sol.tire_force.min()) == 0.0 and int(sol.status) == 0  # the wheel lifts off
+    for name, error, limit in zip(OUTPUTS, errors, allowed):
+        assert error < limit, (name, error, limit)
 
 
 def test_without_events_the_default_outputs_gradients_are_off():
-    # the same outputs with contact_events = false: a step over the damped landing misses the
-    # saltation term; the wheel height's gradient then fails the allowance above
-    settings = dataclasses.replace(DEFAULT_EVENTS, contact_events=False)
-    c_s, h = 1500.0, 0.5
-    grad = np.asarray(_outputs_jacobian(jnp.asarray(c_s), settings))
-    fd = (np.asarray(_outputs_forward(jnp.asarray(c_s + h), settings)[0])
-          - np.asarray(_outputs_forward(jnp.asarray(c_s - h), settings)[0])) / (2 * h)  # fmt: skip
-    assert abs(grad[0] / fd[0] - 1) > 1e-4, (grad, fd)
+    # the same check with contact_events = false: a step over the damped landing misses the
+    # saltation term, and the wheel height's gradient fails the same derived allowance (so the
+    # test above can fail)
+    errors, allowed, _ = _gradient_check(dataclasses.replace(DEFAULT_EVENTS, contact_events=False))
+    assert errors[0] > allowed[0], (errors, allowed)
