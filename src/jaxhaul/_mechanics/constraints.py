@@ -272,11 +272,9 @@ class ConstrainedNormalForm(eqx.Module):
 
     def accelerations(self, t: ScalarLike, x: State) -> tuple[Coordinates, ConstraintVector]:
         """(q̈, λ) at state x."""
-        q, qd = self._split(x)
-        return constrained_accelerations(
-            self.system, t, q, qd, baumgarte=(self.alpha, self.beta), mass=self.mass,
-            inverse_mass=self.inverse_mass,
-        )
+        q, _ = self._split(x)
+        x = jnp.asarray(x)
+        return _constrained_accelerations(self, jnp.asarray(t, dtype=x.dtype), x)
 
     def multipliers(self, t: ScalarLike, x: State) -> ConstraintVector:
         """λ at state x: the constraint forces along the rows of A."""
@@ -285,6 +283,16 @@ class ConstrainedNormalForm(eqx.Module):
     def __call__(self, t: ScalarLike, x: State, args=None) -> State:
         qdd, _ = self.accelerations(t, x)
         return jnp.concatenate([x[self.system.n_dof :], qdd])
+
+
+@eqx.filter_jit
+def _constrained_accelerations(field: ConstrainedNormalForm, t, x: State):
+    """(q̈, λ), traced once per field structure (as `euler_lagrange._evaluate`)."""
+    n = field.system.n_dof
+    return constrained_accelerations(
+        field.system, t, x[:n], x[n:], baumgarte=(field.alpha, field.beta), mass=field.mass,
+        inverse_mass=field.inverse_mass,
+    )
 
 
 def constrained_normal_form(

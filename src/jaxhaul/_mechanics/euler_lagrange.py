@@ -132,10 +132,21 @@ class NormalForm(eqx.Module):
     inverse_mass: MassMatrix | None
 
     def __call__(self, t: ScalarLike, x: State, args=None) -> State:
-        n = self.system.n_dof
-        q, qd = x[:n], x[n:]
-        qdd = accelerations(self.system, t, q, qd, self.inverse_mass)
-        return jnp.concatenate([qd, qdd])
+        x = jnp.asarray(x)
+        return _evaluate(self, jnp.asarray(t, dtype=x.dtype), x)
+
+
+@eqx.filter_jit
+def _evaluate(field: NormalForm, t, x: State) -> State:
+    """F(t, x), traced once per field structure: a solver evaluates the field many times in
+    one program (stages, events, the adjoint's re-traces of a step), and each of those calls
+    then reuses this trace and its derivatives instead of re-tracing the Lagrangian's autodiff
+    (a third to a half of the tracing time of a gradient through a ride run). `t` is an array,
+    never a Python float (a static argument: one trace per value)."""
+    n = field.system.n_dof
+    q, qd = x[:n], x[n:]
+    qdd = accelerations(field.system, t, q, qd, field.inverse_mass)
+    return jnp.concatenate([qd, qdd])
 
 
 def normal_form(
