@@ -174,3 +174,39 @@ def test_integrate_reports_failure_instead_of_raising_when_asked():
     settings = dataclasses.replace(jh.SolverSettings(), max_steps=4)
     traj = jh.integrate(osc, jnp.linspace(0, 10, 11), jnp.array([0.1, 0.0]), settings, throw=False)
     assert traj.result == dfx.RESULTS.max_steps_reached
+
+
+class _CountingOscillator(Oscillator):
+    """The oscillator, counting how often its potential energy is traced (a Python side effect:
+    it runs once per trace, never at run time)."""
+
+    traces: list = eqx.field(static=True, default_factory=list)
+
+    def potential_energy(self, t, q):
+        self.traces.append(1)
+        return super().potential_energy(t, q)
+
+
+def test_the_vector_field_is_traced_once_per_structure():
+    # F(t, x) is one jitted function (`euler_lagrange._evaluate`): later calls with the same
+    # structure and shapes reuse its trace, at other times (Python floats too: t is passed as an
+    # array, not as a static value), in a solver's stages and in its gradient (JAX differentiates
+    # the traced program; the energies are not traced again). The counts are exact, properties
+    # of tracing and not of the machine; without the shared trace they were 3 and 4.
+    osc = _CountingOscillator(jnp.asarray(2.0), jnp.asarray(50.0), jnp.asarray(0.3))
+    field = jh.normal_form(osc)
+    traced = len(osc.traces)  # normal_form forms M only (constant): Π is not traced
+    x = jnp.array([0.1, 0.0])
+    for t in (0.0, 0.1, 0.2):
+        field(t, x)
+    assert len(osc.traces) - traced == 1
+    ts = jnp.linspace(0.0, 1.0, 11)
+    settings = jh.SolverSettings(rtol=1e-8, atol=1e-10)
+
+    def height(k):
+        system = dataclasses.replace(osc, stiffness=k)
+        return jh.integrate(system, ts, x, settings).q[-1, 0]
+
+    before = len(osc.traces)
+    jax.grad(height)(jnp.asarray(50.0))  # 6 stages a step, the adjoint's re-traces of a step
+    assert len(osc.traces) == before
