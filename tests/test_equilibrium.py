@@ -1,7 +1,9 @@
 """Static equilibrium against hand calculation, on flat road and on the 7 % grade."""
 
+import jax
 import jax.numpy as jnp
 import numpy as np
+import optimistix as optx
 import pytest
 
 import jaxhaul as jh
@@ -95,3 +97,54 @@ def test_exact_kinematics_with_centre_of_mass_height_has_a_varying_mass_matrix()
     M = np.asarray(jh.mass_matrix(system, 0.0, q))
     np.testing.assert_allclose(M[0, 2], -float(truck.m_B) * 1.8 * np.cos(0.3), rtol=1e-14)
     np.testing.assert_allclose(M[2, 2], 4.0e5 + 8.0e4 * 1.8**2 * np.cos(0.3) ** 2, rtol=1e-14)
+
+
+class _Hanging(jh.AbstractLagrangianSystem):
+    """A mass on a stiffening spring under gravity: Π = k q²/2 + k3 q⁴/4 − m g q, so Newton
+    takes several steps and the root q* solves k q + k3 q³ = m g."""
+
+    m: jax.Array
+    k: jax.Array
+    k3: jax.Array
+
+    @property
+    def coordinate_names(self):
+        return ("q",)
+
+    def kinetic_energy(self, t, q, qd):
+        return 0.5 * self.m * qd[0] ** 2
+
+    def potential_energy(self, t, q):
+        return 0.5 * self.k * q[0] ** 2 + 0.25 * self.k3 * q[0] ** 4 - self.m * 9.81 * q[0]
+
+    def dissipation(self, t, q, qd):
+        return 0.0 * qd[0]
+
+    def generalized_forces(self, t, q, qd):
+        return jnp.zeros_like(q)
+
+    def has_constant_mass_matrix(self):
+        return True
+
+
+def test_equilibrium_derivative_is_the_implicit_function_and_zero_where_no_root():
+    def root(k, **kw):
+        return jh.static_equilibrium(_Hanging(jnp.asarray(2.0), k, jnp.asarray(4.0e3)), **kw)
+
+    k = jnp.asarray(50.0)
+    q = float(root(k).q[0])
+    # the closed form: differentiating k q + k3 q³ = m g gives dq/dk = −q / (k + 3 k3 q²). Newton
+    # stops at |q̈| <= atol = 1e-10 m/s², so q is within 1e-10 m / (k + 3 k3 q²) / m of the
+    # root, relative 1e-11 here; the implicit derivative, exact at q, carries the same relative
+    # error, and float64 rounding adds ~1e-15: 1e-9 bounds both
+    expected = -q / (50.0 + 3 * 4.0e3 * q**2)
+    assert abs(q * (50.0 + 4.0e3 * q**2) - 2.0 * 9.81) <= 1e-9 * 2.0 * 9.81
+    for derivative in (jax.jacfwd, jax.jacrev):
+        np.testing.assert_allclose(float(derivative(lambda k: root(k).q[0])(k)), expected,
+                                   rtol=1e-9)  # fmt: skip
+    # one Newton step from the default start cannot converge: the failure is in `result` and
+    # the derivative is 0, not an error from a linear solve on the failed root
+    failed = root(k, max_steps=1, throw=False)
+    assert failed.result != optx.RESULTS.successful
+    for derivative in (jax.jacfwd, jax.jacrev):
+        assert float(derivative(lambda k: root(k, max_steps=1, throw=False).q[0])(k)) == 0.0

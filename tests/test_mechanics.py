@@ -210,3 +210,30 @@ def test_the_vector_field_is_traced_once_per_structure():
     before = len(osc.traces)
     jax.grad(height)(jnp.asarray(50.0))  # 6 stages a step, the adjoint's re-traces of a step
     assert len(osc.traces) == before
+
+
+def test_forward_mode_adjoint_gives_the_reverse_mode_derivative():
+    with pytest.raises(ValueError, match="solver.adjoint must be one of"):
+        jh.SolverSettings(adjoint="backward")
+    osc = _osc(damping=jnp.array(0.3))
+    ts = jnp.linspace(0.0, 1.0, 11)
+    x0 = jnp.array([0.1, 0.0])
+
+    def path(params, adjoint):
+        k, c = params
+        settings = jh.SolverSettings(rtol=1e-8, atol=1e-10, adjoint=adjoint)
+        system = dataclasses.replace(osc, stiffness=k, damping=c)
+        return jh.integrate(system, ts, x0, settings).q[:, 0]
+
+    p = jnp.array([50.0, 0.3])
+    forward = jax.jacfwd(lambda p: path(p, "forward"))(p)
+    reverse = jax.jacrev(lambda p: path(p, "reverse"))(p)
+    steps = int(jh.integrate(osc, ts, x0, jh.SolverSettings(rtol=1e-8, atol=1e-10)).num_steps)
+    # both differentiate the same discrete solution (the same accepted steps: step sizes carry
+    # no derivative in either), in a different order of the same float64 operations: rounding
+    # of ~10 operations a stage, 6 stages a step, relative eps each, accumulated over the steps
+    # (the damped oscillator does not amplify it)
+    bound = 60 * steps * np.finfo(float).eps * float(jnp.max(jnp.abs(reverse)))
+    assert float(jnp.max(jnp.abs(forward - reverse))) <= bound
+    with pytest.raises(Exception, match="(?i)reverse"):  # forward mode only: grad refuses
+        jax.grad(lambda p: path(p, "forward")[-1])(p)

@@ -170,15 +170,19 @@ class CalibrationProblem:
             raise ValueError(f"parameters listed twice: {params}")
         for name in outputs:
             output_index(vehicle, name)
+        # J has a column per parameter (a few) and a row per residual (hundreds): forward mode,
+        # one tangent per parameter, is the cheap direction (about half the compile time and a
+        # third of the run time of reverse mode through the solver's checkpointed adjoint)
+        settings = dataclasses.replace(settings, adjoint="forward")
         self.vehicle, self.road, self.scenario, self.settings = vehicle, road, scenario, settings
         self.params, self.outputs = params, list(outputs)
         self.vehicle_params = [p for p in params if p != TIME_SHIFT]
         self.max_steps = max_steps
         self._solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol)
         self._solve = eqx.filter_jit(self._solve_impl)
-        # the statistics at an estimate in one program: J by reverse mode, with the residuals,
-        # the parameters, the fitted outputs and the run's status from the same forward pass
-        self._statistics = eqx.filter_jit(jax.jacrev(self._residuals_and_fit, has_aux=True))
+        # the statistics at an estimate in one program: J by forward mode, with the residuals,
+        # the parameters, the fitted outputs and the run's status from the same primal pass
+        self._statistics = eqx.filter_jit(jax.jacfwd(self._residuals_and_fit, has_aux=True))
 
     # θ -> p: exp where log_mask, identity elsewhere
     def _physical(self, theta, log_mask):
@@ -210,7 +214,7 @@ class CalibrationProblem:
 
     def _solve_impl(self, theta0, args):
         sol = optx.least_squares(
-            self._residuals, self._solver, theta0, args=args, options={"jac": "bwd"},
+            self._residuals, self._solver, theta0, args=args, options={"jac": "fwd"},
             max_steps=self.max_steps, throw=False,
         )  # fmt: skip
         return sol.value, sol.result == optx.RESULTS.successful, sol.stats["num_steps"]

@@ -45,6 +45,7 @@ from .._force.slip_tire import check_tire_model, lateral_force, slips
 from .._mechanics.constraints import AbstractConstrainedSystem, constrained_normal_form
 from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
+from .._simulate.settings import ADJOINTS
 from .derived import G
 from .planar import heading, left_normal, smooth_ramp
 from .turning import rectangle_radii
@@ -327,9 +328,6 @@ def initial_state(vehicle: AbstractArticulated, speed):
     speed = _f(speed)
     zero = jnp.zeros((), dtype=speed.dtype)
     return jnp.stack([zero, zero, zero, speed, zero, zero])
-
-
-ADJOINTS = {"reverse": dfx.RecursiveCheckpointAdjoint, "forward": dfx.ForwardMode}
 
 
 def _solve(vehicle, speed, duration, n_saves, rtol, atol, baumgarte, max_steps,

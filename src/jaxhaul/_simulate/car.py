@@ -99,7 +99,7 @@ def _simulate_car(car, road, speed, throttle, duration, save_every, settings) ->
         solver_of(settings, constrained=True),
         0.0, duration, None, x0, saveat=dfx.SaveAt(ts=ts),
         stepsize_controller=dfx.PIDController(rtol=settings.rtol, atol=settings.atol, dtmax=dtmax),
-        max_steps=settings.max_steps, throw=False,
+        max_steps=settings.max_steps, throw=False, adjoint=settings.diffrax_adjoint(),
     )  # fmt: skip
     xs = sol.ys
     q, qd = xs[:, :12], xs[:, 12:]

@@ -1,7 +1,9 @@
 """Static equilibrium by a Newton root solve (optimistix) of the Euler-Lagrange equations."""
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
+import jax.tree_util as jtu
 import lineax as lx
 import optimistix as optx
 
@@ -9,6 +11,7 @@ from .._custom_types import Coordinates, ScalarLike
 from .._mechanics.constraints import AbstractConstrainedSystem, constrained_accelerations
 from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix, mass_matrix
 from .._mechanics.system import AbstractLagrangianSystem
+from .contact_events import _zeros_for_none
 
 
 class Equilibrium(eqx.Module):
@@ -47,25 +50,73 @@ def static_equilibrium(
     """
     t = jnp.asarray(t, dtype=float)
     q0 = jnp.zeros(system.n_dof) if q_guess is None else jnp.asarray(q_guess, dtype=float)
+    options = dict(rtol=rtol, atol=atol, max_steps=max_steps, throw=throw)
+    q, code = _root(system, t, jax.lax.stop_gradient(q0), **options)
+    result = type(optx.RESULTS.successful)(code, optx.RESULTS)  # the code back as optx.RESULTS
+    return Equilibrium(q, result)
+
+
+def _residual(system: AbstractLagrangianSystem, t, q, *, check: bool) -> Coordinates:
+    """q̈(q) at rest [m/s²]; a constrained system's with its holonomic residual driven by β = 1/s."""
     zero = jnp.zeros(system.n_dof)
+    if isinstance(system, AbstractConstrainedSystem):
+        return constrained_accelerations(system, t, q, zero, baumgarte=(0.0, 1.0))[0]
     constant = system.has_constant_mass_matrix()
-    options = {}
+    inverse_mass = inverse_mass_matrix(system, t, q, check=check) if constant else None
+    return accelerations(system, t, q, zero, inverse_mass)
+
+
+def _newton(system, t, q0, *, rtol, atol, max_steps, throw):
+    constant = system.has_constant_mass_matrix()
     if isinstance(system, AbstractConstrainedSystem):
         mass = mass_matrix(system, t, q0) if constant else None
+        zero = jnp.zeros(system.n_dof)
 
         def residual(q, _):
             return constrained_accelerations(system, t, q, zero, baumgarte=(0.0, 1.0),
                                              mass=mass)[0]  # fmt: skip
 
-        options = dict(adjoint=optx.ImplicitAdjoint(lx.SVD()))
         solver = optx.Newton(rtol=rtol, atol=atol, linear_solver=lx.SVD(),
                              cauchy_termination=True)  # fmt: skip
     else:
         inverse_mass = inverse_mass_matrix(system, t, q0, check=throw) if constant else None
+        zero = jnp.zeros(system.n_dof)
 
         def residual(q, _):
             return accelerations(system, t, q, zero, inverse_mass)
 
         solver = optx.Newton(rtol=rtol, atol=atol, cauchy_termination=True)
-    solution = optx.root_find(residual, solver, q0, max_steps=max_steps, throw=throw, **options)
-    return Equilibrium(solution.value, solution.result)
+    solution = optx.root_find(residual, solver, q0, max_steps=max_steps, throw=throw)
+    return solution.value, solution.result._value  # an integer array: JAX's own type
+
+
+@eqx.filter_custom_jvp
+def _root(system, t, q0, *, rtol, atol, max_steps, throw):
+    """(q*, result code) of `_newton`, with the implicit-function derivative below."""
+    return _newton(system, t, q0, rtol=rtol, atol=atol, max_steps=max_steps, throw=throw)
+
+
+@_root.def_jvp
+def _root_jvp(primals, tangents, *, rtol, atol, max_steps, throw):
+    """q̇* = −(∂r/∂q)⁺ (∂r/∂p ṗ + ∂r/∂t ṫ) at the root (the pseudo-inverse: a velocity-only
+    constraint leaves directions without stiffness, kept at the guess as Newton's SVD steps do).
+    Where no root was found the tangent is 0 and the run is flagged by its `result`: a failed
+    design is data, never an error from a linear solve on a non-finite Jacobian. Linear in the
+    tangents, so reverse mode transposes it."""
+    system, t, q0 = primals
+    system_dot, t_dot = tangents[0], tangents[1]
+    q, code = _newton(system, t, q0, rtol=rtol, atol=atol, max_steps=max_steps, throw=throw)
+    ok = code == optx.RESULTS.successful._value
+    J = jax.jacfwd(lambda x: _residual(system, t, x, check=False))(q)
+    ok = ok & jnp.all(jnp.isfinite(J))
+    J = jnp.where(ok, J, jnp.eye(q.shape[0], dtype=q.dtype))
+    system_dot = jtu.tree_map(_zeros_for_none, system, system_dot, is_leaf=lambda x: x is None)
+    t_dot = jnp.zeros_like(t) if t_dot is None else t_dot
+    _, r_dot = eqx.filter_jvp(lambda s, tt: _residual(s, tt, q, check=False), (system, t),
+                              (system_dot, t_dot))  # fmt: skip
+    if isinstance(system, AbstractConstrainedSystem):
+        q_dot = -jnp.linalg.pinv(J) @ r_dot
+    else:
+        q_dot = -jnp.linalg.solve(J, r_dot)
+    return (q, code), (jnp.where(ok, q_dot, 0.0), None)
+

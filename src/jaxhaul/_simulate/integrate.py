@@ -132,7 +132,7 @@ def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False, 
         stepsize_controller=controller,
         max_steps=settings.max_steps,
         throw=throw,
-        adjoint=dfx.RecursiveCheckpointAdjoint(checkpoints=settings.checkpoints),
+        adjoint=settings.diffrax_adjoint(),
     )
 
 

@@ -7,6 +7,9 @@ from jaxtyping import Array, Float
 
 DRIVES = ("speed", "torque")
 BATCH_STEPS = ("independent", "shared")
+# how derivatives go through a solve: reverse mode (jax.grad, jax.jacrev) through diffrax's
+# checkpointed adjoint, or forward mode (jax.jvp, jax.jacfwd) through a plain loop
+ADJOINTS = {"reverse": dfx.RecursiveCheckpointAdjoint, "forward": dfx.ForwardMode}
 METHODS = {
     "tsit5": dfx.Tsit5,
     "dopri5": dfx.Dopri5,
@@ -89,6 +92,10 @@ class SolverSettings(eqx.Module):
       stored states. Give at least the number of steps a run takes when differentiating through
       contact changes under `jit`: the recomputed steps can differ from the original ones there,
       and the gradient with them (docs/bench.md, "Gradients through separation").
+    - `adjoint`: "reverse" (default): derivatives by reverse mode (`jax.grad`, `jax.jacrev`);
+      "forward": by forward mode only (`jax.jvp`, `jax.jacfwd`; `jax.grad` then raises). For a
+      few parameters forward mode is the cheaper one: a 2-parameter Jacobian of a quarter-car
+      run compiles in about half the time and runs about 3x faster (docs/bench.md).
     """
 
     rtol: float = eqx.field(static=True, default=1e-8)
@@ -99,6 +106,7 @@ class SolverSettings(eqx.Module):
     batch_steps: str = eqx.field(static=True, default="independent")
     contact_events: bool | None = eqx.field(static=True, default=None)
     checkpoints: int | None = eqx.field(static=True, default=None)
+    adjoint: str = eqx.field(static=True, default="reverse")
 
     def __check_init__(self):
         if self.method not in METHODS:
@@ -112,8 +120,17 @@ class SolverSettings(eqx.Module):
         if self.contact_events is True and self.batch_steps == "shared":
             raise ValueError("solver.contact_events needs batch_steps = \"independent\" (shared "
                              "steps do not end at each design's contact changes)")  # fmt: skip
+        if self.adjoint not in ADJOINTS:
+            raise ValueError(f"solver.adjoint must be one of {sorted(ADJOINTS)}; "
+                             f"got {self.adjoint!r}")  # fmt: skip
         if not (self.rtol > 0 and self.atol > 0):
             raise ValueError(f"solver.rtol and solver.atol must be > 0; got {self.rtol}, {self.atol}")
 
     def solver(self):
         return METHODS[self.method]()
+
+    def diffrax_adjoint(self):
+        """diffrax's adjoint for `adjoint` (reverse: with `checkpoints`)."""
+        if self.adjoint == "forward":
+            return dfx.ForwardMode()
+        return dfx.RecursiveCheckpointAdjoint(checkpoints=self.checkpoints)
