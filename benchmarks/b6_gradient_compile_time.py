@@ -6,8 +6,10 @@ jaxhaul: `jh.simulate_ride` of the default `jh.QuarterCar` over a 5 cm x 1 m cos
 on), output sum(z_s²), differentiated in c_s. Hand-written: the same two-mass model written out
 as a right-hand side (a one-sided linear tire, c_t = 0), Tsit5, PID rtol 1e-8 / atol 1e-10,
 dtmax 5 ms, the same 301 save times and diffrax's RecursiveCheckpointAdjoint: what a user would
-otherwise write. Each program is lowered (trace) and compiled once, in this process; compile
-times vary by some tens of per cent between runs on a shared 2-core machine.
+otherwise write. Then the Jacobian of the same run in (c_s, k_s) both ways: `jax.jacrev` (the
+default adjoint) and `jax.jacfwd` with `SolverSettings(adjoint="forward")`. Each program is
+lowered (trace) and compiled once, in this process; compile times vary by some tens of per cent
+between runs on a shared 2-core machine.
 
     python benchmarks/b6_gradient_compile_time.py
 """
@@ -28,6 +30,12 @@ SCENARIO = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
 def jaxhaul_run(c_s):
     car = eqx.tree_at(lambda v: v.c_s, jh.QuarterCar(), c_s)
     return jnp.sum(jh.simulate_ride(car, ROAD, SCENARIO).q[:, 0] ** 2)
+
+
+def jaxhaul_two_parameters(p, adjoint):
+    car = jh.QuarterCar(c_s=p[0], k_s=p[1])
+    settings = jh.SolverSettings(adjoint=adjoint)
+    return jnp.sum(jh.simulate_ride(car, ROAD, SCENARIO, settings).q[:, 0] ** 2)
 
 
 def hand_written_run(c_s):
@@ -51,22 +59,30 @@ def hand_written_run(c_s):
     return jnp.sum(sol.ys[:, 0] ** 2)
 
 
+def _programs():
+    """(name, function, argument) of every program timed."""
+    c_s, p = jnp.asarray(1500.0), jnp.array([1500.0, 2.0e4])
+    yield "jaxhaul value", jaxhaul_run, c_s
+    yield "jaxhaul grad", jax.grad(jaxhaul_run), c_s
+    yield "hand-written value", hand_written_run, c_s
+    yield "hand-written grad", jax.grad(hand_written_run), c_s
+    yield "jaxhaul (c_s, k_s) jacrev", jax.jacrev(lambda p: jaxhaul_two_parameters(p, "reverse")), p
+    yield "jaxhaul (c_s, k_s) jacfwd", jax.jacfwd(lambda p: jaxhaul_two_parameters(p, "forward")), p
+
+
 def main():
-    c_s = jnp.asarray(1500.0)
     print(f"{'program':<28} {'trace [s]':>10} {'compile [s]':>12} {'run [ms]':>9}")
-    for name, run in (("jaxhaul", jaxhaul_run), ("hand-written diffrax", hand_written_run)):
-        for label, fn in (("value", run), ("grad", jax.grad(run))):
-            t0 = time.perf_counter()
-            lowered = jax.jit(fn).lower(c_s)
-            t1 = time.perf_counter()
-            compiled = lowered.compile()
-            t2 = time.perf_counter()
-            jax.block_until_ready(compiled(c_s))
-            t3 = time.perf_counter()
-            jax.block_until_ready(compiled(c_s))
-            t4 = time.perf_counter()
-            print(f"{name + ' ' + label:<28} {t1 - t0:10.2f} {t2 - t1:12.2f} "
-                  f"{(t4 - t3) * 1e3:9.2f}", flush=True)
+    for name, fn, arg in _programs():
+        t0 = time.perf_counter()
+        lowered = jax.jit(fn).lower(arg)
+        t1 = time.perf_counter()
+        compiled = lowered.compile()
+        t2 = time.perf_counter()
+        jax.block_until_ready(compiled(arg))  # the first call (transfers, allocation)
+        t3 = time.perf_counter()
+        jax.block_until_ready(compiled(arg))
+        t4 = time.perf_counter()
+        print(f"{name:<28} {t1 - t0:10.2f} {t2 - t1:12.2f} {(t4 - t3) * 1e3:9.2f}", flush=True)
 
 
 if __name__ == "__main__":
