@@ -150,7 +150,10 @@ def test_contact_events_with_shared_steps_is_a_clear_error():
 
 
 # -- gradients with the default settings (contact_events unset: on wherever a tire can switch)
-DEFAULT_EVENTS = jh.SolverSettings(rtol=1e-10, atol=1e-12)  # contact_events left at its default
+# contact_events left at its default. rtol 1e-10 / atol 1e-12 keep one step's local error (the
+# value noise of a central difference, divided by h) far below the truncation of h = 0.5: the
+# allowance below is computed from these settings, not fixed
+DEFAULT_EVENTS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
 OUTPUTS = ("wheel height", "body height", "suspension energy")  # at the end of the run
 
 

@@ -201,7 +201,7 @@ def test_the_vector_field_is_traced_once_per_structure():
         field(t, x)
     assert len(osc.traces) - traced == 1
     ts = jnp.linspace(0.0, 1.0, 11)
-    settings = jh.SolverSettings(rtol=1e-8, atol=1e-10)
+    settings = jh.SolverSettings(rtol=1e-8, atol=1e-10)  # any: only traces are counted here
 
     def height(k):
         system = dataclasses.replace(osc, stiffness=k)
@@ -219,21 +219,23 @@ def test_forward_mode_adjoint_gives_the_reverse_mode_derivative():
     ts = jnp.linspace(0.0, 1.0, 11)
     x0 = jnp.array([0.1, 0.0])
 
+    settings = jh.SolverSettings(rtol=1e-8, atol=1e-10)  # any: both modes differentiate its steps
+
     def path(params, adjoint):
         k, c = params
-        settings = jh.SolverSettings(rtol=1e-8, atol=1e-10, adjoint=adjoint)
+        settings_in = dataclasses.replace(settings, adjoint=adjoint)
         system = dataclasses.replace(osc, stiffness=k, damping=c)
-        return jh.integrate(system, ts, x0, settings).q[:, 0]
+        return jh.integrate(system, ts, x0, settings_in).q[:, 0]
 
     p = jnp.array([50.0, 0.3])
     forward = jax.jacfwd(lambda p: path(p, "forward"))(p)
     reverse = jax.jacrev(lambda p: path(p, "reverse"))(p)
-    steps = int(jh.integrate(osc, ts, x0, jh.SolverSettings(rtol=1e-8, atol=1e-10)).num_steps)
-    # both differentiate the same discrete solution (the same accepted steps: step sizes carry
-    # no derivative in either), in a different order of the same float64 operations: rounding
-    # of ~10 operations a stage, 6 stages a step, relative eps each, accumulated over the steps
-    # (the damped oscillator does not amplify it)
+    steps = int(jh.integrate(osc, ts, x0, settings).num_steps)
+    # an error bound, not a measured difference: both differentiate the same discrete solution
+    # (the same accepted steps; step sizes carry no derivative in either), in a different order
+    # of the same float64 operations. Rounding: ~10 operations a stage x 6 stages a step, each
+    # relative eps of |J|, summed over the steps (the damped oscillator does not amplify them)
     bound = 60 * steps * np.finfo(float).eps * float(jnp.max(jnp.abs(reverse)))
     assert float(jnp.max(jnp.abs(forward - reverse))) <= bound
-    with pytest.raises(Exception, match="(?i)reverse"):  # forward mode only: grad refuses
+    with pytest.raises(ValueError, match="Reverse-mode differentiation does not work"):
         jax.grad(lambda p: path(p, "forward")[-1])(p)

@@ -272,7 +272,7 @@ class ConstrainedNormalForm(eqx.Module):
 
     def accelerations(self, t: ScalarLike, x: State) -> tuple[Coordinates, ConstraintVector]:
         """(q̈, λ) at state x."""
-        q, _ = self._split(x)
+        self._split(x)  # the shape check, with its error
         x = jnp.asarray(x)
         return _constrained_accelerations(self, jnp.asarray(t, dtype=x.dtype), x)
 

@@ -56,37 +56,35 @@ def static_equilibrium(
     return Equilibrium(q, result)
 
 
-def _residual(system: AbstractLagrangianSystem, t, q, *, check: bool) -> Coordinates:
-    """q̈(q) at rest [m/s²]; a constrained system's with its holonomic residual driven by β = 1/s."""
+def _mass_constant(system: AbstractLagrangianSystem, t, q, *, check: bool):
+    """What a constant mass matrix lets the residual form once: M (constrained) or M⁻¹; None when
+    M varies with q."""
+    if not system.has_constant_mass_matrix():
+        return None
+    if isinstance(system, AbstractConstrainedSystem):
+        return mass_matrix(system, t, q)
+    return inverse_mass_matrix(system, t, q, check=check)
+
+
+def _residual(system: AbstractLagrangianSystem, t, q, constant) -> Coordinates:
+    """q̈(q) at rest [m/s²] (`constant`: `_mass_constant`); a constrained system's with its
+    holonomic residual driven by β = 1/s."""
     zero = jnp.zeros(system.n_dof)
     if isinstance(system, AbstractConstrainedSystem):
-        return constrained_accelerations(system, t, q, zero, baumgarte=(0.0, 1.0))[0]
-    constant = system.has_constant_mass_matrix()
-    inverse_mass = inverse_mass_matrix(system, t, q, check=check) if constant else None
-    return accelerations(system, t, q, zero, inverse_mass)
+        return constrained_accelerations(system, t, q, zero, baumgarte=(0.0, 1.0),
+                                         mass=constant)[0]  # fmt: skip
+    return accelerations(system, t, q, zero, constant)
 
 
 def _newton(system, t, q0, *, rtol, atol, max_steps, throw):
-    constant = system.has_constant_mass_matrix()
+    constant = _mass_constant(system, t, q0, check=throw)
     if isinstance(system, AbstractConstrainedSystem):
-        mass = mass_matrix(system, t, q0) if constant else None
-        zero = jnp.zeros(system.n_dof)
-
-        def residual(q, _):
-            return constrained_accelerations(system, t, q, zero, baumgarte=(0.0, 1.0),
-                                             mass=mass)[0]  # fmt: skip
-
         solver = optx.Newton(rtol=rtol, atol=atol, linear_solver=lx.SVD(),
                              cauchy_termination=True)  # fmt: skip
     else:
-        inverse_mass = inverse_mass_matrix(system, t, q0, check=throw) if constant else None
-        zero = jnp.zeros(system.n_dof)
-
-        def residual(q, _):
-            return accelerations(system, t, q, zero, inverse_mass)
-
         solver = optx.Newton(rtol=rtol, atol=atol, cauchy_termination=True)
-    solution = optx.root_find(residual, solver, q0, max_steps=max_steps, throw=throw)
+    solution = optx.root_find(lambda q, _: _residual(system, t, q, constant), solver, q0,
+                              max_steps=max_steps, throw=throw)  # fmt: skip
     return solution.value, solution.result._value  # an integer array: JAX's own type
 
 
@@ -107,13 +105,16 @@ def _root_jvp(primals, tangents, *, rtol, atol, max_steps, throw):
     system_dot, t_dot = tangents[0], tangents[1]
     q, code = _newton(system, t, q0, rtol=rtol, atol=atol, max_steps=max_steps, throw=throw)
     ok = code == optx.RESULTS.successful._value
-    J = jax.jacfwd(lambda x: _residual(system, t, x, check=False))(q)
+    constant = _mass_constant(system, t, q, check=False)
+    J = jax.jacfwd(lambda x: _residual(system, t, x, constant))(q)
     ok = ok & jnp.all(jnp.isfinite(J))
     J = jnp.where(ok, J, jnp.eye(q.shape[0], dtype=q.dtype))
     system_dot = jtu.tree_map(_zeros_for_none, system, system_dot, is_leaf=lambda x: x is None)
     t_dot = jnp.zeros_like(t) if t_dot is None else t_dot
-    _, r_dot = eqx.filter_jvp(lambda s, tt: _residual(s, tt, q, check=False), (system, t),
-                              (system_dot, t_dot))  # fmt: skip
+    # M depends on the design too: formed inside the differentiated residual
+    _, r_dot = eqx.filter_jvp(
+        lambda s, tt: _residual(s, tt, q, _mass_constant(s, tt, q, check=False)), (system, t),
+        (system_dot, t_dot))  # fmt: skip
     if isinstance(system, AbstractConstrainedSystem):
         q_dot = -jnp.linalg.pinv(J) @ r_dot
     else:
