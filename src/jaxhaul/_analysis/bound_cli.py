@@ -104,14 +104,16 @@ def load_bound_config(path: str | Path) -> BoundConfig:
 
 def bound_metric(config: BoundConfig):
     """p (n_p,) in SI, `param_box` order -> the metric of that design (NaN for a failed run)."""
+    from .gradient import settings_for_gradient
     from .tune import family_metrics
 
     names = list(config.param_box)
+    # forward-mode runs for a few parameters: `run_bound_config` differentiates by forward mode
+    settings = settings_for_gradient(config.settings, len(names))
 
     def metric(p):
         design = {k: p[i] for i, k in enumerate(names)}
-        m = family_metrics(config.vehicle, [config.road], config.scenario, config.settings,
-                           design, {})  # fmt: skip
+        m = family_metrics(config.vehicle, [config.road], config.scenario, settings, design, {})
         return m[config.metric][0]
 
     return metric
@@ -128,12 +130,14 @@ def _sobol(n, lo, hi, seed):
 def run_bound_config(config: BoundConfig) -> dict:
     """Compute the bound (and the check, and adaptive designs) and return the results dict."""
     from .generalize import adapt_designs, check_bound, designs_evaluator, local_bounds, metric_bound
+    from .gradient import uses_forward_mode
 
     lo = np.array([b[0] for b in config.param_box.values()])
     hi = np.array([b[1] for b in config.param_box.values()])
     metric = bound_metric(config)
     designs = _sobol(config.designs, lo, hi, config.seed)
-    evaluate = designs_evaluator(metric, min(config.designs, CHUNK))  # one compilation for all
+    forward = uses_forward_mode(len(config.param_box))  # a few parameters: forward mode
+    evaluate = designs_evaluator(metric, min(config.designs, CHUNK), forward=forward)  # compiled once
     history = None
     if config.budget > 0:
         tol = 0.0 if config.tolerance is None else config.tolerance

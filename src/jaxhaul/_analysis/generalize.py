@@ -20,6 +20,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .gradient import value_and_grad
+
 
 @dataclasses.dataclass
 class MetricBound:
@@ -68,20 +70,21 @@ def local_bounds(bound: MetricBound, points, lo, hi):
     return np.max(bound.values - reach, axis=1), np.min(bound.values + reach, axis=1)
 
 
-def evaluate_designs(metric: Callable, designs):
+def evaluate_designs(metric: Callable, designs, *, forward: bool = False):
     """(values, gradients) of `metric` at `designs` (n, n_p): one vmapped `jax.value_and_grad`
-    through the solver."""
-    batched = jax.jit(jax.vmap(jax.value_and_grad(metric)))  # one program, not its pieces
+    through the solver. `forward`: by forward mode instead (the metric's runs must then use
+    `adjoint = "forward"`), the cheaper one for a few parameters (`gradient.py`)."""
+    batched = jax.jit(jax.vmap(value_and_grad(metric, forward=forward)))  # one program
     values, grads = batched(jnp.asarray(designs, dtype=float))
     return np.asarray(values), np.asarray(grads)
 
 
-def designs_evaluator(metric: Callable, chunk: int) -> Callable:
+def designs_evaluator(metric: Callable, chunk: int, *, forward: bool = False) -> Callable:
     """`points (n, n_p) -> (values, gradients)` compiled once: the points go through a jitted
-    vmapped `jax.value_and_grad` in chunks of `chunk`, the last one padded by repeating its
-    final point. Designs added one at a time (`adapt_designs`) and check points then reuse the
-    one compilation instead of compiling per batch size."""
-    batched = jax.jit(jax.vmap(jax.value_and_grad(metric)))
+    vmapped `jax.value_and_grad` (`forward`: as in `evaluate_designs`) in chunks of `chunk`, the
+    last one padded by repeating its final point. Designs added one at a time (`adapt_designs`)
+    and check points then reuse the one compilation instead of compiling per batch size."""
+    batched = jax.jit(jax.vmap(value_and_grad(metric, forward=forward)))
 
     def evaluate(points):
         points = np.asarray(points, dtype=float)

@@ -25,6 +25,7 @@ import numpy as np
 
 from .._simulate.ride import simulate_ride
 from .._simulate.settings import Scenario, SolverSettings
+from .gradient import settings_for_gradient, uses_forward_mode, value_and_grad
 from .metrics import check_differentiable_metric, ride_metrics
 
 AGGREGATES = ("mean", "worst", "cvar")
@@ -346,7 +347,10 @@ def tune(problem: TuneProblem, iterations: int = 100, learning_rate: float = 0.1
     base = problem.baseline_design()
     u = jnp.asarray(problem.unconstrained(base))
     base_clipped = {k: float(v) for k, v in problem.design(u).items()}
-    step = jax.jit(jax.value_and_grad(problem.loss_fn(grid), has_aux=True))
+    n = len(problem.params)  # a few parameters: forward mode, the cheaper one (gradient.py)
+    settings = settings_for_gradient(problem.settings, n)
+    loss = dataclasses.replace(problem, settings=settings).loss_fn(grid)
+    step = jax.jit(value_and_grad(loss, forward=uses_forward_mode(n), has_aux=True))
     # the baseline's metrics from the same program (unit scales: only its metrics are used)
     (_, (_, _, base_metrics)), _ = step(u, 1.0, 1.0)
     base_values = np.asarray(base_metrics[problem.objective])
