@@ -143,8 +143,10 @@ def _run_error(run, settings):
 
 # central differences of the margin in c_s at 1500 N s/m; 3 periods at 100 samples and
 # MIN_SETTLE_PERIODS periods of settling (settle 0): the cost of the test, not its accuracy
-# (a derivative of the run needs no steady state). One compiled forward and one reverse
-# program per settings, shared by both frequencies (traced)
+# (a derivative of the run needs no steady state). One compiled program per settings gives the
+# run, the margin and its derivative, shared by both frequencies (traced) and the differences:
+# reverse mode (jax.value_and_grad, the default adjoint) with events, forward mode (jax.jvp,
+# adjoint "forward": the derivative of the same discrete solution) for the check without them
 GRAD_C_S, GRAD_H = 1500.0, 0.5
 
 
@@ -152,19 +154,26 @@ def _margin_run(c_s, f, settings):
     return bench_run(QuarterBench(c_s=c_s, c_t=200.0), AMPLITUDE, f, 0.0, 3, 100, settings)
 
 
-_margin_forward = eqx.filter_jit(_margin_run)
-_margin_grad = eqx.filter_jit(jax.grad(lambda c_s, f, s: _margin_run(c_s, f, s).force_margin))
+@eqx.filter_jit
+def _margin_and_derivative(c_s, f, settings):
+    """(margin, d margin / d c_s, run)."""
+    if settings.adjoint == "forward":
+        run, d_run = jax.jvp(lambda c: _margin_run(c, f, settings), (c_s,), (jnp.ones_like(c_s),))
+        return run.force_margin, d_run.force_margin, run
+    (margin, run), grad = jax.value_and_grad(
+        lambda c: (lambda r: (r.force_margin, r))(_margin_run(c, f, settings)), has_aux=True)(c_s)
+    return margin, grad, run
 
 
-def _margin_gradient_error(f, contact_events):
+def _margin_gradient_error(f, contact_events, adjoint="reverse"):
     """|grad / fd - 1| of the force margin and its allowance (`fd_allowance`), with the run."""
-    settings = jh.SolverSettings(rtol=1e-11, atol=1e-12, contact_events=contact_events)
+    settings = jh.SolverSettings(rtol=1e-11, atol=1e-12, contact_events=contact_events,
+                                 adjoint=adjoint)  # fmt: skip
     f = jnp.asarray(f)
-    run = _margin_forward(jnp.asarray(GRAD_C_S), f, settings)
-    grad = float(_margin_grad(jnp.asarray(GRAD_C_S), f, settings))
+    _, grad, run = _margin_and_derivative(jnp.asarray(GRAD_C_S), f, settings)
+    grad = float(grad)
     fd = finite_difference_grad(
-        lambda c: float(_margin_forward(jnp.asarray(c), f, settings).force_margin), GRAD_C_S,
-        GRAD_H)  # fmt: skip
+        lambda c: float(_margin_and_derivative(jnp.asarray(c), f, settings)[0]), GRAD_C_S, GRAD_H)
     assert np.isfinite(grad)
     # one step's local error in the margin (k_t δ + c_t δ') / F_static: sqrt(4) (rtol |x| +
     # atol) in z_u and ż_u, with |z| < 1 m (static compression 0.13 m, support 0.05 m, flights
@@ -193,7 +202,8 @@ def test_gradient_of_the_force_margin_wrt_damping_matches_finite_differences(f):
 def test_without_contact_events_the_gradient_above_onset_is_biased():
     # the check that the test above can fail: stepping over the damped tire's landings loses
     # the saltation term (the force jumps by c_t δ' there): off by more than the allowance
-    error, allowed, _ = _margin_gradient_error(9.0, contact_events=False)
+    # the loss is the discrete solution's, so either mode shows it: forward mode compiles less
+    error, allowed, _ = _margin_gradient_error(9.0, contact_events=False, adjoint="forward")
     assert error > allowed, (error, allowed)
 
 
@@ -287,9 +297,9 @@ def test_adaptive_suspension_keeps_the_energy_balance(law):
     ts = jnp.linspace(0.0, 1.5, 301)
     balance = _balance(system, _ride_powers(system, system, lambda t, q, qd: (q, qd)), x0, ts)
     w_diss, w_in = balance.w_diss, balance.w_in
-    sol = jh.simulate_ride(car, road, scenario)
-    assert float(jnp.max(sol.suspension_compression)) > 0.16  # the bump stop is reached
-    assert float(jnp.min(sol.tire_force)) == 0.0  # and the wheel lifts off
+    q, qd = np.split(balance.x, 2, axis=1)  # the balance's own run
+    assert float(jnp.max(jax.vmap(car.suspension_compression)(q))) > 0.16  # the stop is reached
+    assert float(jnp.min(jax.vmap(system.tire_forces)(ts, q, qd))) == 0.0  # the wheel lifts off
     scale = float(np.max(np.abs(w_in)))
     assert scale > 10.0
     # every element dissipates: W_diss never decreases by more than the error bounds of two

@@ -72,6 +72,7 @@ class Balance(NamedTuple):
     w_in: np.ndarray  # work put in [J]
     error: float  # bound on |ΔE + W_diss - W_in| from the solver's tolerance [J]
     w_diss_error: float  # the part of it in W_diss [J]
+    x: np.ndarray  # the states (q, qd) at the save times
 
 
 @eqx.filter_jit
@@ -105,7 +106,7 @@ def _balance(system, powers, x0, ts) -> Balance:
     error = global_error(steps, BALANCE_RTOL, BALANCE_ATOL, ys)
     bound = _energy_error(ys[:, :n], grad_e, error[:n]) + float(error[n] + error[n + 1])
     energy = np.asarray(energy)
-    return Balance(energy - energy[0], ys[:, n], ys[:, n + 1], bound, float(error[n]))
+    return Balance(energy - energy[0], ys[:, n], ys[:, n + 1], bound, float(error[n]), ys[:, :n])
 
 
 def _ride_powers(system, full, to_full):
