@@ -219,16 +219,16 @@ def test_modes_and_frequency_response_eliminate_the_dependent_coordinate():
     np.testing.assert_allclose(b.dynamic_tire_load, a.dynamic_tire_load, rtol=0.0, atol=1e-10 * load)
 
 
-def test_batches_of_constrained_designs_equal_single_runs():
-    masses = jnp.array([8000.0, 25000.0])
+def test_batches_of_constrained_designs_equal_single_runs(runs):
+    masses = jnp.array([8000.0, 25000.0])  # the second is the default: the `runs` fixture's
     designs = eqx.filter_vmap(lambda m: HitchedTrailerTruck(m_t=m))(masses)
-    scenario = jh.Scenario(speed=15.0, duration=1.5, save_every=0.01)
+    scenario = RUN  # with the default tolerances, the single runs are the fixture's program
     settings = jh.SolverSettings(batch_steps="shared")
     batch = jh.simulate_ride_batch(designs, BUMP, scenario, settings)
     n_state, free = integrated_state_size(HitchedTrailerTruck(), BUMP, scenario)
     for i, m_t in enumerate(masses):
         design = HitchedTrailerTruck(m_t=m_t)
-        single = jh.simulate_ride(design, BUMP, scenario, settings)
+        single = runs[1] if i == 1 else jh.simulate_ride(design, BUMP, scenario)
         ours = jax.tree_util.tree_map(lambda x: x[i], batch)
         assert int(ours.status) == int(single.status) == 0
         # shared steps: every design meets the tolerance with the batch's steps, so batch and
@@ -303,20 +303,20 @@ def test_gradient_through_a_constrained_run():
         return sol.q[-1, 0], sol.num_steps
 
     J = 1.2
-    run = jax.jit(run)  # one forward program for the differences
-    grad = float(jax.jit(jax.grad(lambda J: run(J)[0]))(J))
+    run = jax.jit(jax.value_and_grad(run, has_aux=True))  # one program, the differences' too
+    (value, steps), grad = run(J)
+    value, steps, grad = float(value), int(steps), float(grad)
     inertia = m + J / r**2
     exact = -0.5 * (torque / r) / inertia**2 / r**2  # d/dJ of X(1) = v + a / 2
     # X is the constant-acceleration parabola, which Tsit5 integrates exactly: the discrete
     # solve and its derivative are exact up to rounding, N steps x (7 + 1) eps of each value
     # (the vertical coordinates rest at equilibrium throughout)
-    value, steps = (float(v) for v in run(J))
-    rounding = int(steps) * 8 * EPS
+    rounding = steps * 8 * EPS
     np.testing.assert_allclose(grad, exact, rtol=rounding)
     # central differences, h = 1e-3 J: truncation h² |X'''| / 6 with X''' = −3 (T / r) /
     # (r⁶ (m + J / r²)⁴); noise: each value's rounding, 2 of them over 2h
     h = 1e-3 * J
-    fd = finite_difference_grad(lambda v: float(run(v)[0]), J, h)
+    fd = finite_difference_grad(lambda v: float(run(v)[0][0]), J, h)
     truncation = h**2 / 6 * 3 * (torque / r) / (r**6 * inertia**4)
     noise = rounding * abs(value) / h
     assert abs(grad - fd) <= truncation + noise, (grad, fd, truncation, noise)
