@@ -10,6 +10,7 @@ import numpy as np
 import jaxhaul as jh
 
 from .helpers import finite_difference_grad
+from .helpers_solver_bounds import fd_allowance
 from .helpers_batchsweep import assert_pair_close, pair_allowances, sensitivities
 
 SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
@@ -70,29 +71,34 @@ def test_non_positive_mass_in_a_batch_is_flagged_not_raised():
     assert "not positive definite" in jh.status_reason(22)
 
 
-def _rms_body_acc(c_s, bump):
-    car = jh.QuarterCar(c_s=c_s)  # unilateral tire
+def _rms_body_acc(car, bump):
     road = jh.make_road(jh.CosineBump(bump, 1.0, 2.0))
     scenario = jh.Scenario(speed=10.0, duration=0.6, save_every=0.005)  # the bump is at 0.2-0.3 s
     solution = jh.simulate_ride(car, road, scenario, SETTINGS)
-    return jnp.sqrt(jnp.mean(solution.qdd[:, 0] ** 2)), solution.tire_force
+    return jnp.sqrt(jnp.mean(solution.qdd[:, 0] ** 2)), (solution.tire_force, solution.num_steps)
 
 
-# one compiled program, (metric, tire forces) and d metric / d c_s, for the two tests below
-# (bump height traced); the finite differences evaluate it too
-_run = jax.jit(jax.value_and_grad(_rms_body_acc, has_aux=True))
+# one compiled program for the three tests below: (metric, (tire forces, steps)) and the
+# gradient with respect to the whole quarter car (unilateral tire; bump height traced). The
+# finite differences evaluate it too
+_run = eqx.filter_jit(eqx.filter_value_and_grad(_rms_body_acc, has_aux=True))
+CAR = jh.QuarterCar()
+
+
+def _at(c_s, bump):
+    return _run(dataclasses.replace(CAR, c_s=jnp.asarray(c_s)), jnp.asarray(bump))
 
 
 def _rms(c_s, bump):
-    return _run(c_s, bump)[0][0]
+    return _at(c_s, bump)[0][0]
 
 
 def _rms_grad(c_s, bump):
-    return _run(c_s, bump)[1]
+    return _at(c_s, bump)[1].c_s
 
 
 def _force(c_s, bump):
-    return _run(c_s, bump)[0][1]
+    return _at(c_s, bump)[0][1][0]
 
 
 def _fd(bump, c_s, h):
@@ -128,26 +134,20 @@ def test_gradient_is_finite_and_correct_across_lift_off():
 
 
 def test_gradient_with_respect_to_the_whole_vehicle():
-    road = jh.make_road(jh.Harmonic(0.02, 5.0))
-    scenario = jh.Scenario(speed=10.0, duration=0.5, save_every=0.01)
-
-    def loss(truck):
-        solution = jh.simulate_ride(truck, road, scenario, SETTINGS)
-        return jnp.mean(solution.tire_force[:, 0] ** 2) * 1e-10
-
-    truck = jh.PlanarDumpTruck(tire_contact="bilateral")
-    # one compiled program for the gradient and the finite differences' values
-    value_and_grad = eqx.filter_jit(eqx.filter_value_and_grad(loss))
-    _, grads = value_and_grad(truck)
-    assert isinstance(grads, jh.PlanarDumpTruck)
-    assert all(np.isfinite(g) for g in jax.tree_util.tree_leaves(eqx.filter(grads, eqx.is_array)))
-    h = 3e-3 * float(truck.c_w1)
+    # the program above differentiates the whole QuarterCar: a vehicle-shaped gradient with a
+    # finite entry per parameter, each the metric's derivative (here k_s against differences)
+    (value, (_, steps)), grads = _run(CAR, jnp.asarray(0.02))
+    assert isinstance(grads, jh.QuarterCar)
+    leaves = jax.tree_util.tree_leaves(eqx.filter(grads, eqx.is_array))
+    assert len(leaves) == 6 and all(np.isfinite(g) for g in leaves)
+    k_s, h = float(CAR.k_s), 1e-2 * float(CAR.k_s)
     fd = finite_difference_grad(
-        lambda c: float(value_and_grad(dataclasses.replace(truck, c_w1=jnp.asarray(c)))[0]),
-        float(truck.c_w1), h,
-    )  # fmt: skip
-    # rtol 1e-4 = truncation + noise at the relative step h / c_w1 = 3e-3: the loss varies
-    # with the tire stiffness on the scale of c_w1, so truncation (h / c_w1)² = 9e-6 relative;
-    # the solver's error of the loss, ~ N rtol (N < 1e3, rtol 1e-10) = 1e-7 relative, enters
-    # the difference as 1e-7 / 3e-3 = 3.3e-5 relative
-    np.testing.assert_allclose(grads.c_w1, fd, rtol=1e-4)
+        lambda k: float(_run(dataclasses.replace(CAR, k_s=jnp.asarray(k)), jnp.asarray(0.02))[0][0]),
+        k_s, h)
+    # fd_allowance: truncation (h / k_s)² / 6 for a metric that varies on the scale of k_s (it
+    # sets the body's frequency); noise from the solver's error of each value, at most its
+    # accepted steps x rtol (damped) times |f|
+    value_error = int(steps) * SETTINGS.rtol * abs(float(value))
+    allowed = fd_allowance(k_s, h, float(grads.k_s), value_error)
+    assert allowed < 1e-3, allowed  # a real check: a wrong term is of order one
+    assert abs(float(grads.k_s) / fd - 1) <= allowed, (float(grads.k_s), fd, allowed)
