@@ -213,11 +213,11 @@ def test_gradient_through_shared_steps_matches_central_differences():
                                    scenario, settings)  # fmt: skip
         return jnp.sum(jnp.sqrt(jnp.mean(sol.qdd[:, :, 0] ** 2, axis=1))), sol.num_steps[0]
 
-    run = jax.jit(run)  # one forward program for every difference
-    grad = float(jax.jit(jax.grad(lambda s: run(s)[0]))(1.0))
+    run = jax.jit(jax.value_and_grad(run, has_aux=True))  # one program, the differences' too
+    (value, steps), grad = run(1.0)
+    value, steps, grad = float(value), int(steps), float(grad)
     h = 1e-3
-    value, steps = (float(v) for v in run(1.0))
-    fd, fd_2h = (finite_difference_grad(lambda s: float(run(s)[0]), 1.0, k * h) for k in (1, 2))
+    fd, fd_2h = (finite_difference_grad(lambda s: float(run(s)[0][0]), 1.0, k * h) for k in (1, 2))
     # central differences: truncation h² f'''/6, and 4x that at 2h, so (fd(2h) − fd(h)) / 3
     # estimates it; noise: each value carries the solver's error, which the steps make jump
     # with the parameter by up to its bound N sqrt(n) rtol |f| (n = 4 states per design),
