@@ -122,19 +122,22 @@ def _gain_run(i_k):
 
 def _gain(i_k):
     sol = _gain_run(i_k)
-    return sol.speed[-1] - sol.speed[0]
+    return sol.speed[-1] - sol.speed[0], sol
+
+
+# one compiled program: the gain, the run and d gain / d i_k (the differences evaluate it too)
+_gain_and_grad = eqx.filter_jit(jax.value_and_grad(_gain, has_aux=True))
 
 
 def test_gradient_of_speed_gain_wrt_gear_ratio_matches_finite_differences():
     # the speed gained in 0.5 s from 20 m/s at throttle 0.3, smooth in i_k (the engine in the
     # flat part of its curve)
     i_k, h = 5.0, 1e-3
-    grad = float(eqx.filter_jit(jax.grad(_gain))(jnp.asarray(i_k)))
-    # the differences (and the run below) call simulate_car itself: one compiled forward
-    fd = finite_difference_grad(lambda x: float(_gain(jnp.asarray(x))), i_k, h)
+    (_, sol), grad = _gain_and_grad(jnp.asarray(i_k))
+    grad = float(grad)
+    fd = finite_difference_grad(lambda x: float(_gain_and_grad(jnp.asarray(x))[0][0]), i_k, h)
     # `fd_allowance`: truncation (h / i_k)² / 6; noise from one step's local error in the
     # speed, sqrt(24) (rtol |Ẋ| + atol) (the start speed is exact)
-    sol = _gain_run(jnp.asarray(i_k))
     assert int(sol.status) == 0
     xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
     value_error = float(local_error(GAIN_SETTINGS.rtol, GAIN_SETTINGS.atol, xs)[12])
