@@ -344,13 +344,15 @@ def test_gradient_through_constrained_solve_matches_finite_differences():
     def disc_x1(inertia, incline):
         disc = _disc(inertia=inertia, incline=incline)
         x0 = jnp.zeros(4)
-        return _solve_steps(constrained_normal_form(disc), ts, x0, 1e-10, 1e-12)
+        ys, steps = _solve_steps(constrained_normal_form(disc), ts, x0, 1e-10, 1e-12)
+        return ys[-1, 0], steps
 
     J, incline = 0.09, 0.2
     m, r = 2.0, 0.3
-    grads = jax.grad(lambda *a: disc_x1(*a)[0][-1, 0], argnums=(0, 1))(J, incline)
-    fwd = jax.jit(disc_x1)
-    value, steps = float(fwd(J, incline)[0][-1, 0]), int(fwd(J, incline)[1])
+    # one compiled program for the value, the steps and the gradient; the differences' too
+    run = jax.jit(jax.value_and_grad(disc_x1, argnums=(0, 1), has_aux=True))
+    (value, steps), grads = run(J, incline)
+    value, steps = float(value), int(steps)
     # x(1) = a / 2, a = c / (m + J / r²), c = m g sin(incline): the motion is polynomial, so the
     # solve is exact up to rounding (N steps x (7 + 1) eps) and has no step noise
     rounding = (steps + 4) * ROUND
@@ -364,8 +366,8 @@ def test_gradient_through_constrained_solve_matches_finite_differences():
              1: 0.5 * m * G * np.cos(incline) / inertia}  # fmt: skip
     for k, x in enumerate((J, incline)):
         h = 1e-4 * x
-        at = (lambda v: fwd(v, incline)) if k == 0 else (lambda v: fwd(J, v))
-        fd = finite_difference_grad(lambda v: float(at(v)[0][-1, 0]), x, h)
+        at = (lambda v: run(v, incline)) if k == 0 else (lambda v: run(J, v))
+        fd = finite_difference_grad(lambda v: float(at(v)[0][0]), x, h)
         allowed = h**2 / 6 * third[k] + rounding * abs(value) / h
         assert abs(float(grads[k]) - fd) <= allowed, (k, float(grads[k]), fd, allowed)
 
@@ -379,10 +381,10 @@ def test_gradient_through_constrained_solve_matches_finite_differences():
     # drift terms, the Baumgarte terms and the dense solve. Truncation estimated from the
     # differences at h and 2h (Richardson: fd(2h) − fd(h) = 3 x the truncation of fd(h));
     # noise: rounding of each value over the 100 steps, 2 of them over 2h
-    grads = jax.grad(pendulum_x1, argnums=(0, 1))(1.2, 1.0)
-    fwd = jax.jit(pendulum_x1)
+    run = jax.jit(jax.value_and_grad(pendulum_x1, argnums=(0, 1)))  # the differences' too
+    grads = run(1.2, 1.0)[1]
     for k, (x, h) in enumerate(((1.2, 1.2e-5), (1.0, 1e-5))):
-        at = (lambda v: fwd(v, 1.0)) if k == 0 else (lambda v: fwd(1.2, v))
+        at = (lambda v: run(v, 1.0)[0]) if k == 0 else (lambda v: run(1.2, v)[0])
         fd, fd_2h = (finite_difference_grad(lambda v: float(at(v)), x, j * h) for j in (1, 2))
         noise = (100 + 4) * ROUND * abs(float(at(x))) / h
         allowed = abs(fd_2h - fd) / 3 + noise
