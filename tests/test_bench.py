@@ -1,6 +1,9 @@
 """The bench stand (seed 002): separation onset, amplitudes and traces against closed forms."""
 
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import equinox as eqx
 import jax
@@ -307,3 +310,19 @@ def test_adaptive_suspension_keeps_the_energy_balance(law):
     assert float(np.min(np.diff(w_diss))) >= -2 * balance.w_diss_error
     # the solver's bound on ΔE + W_diss - W_in, as for the plain models (tests/test_energy.py)
     _check_balance(balance, scale)
+
+
+def test_console_script_runs_the_bench(tmp_path):
+    """`jaxhaul bench` as a user runs it: the installed console script, in a process of its own
+    (the numbers are checked in-process above); two frequencies, a short settle."""
+    config = tmp_path / "bench.toml"
+    config.write_text('[vehicle]\nmodel = "quarter-bench"\n[scenario]\namplitude = 0.05\n'
+                      "frequencies = { range = [3.0, 9.0], points = 2 }\nsettle = 0.5\n"
+                      "periods = 2\nsamples_per_period = 50\n")  # fmt: skip
+    script = Path(sys.executable).parent / "jaxhaul"  # what installing the package puts there
+    out = subprocess.run([str(script), "bench", str(config), "--json"], capture_output=True,
+                         text=True, timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert report["frequencies_hz"] == [3.0, 9.0] and all(s == 0 for s in report["status"])
+    assert report["separated_fraction"][1] > 0.0  # 9 Hz is above the onset (about 5 Hz)

@@ -4,6 +4,7 @@ import json
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -135,8 +136,8 @@ def test_cli_config_error_exit_code_and_message(tmp_path, capsys):
 
 
 def test_console_script_lists_models_and_presets():
-    result = subprocess.run([sys.executable, "-m", "jaxhaul._cli", "list"], capture_output=True,
-                            text=True, timeout=120)  # fmt: skip
+    script = Path(sys.executable).parent / "jaxhaul"  # the installed console script
+    result = subprocess.run([str(script), "list"], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0
     for name in ("quarter-car", "planar-dump-truck", "spatial-dump-truck", "seed000-spatial-truck",
                  "iso8608", "harmonic"):
