@@ -136,14 +136,15 @@ def test_gradient_is_finite_and_correct_across_lift_off():
 def test_gradient_with_respect_to_the_whole_vehicle():
     # the program above differentiates the whole QuarterCar: a vehicle-shaped gradient with a
     # finite entry per parameter, each the metric's derivative (here k_s against differences)
-    (value, (_, steps)), grads = _run(CAR, jnp.asarray(0.02))
+    (value, (_, steps)), grads = _run(CAR, jnp.asarray(0.02))  # the 2 cm bump: smooth
     assert isinstance(grads, jh.QuarterCar)
     leaves = jax.tree_util.tree_leaves(eqx.filter(grads, eqx.is_array))
     assert len(leaves) == 6 and all(np.isfinite(g) for g in leaves)
     k_s, h = float(CAR.k_s), 1e-2 * float(CAR.k_s)
+    small_bump = jnp.asarray(0.02)
     fd = finite_difference_grad(
-        lambda k: float(_run(dataclasses.replace(CAR, k_s=jnp.asarray(k)), jnp.asarray(0.02))[0][0]),
-        k_s, h)
+        lambda k: float(_run(dataclasses.replace(CAR, k_s=jnp.asarray(k)), small_bump)[0][0]),
+        k_s, h)  # fmt: skip
     # fd_allowance: truncation (h / k_s)² / 6 for a metric that varies on the scale of k_s (it
     # sets the body's frequency); noise from the solver's error of each value, at most its
     # accepted steps x rtol (damped) times |f|

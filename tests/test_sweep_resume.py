@@ -1,4 +1,11 @@
-"""A sweep killed with SIGKILL after its first chunk resumes to the file of an uninterrupted run."""
+"""A sweep killed with SIGKILL after its first chunk resumes to the file of an uninterrupted run.
+
+Two real processes (each imports jax and compiles): marked slow, run by `make test-all`. Its fast
+sibling in `make test` is test_file_resumes_without_recomputing_and_equals_an_uninterrupted_run
+in tests/test_sweep.py: the same sweep code interrupted right after its first chunk reached the
+disk, resumed to the identical file, only the missing chunk solved. What only this test sees:
+a hard kill mid-sweep (the file is replaced atomically, never half written) and the CLI's
+resume message."""
 
 import os
 import signal
@@ -8,6 +15,7 @@ import time
 
 import netCDF4
 import numpy as np
+import pytest
 import xarray as xr
 
 from jaxhaul._sweep.run import run_sweep
@@ -55,6 +63,7 @@ def _sweep(config, out, env, *extra):
                             text=True)  # fmt: skip
 
 
+@pytest.mark.slow
 def test_sigkill_after_the_first_chunk_then_resume_gives_the_uninterrupted_file(tmp_path):
     config = tmp_path / "sweep.toml"
     config.write_text(CONFIG)
