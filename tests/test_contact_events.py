@@ -165,8 +165,14 @@ def _outputs_after_landing(c_s, settings):
     return jnp.stack([sol.q[-1, 1], sol.q[-1, 0], energy]), sol
 
 
-_outputs_forward = eqx.filter_jit(_outputs_after_landing)
-_outputs_jacobian = eqx.filter_jit(jax.jacrev(lambda c, s: _outputs_after_landing(c, s)[0]))
+@eqx.filter_jit
+def _outputs_jacobian(c_s, settings):
+    """(d outputs / d c_s, (outputs, run)) from one compiled program, which the differences
+    evaluate too: reverse mode (`jax.jacrev`, the default adjoint), or forward mode
+    (`jax.jacfwd`) for `adjoint = "forward"`; both differentiate the same discrete solution."""
+    jacobian = jax.jacfwd if settings.adjoint == "forward" else jax.jacrev
+    return jacobian(lambda c: (lambda out: (out[0], out))(_outputs_after_landing(c, settings)),
+                    has_aux=True)(c_s)  # fmt: skip
 
 
 def _two_step_allowance(grad, fd_h, fd_10h, h, value_error):
@@ -182,12 +188,12 @@ def _two_step_allowance(grad, fd_h, fd_10h, h, value_error):
 
 def _gradient_check(settings, c_s=1500.0, h=0.5):
     """Per output: |jacrev / fd(h) - 1| and its allowance (`_two_step_allowance`), with the run."""
-    _, sol = _outputs_forward(jnp.asarray(c_s), settings)
-    grad = np.asarray(_outputs_jacobian(jnp.asarray(c_s), settings))
+    grad, (_, sol) = _outputs_jacobian(jnp.asarray(c_s), settings)
+    grad = np.asarray(grad)
 
     def fd(step):
-        up = np.asarray(_outputs_forward(jnp.asarray(c_s + step), settings)[0])
-        down = np.asarray(_outputs_forward(jnp.asarray(c_s - step), settings)[0])
+        up = np.asarray(_outputs_jacobian(jnp.asarray(c_s + step), settings)[1][0])
+        down = np.asarray(_outputs_jacobian(jnp.asarray(c_s - step), settings)[1][0])
         return (up - down) / (2 * step)
 
     fd_h, fd_10h = fd(h), fd(10 * h)
@@ -218,6 +224,8 @@ def test_default_settings_resolve_the_switches_and_their_gradients_are_right():
 def test_without_events_the_default_outputs_gradients_are_off():
     # the same check with contact_events = false: a step over the damped landing misses the
     # saltation term, and the wheel height's gradient fails the same derived allowance (so the
-    # test above can fail)
-    errors, allowed, _ = _gradient_check(dataclasses.replace(DEFAULT_EVENTS, contact_events=False))
+    # test above can fail). By forward mode, which compiles less: the bias is the discrete
+    # solution's, whichever mode differentiates it
+    off = dataclasses.replace(DEFAULT_EVENTS, contact_events=False, adjoint="forward")
+    errors, allowed, _ = _gradient_check(off)
     assert errors[0] > allowed[0], (errors, allowed)
