@@ -113,7 +113,14 @@ def _wheel_after_landing(c_s, settings):  # the wheel's height 0.5 s after the b
     return jh.simulate_ride(jh.QuarterCar(c_s=c_s, c_t=200.0), BUMP, SCENARIO, settings).q[-1, 1]
 
 
-_landing_grad = eqx.filter_jit(jax.grad(_wheel_after_landing))
+@eqx.filter_jit
+def _landing_grad(c_s, settings):
+    """d z_u / d c_s: reverse mode, or forward mode for `adjoint = "forward"` (the same
+    discrete solution's derivative; forward mode compiles less)."""
+    if settings.adjoint == "forward":
+        one = jnp.ones_like(c_s)
+        return jax.jvp(lambda c: _wheel_after_landing(c, settings), (c_s,), (one,))[1]
+    return jax.grad(_wheel_after_landing)(c_s, settings)
 
 
 def _gradient_error(settings, runs):
@@ -132,7 +139,9 @@ def _gradient_error(settings, runs):
 
 @pytest.mark.parametrize("contact_events", [True, False])
 def test_gradient_across_lift_off(contact_events, runs):
-    settings = EVENTS if contact_events else dataclasses.replace(SETTINGS, checkpoints=20_000)
+    # without events by forward mode: the missing saltation is the discrete solution's, and
+    # forward mode compiles less (reverse mode would need every step stored, `checkpoints`)
+    settings = EVENTS if contact_events else dataclasses.replace(SETTINGS, adjoint="forward")
     error, allowed = _gradient_error(settings, runs)
     assert allowed < 1e-4  # the allowance is tight enough to see the missing saltation below
     if contact_events:
