@@ -225,12 +225,13 @@ def test_forward_mode_adjoint_gives_the_reverse_mode_derivative():
         k, c = params
         settings_in = dataclasses.replace(settings, adjoint=adjoint)
         system = dataclasses.replace(osc, stiffness=k, damping=c)
-        return jh.integrate(system, ts, x0, settings_in).q[:, 0]
+        run = jh.integrate(system, ts, x0, settings_in)
+        return run.q[:, 0], run.num_steps
 
-    p = jnp.array([50.0, 0.3])
-    forward = jax.jacfwd(lambda p: path(p, "forward"))(p)
-    reverse = jax.jacrev(lambda p: path(p, "reverse"))(p)
-    steps = int(jh.integrate(osc, ts, x0, settings).num_steps)
+    p = jnp.array([50.0, 0.3])  # one compiled program each way, the steps from the same run
+    forward, _ = jax.jit(jax.jacfwd(lambda p: path(p, "forward"), has_aux=True))(p)
+    reverse, steps = jax.jit(jax.jacrev(lambda p: path(p, "reverse"), has_aux=True))(p)
+    steps = int(steps)
     # an error bound, not a measured difference: both differentiate the same discrete solution
     # (the same accepted steps; step sizes carry no derivative in either), in a different order
     # of the same float64 operations. Rounding: ~10 operations a stage x 6 stages a step, each
@@ -238,4 +239,4 @@ def test_forward_mode_adjoint_gives_the_reverse_mode_derivative():
     bound = 60 * steps * np.finfo(float).eps * float(jnp.max(jnp.abs(reverse)))
     assert float(jnp.max(jnp.abs(forward - reverse))) <= bound
     with pytest.raises(ValueError, match="Reverse-mode differentiation does not work"):
-        jax.grad(lambda p: path(p, "forward")[-1])(p)
+        jax.grad(lambda p: path(p, "forward")[0][-1])(p)
