@@ -1,5 +1,7 @@
 """Static equilibrium against hand calculation, on flat road and on the 7 % grade."""
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -131,20 +133,27 @@ def test_equilibrium_derivative_is_the_implicit_function_and_zero_where_no_root(
     def root(k, **kw):
         return jh.static_equilibrium(_Hanging(jnp.asarray(2.0), k, jnp.asarray(4.0e3)), **kw)
 
+    def q_and_ok(k, **kw):  # the derivatives' function, with (q, converged) as aux
+        eq = root(k, **kw)
+        return eq.q[0], (eq.q[0], eq.result == optx.RESULTS.successful)
+
+    # one compiled program per mode and options: the root, its flag and dq/dk together
+    modes = [jax.jit(mode(q_and_ok, has_aux=True)) for mode in (jax.jacfwd, jax.jacrev)]
     k = jnp.asarray(50.0)
-    q = float(root(k).q[0])
+    q = float(modes[1](k)[1][0])
     # the closed form: differentiating k q + k3 q³ = m g gives dq/dk = −q / (k + 3 k3 q²). Newton
     # stops at |q̈| <= atol = 1e-10 m/s², so q is within 1e-10 m / (k + 3 k3 q²) / m of the
     # root, relative 1e-11 here; the implicit derivative, exact at q, carries the same relative
     # error, and float64 rounding adds ~1e-15: 1e-9 bounds both
     expected = -q / (50.0 + 3 * 4.0e3 * q**2)
     assert abs(q * (50.0 + 4.0e3 * q**2) - 2.0 * 9.81) <= 1e-9 * 2.0 * 9.81
-    for derivative in (jax.jacfwd, jax.jacrev):
-        np.testing.assert_allclose(float(derivative(lambda k: root(k).q[0])(k)), expected,
-                                   rtol=1e-9)  # fmt: skip
+    for derivative in modes:
+        dq, (_, ok) = derivative(k)
+        assert bool(ok)
+        np.testing.assert_allclose(float(dq), expected, rtol=1e-9)
     # one Newton step from the default start cannot converge: the failure is in `result` and
     # the derivative is 0, not an error from a linear solve on the failed root
-    failed = root(k, max_steps=1, throw=False)
-    assert failed.result != optx.RESULTS.successful
     for derivative in (jax.jacfwd, jax.jacrev):
-        assert float(derivative(lambda k: root(k, max_steps=1, throw=False).q[0])(k)) == 0.0
+        one_step = functools.partial(q_and_ok, max_steps=1, throw=False)
+        dq, (_, ok) = jax.jit(derivative(one_step, has_aux=True))(k)
+        assert not bool(ok) and float(dq) == 0.0
