@@ -188,9 +188,9 @@ def test_cli_fills_the_persistent_compilation_cache(tmp_path):
     cache = tmp_path / "cache"
     env = dict(__import__("os").environ, JAXHAUL_CACHE_DIR=str(cache))
     path = _write(tmp_path, QUARTER)
-    result = subprocess.run([sys.executable, "-m", "jaxhaul._cli", "simulate", path, "--out",
-                             str(tmp_path / "r.nc")], env=env, capture_output=True, text=True,
-                            timeout=300)  # fmt: skip
+    script = Path(sys.executable).parent / "jaxhaul"  # `jaxhaul simulate` as a user runs it
+    result = subprocess.run([str(script), "simulate", path, "--out", str(tmp_path / "r.nc")],
+                            env=env, capture_output=True, text=True, timeout=300)  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert any(p.name.startswith("jit_simulate_ride") for p in cache.iterdir())
 
