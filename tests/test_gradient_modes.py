@@ -35,3 +35,7 @@ def test_forward_mode_for_a_few_parameters_and_its_settings():
     settings = jh.SolverSettings(rtol=1e-7)
     assert settings_for_gradient(settings, 2) == jh.SolverSettings(rtol=1e-7, adjoint="forward")
     assert settings_for_gradient(settings, FORWARD_MODE_MAX_PARAMS + 1) is settings
+    # many parameters, but the user asked for forward mode: reverse mode could not differentiate
+    forward = jh.SolverSettings(adjoint="forward")
+    assert uses_forward_mode(FORWARD_MODE_MAX_PARAMS + 1, forward)
+    assert settings_for_gradient(forward, FORWARD_MODE_MAX_PARAMS + 1) is forward

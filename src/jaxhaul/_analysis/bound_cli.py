@@ -136,7 +136,7 @@ def run_bound_config(config: BoundConfig) -> dict:
     hi = np.array([b[1] for b in config.param_box.values()])
     metric = bound_metric(config)
     designs = _sobol(config.designs, lo, hi, config.seed)
-    forward = uses_forward_mode(len(config.param_box))  # few parameters: forward mode
+    forward = uses_forward_mode(len(config.param_box), config.settings)  # few parameters
     evaluate = designs_evaluator(metric, min(config.designs, CHUNK), forward=forward)
     history = None
     if config.budget > 0:

@@ -2,10 +2,11 @@
 
 Reverse mode through a run (diffrax's checkpointed adjoint) costs a few forward runs whatever the
 number of parameters; forward mode costs about one run plus one tangent per parameter and
-compiles a smaller program. For the quarter car's 2-parameter Jacobian forward mode compiles in
-11 s instead of 18 s and runs in 6.7 ms instead of 16.0 ms (benchmarks/README.md, B6), so the
-analyses that differentiate a handful of design parameters (`tune`, `jaxhaul bound`) use it up
-to `FORWARD_MODE_MAX_PARAMS` of them. Both modes differentiate the same discrete solution.
+compiles a smaller program. For the quarter car's 2-parameter Jacobian forward mode traces and
+compiles in 11 s instead of 18 s and runs in 6.7 ms instead of 16.0 ms (benchmarks/README.md,
+B6), so the analyses that differentiate a handful of design parameters (`tune`, `jaxhaul
+bound`) use it up to `FORWARD_MODE_MAX_PARAMS` of them. Both modes differentiate the same
+discrete solution.
 """
 
 import dataclasses
@@ -21,14 +22,17 @@ from .._simulate.settings import SolverSettings
 FORWARD_MODE_MAX_PARAMS = 6
 
 
-def uses_forward_mode(n_params: int) -> bool:
-    """Whether a gradient with respect to `n_params` parameters is taken by forward mode."""
-    return n_params <= FORWARD_MODE_MAX_PARAMS
+def uses_forward_mode(n_params: int, settings: SolverSettings | None = None) -> bool:
+    """Whether a gradient with respect to `n_params` parameters is taken by forward mode: for a
+    few parameters, or always where the user's `settings` ask for it (`adjoint = "forward"`,
+    with which reverse mode cannot differentiate a run)."""
+    return n_params <= FORWARD_MODE_MAX_PARAMS or (settings is not None
+                                                  and settings.adjoint == "forward")  # fmt: skip
 
 
 def settings_for_gradient(settings: SolverSettings, n_params: int) -> SolverSettings:
     """`settings` with the adjoint that `value_and_grad` needs for `n_params` parameters."""
-    if uses_forward_mode(n_params):
+    if uses_forward_mode(n_params, settings) and settings.adjoint != "forward":
         return dataclasses.replace(settings, adjoint="forward")
     return settings
 

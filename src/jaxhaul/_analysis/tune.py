@@ -350,7 +350,8 @@ def tune(problem: TuneProblem, iterations: int = 100, learning_rate: float = 0.1
     n = len(problem.params)  # a few parameters: forward mode, the cheaper one (gradient.py)
     settings = settings_for_gradient(problem.settings, n)
     loss = dataclasses.replace(problem, settings=settings).loss_fn(grid)
-    step = jax.jit(value_and_grad(loss, forward=uses_forward_mode(n), has_aux=True))
+    step = jax.jit(value_and_grad(loss, forward=uses_forward_mode(n, problem.settings),
+                                  has_aux=True))  # fmt: skip
     # the baseline's metrics from the same program (unit scales: only its metrics are used)
     (_, (_, _, base_metrics)), _ = step(u, 1.0, 1.0)
     base_values = np.asarray(base_metrics[problem.objective])
