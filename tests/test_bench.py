@@ -163,13 +163,20 @@ def _margin_and_derivative(c_s, f, settings):
     if settings.adjoint == "forward":
         run, d_run = jax.jvp(lambda c: _margin_run(c, f, settings), (c_s,), (jnp.ones_like(c_s),))
         return run.force_margin, d_run.force_margin, run
-    (margin, run), grad = jax.value_and_grad(
-        lambda c: (lambda r: (r.force_margin, r))(_margin_run(c, f, settings)), has_aux=True)(c_s)
+
+    def margin_and_run(c):
+        run = _margin_run(c, f, settings)
+        return run.force_margin, run
+
+    (margin, run), grad = jax.value_and_grad(margin_and_run, has_aux=True)(c_s)
     return margin, grad, run
 
 
 def _margin_gradient_error(f, contact_events, adjoint="reverse"):
     """|grad / fd - 1| of the force margin and its allowance (`fd_allowance`), with the run."""
+    # rtol 1e-11 / atol 1e-12: one step's local error in the margin (value_error below, from
+    # these settings) over h |grad| must stay far below the 1e-4 the allowance is required to
+    # meet; the allowance itself is derived from them, not fixed
     settings = jh.SolverSettings(rtol=1e-11, atol=1e-12, contact_events=contact_events,
                                  adjoint=adjoint)  # fmt: skip
     f = jnp.asarray(f)

@@ -344,6 +344,8 @@ def test_gradient_through_constrained_solve_matches_finite_differences():
     def disc_x1(inertia, incline):
         disc = _disc(inertia=inertia, incline=incline)
         x0 = jnp.zeros(4)
+        # rtol 1e-10 / atol 1e-12 only set the steps: the motion is polynomial, so any steps
+        # give it to rounding, and the bounds below count the steps actually taken
         ys, steps = _solve_steps(constrained_normal_form(disc), ts, x0, 1e-10, 1e-12)
         return ys[-1, 0], steps
 

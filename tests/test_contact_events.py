@@ -180,8 +180,12 @@ def _outputs_jacobian(c_s, settings):
     evaluate too: reverse mode (`jax.jacrev`, the default adjoint), or forward mode
     (`jax.jacfwd`) for `adjoint = "forward"`; both differentiate the same discrete solution."""
     jacobian = jax.jacfwd if settings.adjoint == "forward" else jax.jacrev
-    return jacobian(lambda c: (lambda out: (out[0], out))(_outputs_after_landing(c, settings)),
-                    has_aux=True)(c_s)  # fmt: skip
+
+    def outputs_and_aux(c):
+        outputs, run = _outputs_after_landing(c, settings)
+        return outputs, (outputs, run)
+
+    return jacobian(outputs_and_aux, has_aux=True)(c_s)
 
 
 def _two_step_allowance(grad, fd_h, fd_10h, h, value_error):

@@ -23,6 +23,7 @@ def test_both_modes_give_the_closed_form_value_gradient_and_aux():
         # of its terms (times the factor 2) bounds their rounding
         allowed = 2 * 16 * 2.2e-16 * terms.max()
         np.testing.assert_allclose(np.asarray(grad), exact, rtol=0, atol=allowed)
+        # the value: the same float64 operations in the same order, run op by op both ways
         np.testing.assert_allclose(float(value), float(_f(x, 2.0)[0]), rtol=0, atol=0)
         np.testing.assert_array_equal(np.asarray(aux["x"]), np.asarray(x))
     value, grad = value_and_grad(lambda x: _f(x, 1.0)[0], forward=True)(x)
@@ -32,7 +33,7 @@ def test_both_modes_give_the_closed_form_value_gradient_and_aux():
 def test_forward_mode_for_a_few_parameters_and_its_settings():
     assert uses_forward_mode(1) and uses_forward_mode(FORWARD_MODE_MAX_PARAMS)
     assert not uses_forward_mode(FORWARD_MODE_MAX_PARAMS + 1)
-    settings = jh.SolverSettings(rtol=1e-7)
+    settings = jh.SolverSettings(rtol=1e-7)  # not a tolerance here: a value the copy must keep
     assert settings_for_gradient(settings, 2) == jh.SolverSettings(rtol=1e-7, adjoint="forward")
     assert settings_for_gradient(settings, FORWARD_MODE_MAX_PARAMS + 1) is settings
     # many parameters, but the user asked for forward mode: reverse mode could not differentiate
