@@ -9,7 +9,9 @@ A pytest plugin and its summary. Run the suite with it (from the repository root
 Each pytest process (every xdist worker) writes `benchmarks/out/suite_profile_<worker>.json`:
 per test (setup and call), its wall time [s] and the durations [s] and counts of JAX's
 monitoring events (`/jax/core/compile/jaxpr_trace_duration`, `jaxpr_to_mlir_module_duration`,
-`backend_compile_duration`). The summary prints the totals and the files that cost most.
+`backend_compile_duration`), and per jitted function (JAX's `fun_name`, e.g. `simulate_ride`)
+the same durations and counts over the whole process. The summary prints the totals, the files
+and the functions that cost most.
 """
 
 import collections
@@ -29,18 +31,21 @@ EVENTS = {
 _durations = collections.Counter()
 _counts = collections.Counter()
 _rows = []
+_by_function = collections.defaultdict(collections.Counter)
 
 
-def _listener(event, duration, **_):
+def _listener(event, duration, fun_name=None, **_):
     _durations[event] += duration
     _counts[event] += 1
+    if fun_name is not None:
+        _by_function[str(fun_name)].update({event: duration, "n " + event: 1})
 
 
 def pytest_configure(config):
     import jax.monitoring
 
     if not hasattr(config, "workerinput"):  # the controller: a fresh set of files per run
-        for old in OUT.glob("suite_profile_*.json"):
+        for old in [*OUT.glob("suite_profile_*.json"), *OUT.glob("suite_functions_*.json")]:
             old.unlink()
     jax.monitoring.register_event_duration_secs_listener(_listener)
 
@@ -70,6 +75,7 @@ def pytest_sessionfinish(session):
     OUT.mkdir(exist_ok=True)
     worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
     (OUT / f"suite_profile_{worker}.json").write_text(json.dumps(_rows))
+    (OUT / f"suite_functions_{worker}.json").write_text(json.dumps(_by_function))
 
 
 def summarise(folder: Path = OUT, top: int = 25) -> None:
@@ -88,6 +94,16 @@ def summarise(folder: Path = OUT, top: int = 25) -> None:
     for name, c in sorted(files.items(), key=lambda kv: -kv[1]["wall"])[:top]:
         print(f"{c['wall']:8.1f} {c['trace']:7.1f} {c['lower']:7.1f} {c['compile']:8.1f} "
               f"{c['n_compile']:5d}  {name}")  # fmt: skip
+    functions = collections.defaultdict(collections.Counter)
+    for f in sorted(folder.glob("suite_functions_*.json")):
+        for name, c in json.loads(f.read_text()).items():
+            functions[name].update(c)
+    if functions:
+        trace, compile_ = EVENTS["trace"], EVENTS["compile"]
+        print(f"\n{'compile':>8} {'n':>5} {'trace':>7} {'n':>5}  jitted function")
+        for name, c in sorted(functions.items(), key=lambda kv: -kv[1][compile_])[:top]:
+            print(f"{c[compile_]:8.1f} {c['n ' + compile_]:5d} {c[trace]:7.1f} "
+                  f"{c['n ' + trace]:5d}  {name}")  # fmt: skip
 
 
 if __name__ == "__main__":

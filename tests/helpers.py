@@ -1,12 +1,35 @@
 """Shared test helpers: finite differences, model tables, vehicle variants."""
 
+import collections
+import contextlib
 import dataclasses
 
+import jax.monitoring
 import numpy as np
 
 import jaxhaul as jh
 
 ALL_VEHICLES = (jh.QuarterCar, jh.PlanarDumpTruck, jh.SpatialDumpTruck)
+
+
+_COMPILED = collections.Counter()  # XLA backend compiles so far, by jitted function name
+
+
+def _count_compile(event, duration, fun_name=None, **_):
+    if event == "/jax/core/compile/backend_compile_duration":
+        _COMPILED[str(fun_name)] += 1
+
+
+jax.monitoring.register_event_duration_secs_listener(_count_compile)
+
+
+@contextlib.contextmanager
+def compiles():
+    """The XLA compiles in the block, by jitted function name (e.g. "jit(_run)"): a Counter,
+    filled when the block ends. Exact: JAX reports each backend compile once."""
+    before, counted = collections.Counter(_COMPILED), collections.Counter()
+    yield counted
+    counted.update(_COMPILED - before)
 
 
 def finite_difference_grad(f, x: float, h: float) -> float:

@@ -85,6 +85,16 @@ def test_general_truck_couples_roll_to_an_offset_centre_of_mass():
     assert len(keep) == 8
 
 
+def test_a_description_read_again_is_the_same_class():
+    # a class is part of a vehicle's PyTree structure: a new class per reading would compile
+    # every run of the same model anew (jit caches by structure)
+    assert described_rail_vehicle(WHEELSET) is described_rail_vehicle(WHEELSET)
+    assert described_vehicle(TRUCK) is described_vehicle(TRUCK)
+    assert described_vehicle(TRUCK) is described_vehicle(tomllib.loads(TRUCK.read_text()))
+    # other defaults are another class
+    assert described_rail_vehicle(WHEELSET, speed=20.0) is not described_rail_vehicle(WHEELSET)
+
+
 def test_described_wheelset_is_the_wheelset_model():
     described = described_rail_vehicle(WHEELSET)
     assert described.coordinate_names == ("y", "psi")

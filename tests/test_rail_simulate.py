@@ -17,6 +17,8 @@ import jaxhaul as jh
 from jaxhaul._cli import main
 from jaxhaul._rail.simulate_cli import run_rail_simulation
 
+from .helpers import compiles
+
 WHEELSET = Path(jh.__file__).parent / "presets" / "descriptions" / "restrained_wheelset.toml"
 SPEED, DURATION, SAMPLES = 20.0, 0.5, 51
 RTOL, ATOL = 1e-8, 1e-11
@@ -167,7 +169,11 @@ rtol = {RTOL}
 atol = {ATOL}
 """)
     out = tmp_path / "run.nc"
-    assert main(["simulate", str(config), "--out", str(out), "--plot", str(tmp_path / "p")]) == 0
+    with compiles() as compiled:
+        assert main(["simulate", str(config), "--out", str(out), "--plot",
+                     str(tmp_path / "p")]) == 0  # fmt: skip
+    # the model read again from its file is the same class, so the run is the fixture's program
+    assert compiled["jit(_run)"] == 0, compiled
     assert "1 design(s), 51 samples, 0 failed" in capsys.readouterr().out
     ds = xr.open_dataset(out)
     assert set(ds.coordinate.values) == {"y", "psi"}

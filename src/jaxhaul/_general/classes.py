@@ -14,11 +14,28 @@ def _f(x):
     return jnp.asarray(x, dtype=float)
 
 
+_CLASSES: dict[str, type] = {}  # one class per description and options, for this process
+
+
 def class_from_description(description: Description, base: type, *, constants: dict,
                            fields: dict | None = None, class_name: str | None = None,
                            module: str | None = None) -> type:
     """A final subclass of `base` with a float field per parameter, the extra `fields`
-    (name -> (annotation, eqx.field)), and the class constants (`description` among them)."""
+    (name -> (annotation, eqx.field)), and the class constants (`description` among them).
+
+    The same description with the same options gives the same class, however often it is read:
+    a vehicle's class is part of its PyTree structure, so a fresh class per reading would make
+    every run of the same model compile anew (the key is the description's and the options'
+    `repr`, exact for the frozen dataclasses, numbers and strings they hold)."""
+    key = repr((description, base, sorted(constants.items()), class_name, module,
+                [(name, annotation, field) for name, (annotation, field) in (fields or {}).items()]))
+    if key not in _CLASSES:
+        _CLASSES[key] = _new_class(description, base, constants=constants, fields=fields,
+                                   class_name=class_name, module=module)  # fmt: skip
+    return _CLASSES[key]
+
+
+def _new_class(description, base, *, constants, fields, class_name, module):
     annotations = {name: Float[Array, ""] for name in description.parameters}
     namespace = {name: eqx.field(converter=_f, default=float(v))
                  for name, v in description.parameters.items()}  # fmt: skip
