@@ -32,6 +32,7 @@ _durations = collections.Counter()
 _counts = collections.Counter()
 _rows = []
 _by_function = collections.defaultdict(collections.Counter)
+_compiled_now = []  # (jitted function, compile [s]) in the current test
 
 
 def _listener(event, duration, fun_name=None, **_):
@@ -39,6 +40,8 @@ def _listener(event, duration, fun_name=None, **_):
     _counts[event] += 1
     if fun_name is not None:
         _by_function[str(fun_name)].update({event: duration, "n " + event: 1})
+        if event == EVENTS["compile"]:
+            _compiled_now.append((str(fun_name), duration))
 
 
 def pytest_configure(config):
@@ -56,9 +59,11 @@ def _measured(nodeid):
     @pytest.hookimpl(hookwrapper=True)
     def wrapper(item, *args):
         before, counted = dict(_durations), dict(_counts)
+        _compiled_now.clear()
         start = time.perf_counter()
         yield
-        row = {"id": item.nodeid + nodeid, "wall": time.perf_counter() - start}
+        row = {"id": item.nodeid + nodeid, "wall": time.perf_counter() - start,
+               "compiled": [c for c in _compiled_now if c[1] > 0.5]}  # the sizeable ones
         for name, event in EVENTS.items():
             row[name] = _durations[event] - before.get(event, 0.0)
             row["n_" + name] = _counts[event] - counted.get(event, 0)

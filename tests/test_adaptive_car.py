@@ -17,7 +17,7 @@ from jaxhaul._vehicle.adaptive_car import (
 )  # fmt: skip
 from jaxhaul._vehicle.base import AIR_DENSITY
 
-from .helpers import finite_difference_grad
+from .helpers import compiles, finite_difference_grad
 from .helpers_solver_bounds import EPS, fd_allowance, local_error
 
 CAR = AdaptiveCar()
@@ -183,6 +183,10 @@ def test_cli_simulates_and_sweeps_the_car_over_a_bump(tmp_path):
     path.write_text(CAR_CONFIG)
     assert main(["simulate", str(path), "--out", str(tmp_path / "car.nc")]) == 0
     ds = xr.open_dataset(tmp_path / "car.nc")
+    with compiles() as compiled:  # the same config again: the programs of the first run
+        again = jh.run_config(jh.load_config(path))
+    assert sum(compiled.values()) == 0, compiled
+    np.testing.assert_array_equal(again["q"].values, ds["q"].values)
     assert list(ds["tire"].values) == ["front", "rear"]
     assert list(ds["coordinate"].values) == list(AdaptiveCar.coordinate_names)
     assert list(ds["constraint"].values) == list(AdaptiveCar.constraint_names)

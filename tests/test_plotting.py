@@ -11,6 +11,8 @@ import xarray as xr
 import jaxhaul as jh
 from jaxhaul import plotting
 
+from .helpers import compiles
+
 ROOT = Path(__file__).resolve().parents[1]
 QUARTER_CAR = ROOT / "experiments" / "configs" / "quarter_car_bump.toml"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -45,6 +47,14 @@ def quarter_car_ds():
     ds = jh.run_config(jh.parse_config(_quarter_car_raw(), base_dir=QUARTER_CAR.parent))
     assert int(ds.status) == 0
     return ds
+
+
+def test_a_config_run_again_compiles_nothing(quarter_car_ds):
+    # the run and its metrics are module-level programs: the same config reuses them
+    with compiles() as compiled:
+        again = jh.run_config(jh.parse_config(_quarter_car_raw(), base_dir=QUARTER_CAR.parent))
+    assert sum(compiled.values()) == 0, compiled
+    xr.testing.assert_identical(again, quarter_car_ds)
 
 
 def test_plot_run_quarter_car(quarter_car_ds, tmp_path):

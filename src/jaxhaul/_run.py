@@ -39,13 +39,8 @@ def _run_car(config: RunConfig) -> xr.Dataset:
     """The adaptive car's run(s): the ride variables, and its constraint multipliers and speed."""
     car, road, scenario, settings = config.vehicle, config.road, config.scenario, config.settings
 
-    def one(c):
-        sol = simulate_car(c, road, scenario.speed, scenario.throttle, scenario.duration,
-                           scenario.save_every, settings)  # fmt: skip
-        return car_ride_solution(c, road, scenario, sol), sol
-
     batched = config.n_designs is not None
-    ride, sol = eqx.filter_jit(eqx.filter_vmap(one) if batched else one)(car)
+    ride, sol = _car_runs(car, road, scenario, settings, batched)
     attrs = {"config": json.dumps(config.raw), "model_name": config.model,
              "grade": float(road.grade), "speed": float(scenario.speed),
              "throttle": float(scenario.throttle), "drive": "throttle"}  # fmt: skip
@@ -72,14 +67,8 @@ def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Datas
                                    {"units": "s", "long_name": "interval with the tire off the "
                                     "ground (resolution: save_every)"})  # fmt: skip
 
-    def per_run(sol):
-        dt = sol.ts[1] - sol.ts[0]
-        energies = (dissipated_energy(sol.suspension_power, dt),
-                    dissipated_energy(sol.tire_damper_power, dt))  # fmt: skip
-        return ride_metrics(sol, vehicle), energies
-
-    fn = eqx.filter_jit(jax.vmap(per_run) if batched else per_run)
-    metrics, (e_susp, e_tire) = jax.tree_util.tree_map(np.asarray, fn(solution))
+    metrics, (e_susp, e_tire) = jax.tree_util.tree_map(np.asarray,
+                                                        _metrics(solution, vehicle, batched))
     lead = ("design",) if batched else ()
     for name, value in metrics.items():
         ds[name] = xr.Variable(lead, value, metric_attributes(name))
@@ -87,3 +76,30 @@ def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Datas
                                           {"units": "J", "long_name": "energy dissipated per damper"})
     ds["tire_damper_energy"] = xr.Variable(lead + ("tire",), e_tire, {"units": "J"})
     return ds
+
+
+# Module-level programs (jit caches by function and argument structure): a config run again, or
+# another with the same structure, reuses them instead of compiling a fresh closure per call.
+@eqx.filter_jit
+def _car_runs(car, road, scenario, settings, batched: bool):
+    """The adaptive car's ride solution and its own, for one design or a batch (vmap)."""
+
+    def one(c):
+        sol = simulate_car(c, road, scenario.speed, scenario.throttle, scenario.duration,
+                           scenario.save_every, settings)  # fmt: skip
+        return car_ride_solution(c, road, scenario, sol), sol
+
+    return (eqx.filter_vmap(one) if batched else one)(car)
+
+
+@eqx.filter_jit
+def _metrics(solution, vehicle, batched: bool):
+    """`ride_metrics` and the energy dissipated per damper [J] of one run or a batch (vmap)."""
+
+    def per_run(sol):
+        dt = sol.ts[1] - sol.ts[0]
+        energies = (dissipated_energy(sol.suspension_power, dt),
+                    dissipated_energy(sol.tire_damper_power, dt))  # fmt: skip
+        return ride_metrics(sol, vehicle), energies
+
+    return (jax.vmap(per_run) if batched else per_run)(solution)
