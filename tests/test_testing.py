@@ -14,6 +14,7 @@ import sympy as sp
 import jaxhaul as jh
 import jaxhaul.testing as jht
 
+from .helpers import compiles
 from .helpers_batchsweep import pair_allowances, sensitivities
 
 CAR = jh.QuarterCar()
@@ -224,7 +225,10 @@ TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-9)
 def test_convergence_order_of_an_adaptive_run_in_its_tolerance():
     # Tsit5 under error-per-step control: error ∝ tol^p with p between q/(q+1) = 5/6 (q = 5,
     # the order of the method) and 1 (tolerance proportionality); slack 0.25 allows p >= 0.75
-    jht.assert_convergence_order(_body_heave, TOLERANCES, expected_order=1.0, slack=0.25)
+    _body_heave(TOLERANCES[0])
+    with compiles() as compiled:  # the tolerances are arrays: one program for all of them
+        jht.assert_convergence_order(_body_heave, TOLERANCES, expected_order=1.0, slack=0.25)
+    assert compiled["jit(simulate_ride)"] == 0, compiled
 
 
 def test_convergence_order_fails_when_claimed_too_high():

@@ -28,6 +28,7 @@ import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
 
+from .._custom_types import ScalarLike
 from .._mechanics.euler_lagrange import NormalForm
 
 SECANT_CLIP = (0.01, 0.99)  # a retried step is cut to this fraction range of the rejected one
@@ -51,7 +52,7 @@ def _guards(system, t, y):
     return system.contact_guards(t, y[:n], y[n:])
 
 
-def contact_modes(field: NormalForm, t, y, f, tol: float):
+def contact_modes(field: NormalForm, t, y, f, tol: ScalarLike):
     """Each contact's state over a step from (t, y): engaged where the switching function is above
     `tol`, released below −`tol`, and in between by the direction it moves along f = y'."""
     system = field.system
@@ -107,7 +108,7 @@ class ContactModeSolver(dfx.AbstractAdaptiveSolver):
 
     solver: dfx.AbstractAdaptiveSolver
     field: NormalForm
-    tol: float = eqx.field(static=True)
+    tol: ScalarLike
 
     term_structure = dfx.AbstractTerm
 
@@ -143,7 +144,7 @@ class ContactEventController(dfx.AbstractAdaptiveStepSizeController):
 
     controller: dfx.PIDController
     field: NormalForm
-    tol: float = eqx.field(static=True)
+    tol: ScalarLike
 
     @property
     def rtol(self):  # type: ignore[override]
@@ -186,7 +187,8 @@ class ContactEventController(dfx.AbstractAdaptiveStepSizeController):
         return accept & ~retry, next_t0, next_t1, jump, state, result
 
 
-def contact_event_parts(field: NormalForm, controller: dfx.PIDController, solver, tol: float):
+def contact_event_parts(field: NormalForm, controller: dfx.PIDController, solver,
+                        tol: ScalarLike):
     """(term, solver, controller) for a diffrax solve with contact events."""
     term = dfx.ODETerm(lambda t, y, mode: field_in_mode(field, mode)(t, y))
     return (term, ContactModeSolver(solver, field, tol),

@@ -2,7 +2,9 @@
 
 import diffrax as dfx
 import equinox as eqx
+import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 DRIVES = ("speed", "torque")
@@ -67,12 +69,19 @@ class Scenario(eqx.Module):
         return jnp.linspace(0.0, self.n_saves * self.save_every - self.save_every, self.n_saves)
 
 
+def _tolerance(x):
+    """A tolerance as a float64 scalar array (NumPy, so that making one does not start JAX);
+    a JAX array (a traced tolerance) as it is."""
+    return x if isinstance(x, jax.Array) else np.asarray(x, dtype=np.float64)
+
+
 class SolverSettings(eqx.Module):
     """Integration settings (diffrax).
 
     **Attributes:**
 
-    - `rtol`, `atol`: PID step-size controller tolerances.
+    - `rtol`, `atol`: PID step-size controller tolerances. Arrays, not static values: runs at
+      other tolerances (a convergence study) reuse one compiled program.
     - `method`: one of "tsit5" (default), "dopri5", "dopri8", "heun", "kvaerno5" (implicit).
     - `dtmax` [s]: largest step (None: the save interval, so no road feature is stepped over).
     - `max_steps`: step budget; a run that needs more is flagged, not silently cut.
@@ -98,8 +107,8 @@ class SolverSettings(eqx.Module):
       run compiles in about half the time and runs about 3x faster (docs/bench.md).
     """
 
-    rtol: float = eqx.field(static=True, default=1e-8)
-    atol: float = eqx.field(static=True, default=1e-9)
+    rtol: float = eqx.field(converter=_tolerance, default=1e-8)
+    atol: float = eqx.field(converter=_tolerance, default=1e-9)
     method: str = eqx.field(static=True, default="tsit5")
     dtmax: float | None = eqx.field(static=True, default=None)
     max_steps: int = eqx.field(static=True, default=200_000)
@@ -123,8 +132,14 @@ class SolverSettings(eqx.Module):
         if self.adjoint not in ADJOINTS:
             raise ValueError(f"solver.adjoint must be one of {sorted(ADJOINTS)}; "
                              f"got {self.adjoint!r}")  # fmt: skip
-        if not (self.rtol > 0 and self.atol > 0):
+        concrete = not any(isinstance(x, jax.core.Tracer) for x in (self.rtol, self.atol))
+        if concrete and not (self.rtol > 0 and self.atol > 0):
             raise ValueError(f"solver.rtol and solver.atol must be > 0; got {self.rtol}, {self.atol}")
+
+    def __hash__(self):
+        # hashable as when every field was static (a cache key), for concrete tolerances
+        return hash((float(self.rtol), float(self.atol), self.method, self.dtmax, self.max_steps,
+                     self.batch_steps, self.contact_events, self.checkpoints, self.adjoint))
 
     def solver(self):
         return METHODS[self.method]()
