@@ -263,7 +263,8 @@ def test_non_finite_results_of_an_ok_solve_are_flagged(monkeypatch):
 
     def poisoned(*args):
         status, steps, metrics, saved = real(*args)
-        metrics = dict(metrics, body_acc_peak=metrics["body_acc_peak"].at[2].set(np.inf))
+        metrics = dict(metrics, body_acc_peak=metrics["body_acc_peak"].at[2].set(np.inf),
+                       liftoff_onset=metrics["liftoff_onset"].at[1].set(np.nan))
         return status, steps, metrics, saved
 
     monkeypatch.setattr(chunks, "solve_rows", poisoned)
@@ -273,6 +274,8 @@ def test_non_finite_results_of_an_ok_solve_are_flagged(monkeypatch):
     assert list(ds.status.values) == [0, 0, 21, 0]
     assert ds.reason.values[2] == jh.status_reason(21)
     assert np.isnan(ds.body_acc_rms.values[2]) and np.isfinite(ds.body_acc_rms.values[3])
+    # a NaN lift-off onset is a design that stays on the ground: a result, not a failure
+    assert np.isnan(ds.liftoff_onset.values[1]) and np.isfinite(ds.body_acc_rms.values[1])
 
 
 # --- files, resume, progress -----------------------------------------------------------------

@@ -157,6 +157,8 @@ NON_DIFFERENTIABLE_METRICS = {
     "liftoff_onset": "the first saved sample off the ground: " + _SAMPLED,
     "separated_time_r0": _SAMPLED,
 }
+# metrics for which NaN is a value, not a failure: the event they time did not happen
+NAN_MEANS_NONE = frozenset({"liftoff_onset"})
 DIFFERENTIABLE_METRICS = tuple(k for k in METRIC_UNITS if k not in NON_DIFFERENTIABLE_METRICS)
 
 

@@ -15,7 +15,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from .._analysis.metrics import ride_metrics
+from .._analysis.metrics import NAN_MEANS_NONE, ride_metrics
 from .._road.base import Road
 from .._simulate.car import simulate_vehicle
 from .._simulate.ride import simulate_ride_shared
@@ -112,7 +112,8 @@ def solve_chunk(
         status, steps, metrics, saved = jax.tree_util.tree_map(lambda x: np.asarray(x)[:n], out)
     status = np.where(valid, status, INVALID_PARAMETERS).astype(np.int32)
     metrics = {k: np.asarray(metrics[k], dtype=np.float64) for k in METRIC_NAMES}
-    finite = np.all([np.isfinite(m) for m in metrics.values()], axis=0)
+    # a NaN onset says the design never lifted off; any other non-finite metric is a failure
+    finite = np.all([np.isfinite(m) for k, m in metrics.items() if k not in NAN_MEANS_NONE], axis=0)
     status = np.where((status == OK) & ~finite, NON_FINITE, status).astype(np.int32)
     failed = status != OK
     result = {
