@@ -169,6 +169,23 @@ def test_suspend_holds_coordinates_and_rejects_unknown_names():
         jh.suspend(system, {"theta": 0.0})
 
 
+def test_a_settling_period_before_the_saves_is_stepped_by_the_error_control_alone():
+    # from t0 = 0 to the first save at 2 s the steps are the error control's (at rtol 1e-6
+    # about 20 a second); over the 1 s record they are capped at the 0.01 s save interval, so
+    # the record alone takes >= 100 steps, and a cap over the settling would add >= 200 more
+    m, k, c = 2.0, 50.0, 3.0
+    ts = jnp.linspace(2.0, 3.0, 101)
+    settings = jh.SolverSettings(rtol=1e-6, atol=1e-9)
+    traj = jh.integrate(_osc(damping=jnp.array(c)), ts, jnp.array([0.1, 0.0]), settings,
+                        t0=jnp.zeros(()))  # fmt: skip
+    assert 100 <= int(traj.num_steps) < 300
+    zeta, wn = c / (2 * np.sqrt(k * m)), np.sqrt(k / m)
+    wd, t = wn * np.sqrt(1 - zeta**2), np.asarray(ts)
+    exact = 0.1 * np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t))
+    bound = global_error_bound(traj.num_steps, 2, settings, 0.1)  # damped: no growth
+    assert np.abs(traj.q[:, 0] - exact).max() <= bound
+
+
 def test_integrate_reports_failure_instead_of_raising_when_asked():
     osc = _osc()
     settings = dataclasses.replace(jh.SolverSettings(), max_steps=4)

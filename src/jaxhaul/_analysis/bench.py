@@ -16,7 +16,6 @@ force: 1 − |F_dyn|/F_static while the wheel stays in contact, negative once it
 import dataclasses
 import math
 
-import diffrax as dfx
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -131,15 +130,12 @@ def bench_run(
     n = periods * samples_per_period + 1
     ts = t_settle + jnp.linspace(0.0, periods, n) * period
     system, field, x0, eq_ok = _start(car, road, scenario, False)
-    # settling: step size by the error control alone (a cap at the sample interval would cost
-    # ~1e5 steps at 20 Hz over 30 s); measuring: capped at the sample interval
-    settling = integrate(system, jnp.stack([jnp.zeros(()), t_settle]), x0, settings, throw=False)
-    settled = jnp.concatenate([settling.q[-1], settling.qd[-1]])
-    traj = integrate(system, ts, settled, settings, throw=False)
-    result = dfx.RESULTS.where(settling.result == dfx.RESULTS.successful, traj.result,
-                               settling.result)  # fmt: skip
+    # one solve from t = 0: settling with the step size set by the error control alone (a cap
+    # at the sample interval would cost ~1e5 steps at 20 Hz over 30 s), then measuring with
+    # the steps capped at the sample interval (`integrate`'s t0)
+    traj = integrate(system, ts, x0, settings, throw=False, t0=jnp.zeros(()))
     xs = jnp.concatenate([traj.q, traj.qd], axis=1)
-    sol = _solution(system, field, ts, xs, result, settling.num_steps + traj.num_steps, eq_ok)
+    sol = _solution(system, field, ts, xs, traj.result, traj.num_steps, eq_ok)
     # the static load, from the equilibrium on the support at rest (the start x0 also carries
     # the tire damper's force of the support moving at t = 0)
     rest_system, _, x_rest, _ = _start(car, road, Scenario(speed=0.0), False)

@@ -142,7 +142,7 @@ class ContactEventController(dfx.AbstractAdaptiveStepSizeController):
     contact beyond its switch by more than `tol` is retried to the secant estimate of the
     switching time (`SECANT_CLIP` of its length)."""
 
-    controller: dfx.PIDController
+    controller: dfx.AbstractAdaptiveStepSizeController  # a PIDController (or one wrapped)
     field: NormalForm
     tol: ScalarLike
 
@@ -187,8 +187,8 @@ class ContactEventController(dfx.AbstractAdaptiveStepSizeController):
         return accept & ~retry, next_t0, next_t1, jump, state, result
 
 
-def contact_event_parts(field: NormalForm, controller: dfx.PIDController, solver,
-                        tol: ScalarLike):
+def contact_event_parts(field: NormalForm, controller: dfx.AbstractAdaptiveStepSizeController,
+                        solver, tol: ScalarLike):
     """(term, solver, controller) for a diffrax solve with contact events."""
     term = dfx.ODETerm(lambda t, y, mode: field_in_mode(field, mode)(t, y))
     return (term, ContactModeSolver(solver, field, tol),

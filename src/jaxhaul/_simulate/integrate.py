@@ -54,8 +54,9 @@ def integrate(
     - `x0`: initial (q, q̇).
     - `settings`: tolerances, method, step limits.
     - `throw`: raise on solver failure; with False the failure is in `Trajectory.result`.
-    - `t0` [s]: start time, at or before ts[0] (only the save times are stored: a settling
-      period before them costs steps, not memory).
+    - `t0` [s]: start time, at or before ts[0]: a settling period before the save times,
+      stepped by the error control alone (`settings.dtmax`, or the save interval, caps the
+      steps from ts[0] on), which costs steps, not memory.
     - `baumgarte`: (alpha, beta) [1/s] drift control of an `AbstractConstrainedSystem`, whose
       constraints enter by multipliers (`constrained_normal_form`); ignored otherwise.
     """
@@ -74,13 +75,14 @@ def integrate(
                 "contacts still switch, within the step-size control's accuracy)"
             )
         field = constrained_normal_form(system, t_start, baumgarte=baumgarte)
-        solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start,
+        solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, settle=t0 is not None,
                           solver=solver_of(settings, constrained=True))  # fmt: skip
         return Trajectory(ts, solution.ys[:, :n], solution.ys[:, n:], solution.result,
                           solution.stats["num_accepted_steps"])  # fmt: skip
     field = normal_form(system, t_start, check=throw)
     events = settings.contact_events is not False and has_contact_events(field, t_start, x0)
-    solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, events=events)
+    solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, events=events,
+                      settle=t0 is not None)
     return Trajectory(
         ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]
     )
@@ -109,16 +111,61 @@ def worst_design_rms(scaled_error: Array) -> Array:
     return jnp.max(jnp.where(jnp.isfinite(rms), rms, 0.0))
 
 
-def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False, solver=None):
+class CappedFrom(dfx.AbstractAdaptiveStepSizeController):
+    """`controller`'s step sizes, with the steps after `t_cap` [s] at most `dtmax` [s] long and
+    none before it ending later than `t_cap` (unless within `dtmax` of it): a settling period
+    stepped by the error control alone, then a record stepped no coarser than its samples."""
+
+    controller: dfx.PIDController
+    t_cap: Array
+    dtmax: Array
+
+    @property
+    def rtol(self):  # type: ignore[override]
+        return self.controller.rtol
+
+    @property
+    def atol(self):  # type: ignore[override]
+        return self.controller.atol
+
+    @property
+    def norm(self) -> Callable:  # type: ignore[override]
+        return self.controller.norm
+
+    def _clip(self, t0, t1):
+        return jnp.minimum(t1, jnp.maximum(self.t_cap, t0 + self.dtmax))
+
+    def wrap(self, direction):
+        return CappedFrom(self.controller.wrap(direction), self.t_cap, self.dtmax)
+
+    def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
+        t_next, state = self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
+        return self._clip(t0, t_next), state
+
+    def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order,
+                        controller_state):  # fmt: skip
+        accept, next_t0, next_t1, jump, state, result = self.controller.adapt_step_size(
+            t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
+        )
+        return accept, next_t0, self._clip(next_t0, next_t1), jump, state, result
+
+
+def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False, solver=None,
+           settle=False):
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]
     controller_norm = {} if norm is None else dict(norm=norm)
     term = dfx.ODETerm(lambda t, y, args: field(t, y))
     solver = solver_of(settings) if solver is None else solver
+    settling = settle and dtmax is not None  # from t0 to ts[0] uncapped (`integrate`'s t0)
     controller = dfx.PIDController(
-        rtol=settings.rtol, atol=settings.atol, dtmax=dtmax, **controller_norm
-    )
+        rtol=settings.rtol, atol=settings.atol, dtmax=None if settling else dtmax,
+        **controller_norm,
+    )  # fmt: skip
+    if settling:
+        controller = CappedFrom(controller, jnp.asarray(ts[0], dtype=float),
+                                jnp.asarray(dtmax, dtype=float))  # fmt: skip
     if events:  # steps end at contact switches (contact_events.py); tolerance: atol [m]
         term, solver, controller = contact_event_parts(field, controller, solver, settings.atol)
     return dfx.diffeqsolve(
