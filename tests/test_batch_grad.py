@@ -1,11 +1,13 @@
 """Batches equal single runs; gradients through the solver match finite differences."""
 
 import dataclasses
+from pathlib import Path
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 import jaxhaul as jh
 
@@ -56,9 +58,14 @@ def _cars(**values):
 
 
 def test_failed_design_is_flagged_and_does_not_disturb_the_others():
-    batch = jh.simulate_ride_batch(_cars(k_t=[2e5, 2e11, 3e5]), BUMP, SHORT, BUDGET)
+    cars, k_t = _cars(k_t=[2e5, 2e11, 3e5]), jnp.array([2e5, 2e11, 3e5])
+    batch = jh.simulate_ride_batch(cars, BUMP, SHORT, BUDGET)
     assert [int(s) for s in batch.status] == [0, 1, 0]
     assert "max steps" in jh.status_reason(int(batch.status[1]))
+    # as a labelled dataset (README), the design values given as a JAX array
+    ds = jh.to_dataset(batch, cars, design_params={"k_t": k_t})
+    assert ds.sizes["design"] == 3 and list(ds.status.values) == [0, 1, 0]
+    assert "max steps" in str(ds.reason.values[1]) and list(ds.k_t.values) == [2e5, 2e11, 3e5]
     # the same batch with the failing design replaced by a good one (same shape: no recompile)
     alone = jh.simulate_ride_batch(_cars(k_t=[2e5, 2e5, 3e5]), BUMP, SHORT, BUDGET)
     assert [int(s) for s in alone.status] == [0, 0, 0]
@@ -152,3 +159,50 @@ def test_gradient_with_respect_to_the_whole_vehicle():
     allowed = fd_allowance(k_s, h, float(grads.k_s), value_error)
     assert allowed < 1e-3, allowed  # a real check: a wrong term is of order one
     assert abs(float(grads.k_s) / fd - 1) <= allowed, (float(grads.k_s), fd, allowed)
+
+
+README = Path(__file__).parents[1] / "README.md"
+
+
+@pytest.mark.slow
+def test_the_readme_example_runs_and_its_gradient_matches_central_differences(capsys):
+    # the README's Python block as written (the spatial truck over a 0.2 m bump, where a wheel
+    # lifts off), then its `peak_body_acc` differentiated across that lift-off against central
+    # differences. Slow (a spatial-truck gradient compiles for ~30 s); the fast sibling in
+    # `make test` is test_gradient_is_finite_and_correct_across_lift_off (the same path, the
+    # quarter car)
+    block = README.read_text().split("```python\n", 1)[1].split("```", 1)[0]
+    example: dict = {}
+    exec(block, example)  # noqa: S102 - the README's own code
+    run, grads, truck = example["run"], example["grads"], example["truck"]
+    assert run.q.shape == (801, 8) and int(run.status) == 0  # as its comments say
+    assert float(run.tire_force.min()) == 0.0  # a wheel lifts off: the switch is in the run
+    assert example["ds"].sizes["design"] == 16 and np.all(example["ds"].status.values == 0)
+    assert str(float(grads.c_s1)) in capsys.readouterr().out
+    # the same function at tolerances where differences resolve the derivative: the noise of a
+    # value, at most N rtol |f| (N accepted steps, damped), must be far below h |f'|
+    road, scenario = example["road"], example["scenario"]
+    settings = jh.SolverSettings(rtol=1e-12, atol=1e-14)  # noise ~1e-8 |f| at ~1e4 steps
+
+    def peak(t):
+        sol = jh.simulate_ride(t, road, scenario, settings)
+        return jnp.max(jnp.abs(sol.qdd[:, 1])), sol.num_steps
+
+    value_and_grad = eqx.filter_jit(eqx.filter_value_and_grad(peak, has_aux=True))
+    (value, steps), tight = value_and_grad(truck)
+    noise = int(steps) * settings.rtol * abs(float(value))
+    for name in ("c_s1", "mu_s2"):
+        x, grad = float(getattr(truck, name)), float(getattr(tight, name))
+
+        def f(v, name=name):
+            return float(value_and_grad(dataclasses.replace(truck, **{name: jnp.asarray(v)}))[0][0])
+
+        h = 1e-2 * x  # truncation ~(h / x)² f' (the scale of the design): ~1e-4 relative
+        fd, fd_2h = finite_difference_grad(f, x, h), finite_difference_grad(f, x, 2 * h)
+        # truncation of fd(h) by Richardson, |fd(2h) - fd(h)| / 3 (the peak's sample and the
+        # lift-off instants move with the design, so f''' is not known in advance); noise:
+        # each value off by at most `noise`, so noise / h in fd(h), and half that in the
+        # estimate (noise / h + noise / 2h, over 3)
+        allowed = abs(fd_2h - fd) / 3 + 1.5 * noise / h
+        assert allowed < 1e-3 * abs(grad), (name, allowed, grad)  # a wrong gradient fails
+        assert abs(grad - fd) <= allowed, (name, grad, fd, allowed)

@@ -1,8 +1,11 @@
 """Ride results as labelled xarray Datasets (the interface contract's result files)."""
 
+from collections.abc import Mapping
+
 import jax
 import numpy as np
 import xarray as xr
+from jaxtyping import ArrayLike
 
 from .._vehicle.kinds import AnyVehicle
 from .ride import RideSolution
@@ -13,7 +16,7 @@ def to_dataset(
     solution: RideSolution,
     vehicle: AnyVehicle,
     *,
-    design_params: dict[str, np.ndarray] | None = None,
+    design_params: Mapping[str, ArrayLike] | None = None,
     attrs: dict | None = None,
 ) -> xr.Dataset:
     """A Dataset with dims (`design`,) `time`, `coordinate`, `tire`, `suspension` (and
