@@ -182,6 +182,35 @@ atol = {ATOL}
     json.dumps(ds.attrs)  # plain attributes
 
 
+def test_sweep_runs_a_rail_family_as_the_batch(folder, batch, tmp_path, capsys, monkeypatch):
+    # `jaxhaul sweep` on a rail config with [sweep.params]: the batch fixture's family, through
+    # the same compiled program, so the file holds the fixture's numbers exactly
+    monkeypatch.setenv("JAXHAUL_CACHE_DIR", "")
+    raw = _config(folder, sweep={"params": {"k_y": {"values": [3.0e5, 5.0e5]}}})
+    lines = [f"[{table}]\n" + "".join(f"{k} = {json.dumps(v)}\n" for k, v in raw[table].items()
+                                      if not isinstance(v, dict))
+             for table in ("vehicle", "track", "scenario", "solver")]  # fmt: skip
+    lines.append("[scenario.initial]\ny = 0.001\n"
+                 "[sweep.params]\nk_y = { values = [3.0e5, 5.0e5] }\n")
+    config = tmp_path / "family.toml"
+    config.write_text("".join(lines))
+    out = tmp_path / "family.nc"
+    with compiles() as compiled:
+        assert main(["sweep", str(config), "--out", str(out)]) == 0
+    assert compiled["jit(_run)"] == 0, compiled
+    assert "2 designs, 0 failed" in capsys.readouterr().out
+    with xr.open_dataset(out) as ds:
+        np.testing.assert_array_equal(ds.q.values, batch.q.values)
+        assert list(ds.k_y.values) == [3.0e5, 5.0e5]
+    # without a family, or with the chunked sweep's options: exit 2, naming the fix
+    single_config = tmp_path / "single.toml"
+    single_config.write_text("".join(lines[:4]) + "[scenario.initial]\ny = 0.001\n")
+    assert main(["sweep", str(single_config), "--out", str(out)]) == 2
+    assert "[sweep] table missing" in capsys.readouterr().err
+    assert main(["sweep", str(config), "--out", str(out), "--chunk-size", "1"]) == 2
+    assert "--chunk-size is not available for rail families" in capsys.readouterr().err
+
+
 def test_rail_config_errors_name_the_field(tmp_path):
     from jaxhaul._config import ConfigError
 

@@ -10,6 +10,7 @@ Exit status: 0 when the sweep completed (failed designs are data, counted in the
 import argparse
 import sys
 from collections import Counter
+from pathlib import Path
 
 from .._simulate.status import INVALID_PARAMETERS
 
@@ -36,9 +37,13 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
 
 def cmd_sweep(args) -> int:
     """Run the sweep of `args.config` into `args.out`, resuming it if the file exists."""
+    from .._config import read_toml
+    from .._rail.simulate_cli import is_rail_config
     from .config import load_sweep
     from .run import run_sweep
 
+    if is_rail_config(read_toml(args.config)):
+        return _rail_family(args)
     config = load_sweep(args.config)
     client = None
     if args.scheduler:
@@ -58,6 +63,34 @@ def cmd_sweep(args) -> int:
         failed = Counter(_kind(int(s), str(r)) for s, r in zip(status, reasons) if s != 0)
         print(f"wrote {args.out}: {config.run.model}, {len(status)} designs "
               f"({config.spec.plan}), {sum(failed.values())} failed")  # fmt: skip
+        for why, count in failed.most_common():
+            print(f"  {count} x {why}", file=sys.stderr)
+    return 0
+
+
+def _rail_family(args) -> int:
+    """A rail family ([sweep.params] on a rail config): its designs in one vmapped batch, the
+    file `jaxhaul simulate` writes for it (no chunks, resume or cluster yet)."""
+    from .._config import ConfigError, read_toml
+    from .._rail.simulate_cli import run_rail_simulation
+    from .._simulate.dataset import write_dataset
+
+    if "sweep" not in read_toml(args.config):
+        raise ConfigError("[sweep] table missing: a rail family is a [sweep.params] table of "
+                          "ranges, e.g. k_pz = { range = [0.6e6, 2.4e6], points = 3 }")  # fmt: skip
+    for flag, given in (("--chunk-size", args.chunk_size is not None),
+                        ("--restart", args.restart), ("--scheduler", args.scheduler)):
+        if given:
+            raise ConfigError(f"{flag} is not available for rail families yet: they run as one "
+                              "batch; leave it out")  # fmt: skip
+    ds = run_rail_simulation(args.config)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    write_dataset(ds, args.out)
+    status, reasons = ds["status"].values, ds["reason"].values
+    if not args.quiet:
+        failed = Counter(f"status {int(s)}: {r}" for s, r in zip(status, reasons) if s != 0)
+        print(f"wrote {args.out}: {ds.attrs['model']} ({ds.attrs['submodel']}), "
+              f"{len(status)} designs, {sum(failed.values())} failed")  # fmt: skip
         for why, count in failed.most_common():
             print(f"  {count} x {why}", file=sys.stderr)
     return 0
