@@ -23,10 +23,13 @@ def _run(command: str, config, *extra: str):
     return out.returncode, out
 
 
-# a quarter car over a 2 cm bump, 0.5 s: the small model under the small studies below
+# a quarter car over a 2 cm bump, 0.5 s: the small model under the small studies below (its
+# tire bilateral: nothing switches, so no contact events, and the programs compile ~30 % faster;
+# what is tested here is the command, not the contact)
 QUARTER_CAR = """
 [vehicle]
 model = "quarter-car"
+tire_contact = "bilateral"
 [road]
 type = "bump"
 height = 0.02
