@@ -35,3 +35,14 @@ def fd_allowance(x: float, h: float, grad: float, value_error: float) -> float:
     evaluations then differ from smooth ones by at most 2 value_error, so value_error / h in
     the difference, relative to |grad|."""
     return (h / x) ** 2 / 6 + value_error / (h * abs(grad))
+
+
+def two_step_allowance(grad, fd_h, fd_10h, h, value_error):
+    """Allowed |grad / fd_h - 1| from central differences at h and 10 h (the issue's two step
+    sizes). Truncation: fd(h) = f' + c h² + O(h⁴), so fd(10 h) - fd(h) = 99 c h² and the
+    truncation at h is |fd(10 h) - fd(h)| / 99, less the noise of the two differences (at most
+    value_error / h and value_error / 10 h: one step's local error flipping in each
+    evaluation, `fd_allowance`), which is added back; plus fd(h)'s own noise."""
+    noise_h, noise_10h = value_error / h, value_error / (10 * h)
+    truncation = (abs(fd_10h - fd_h) + noise_h + noise_10h) / 99
+    return (truncation + noise_h) / abs(grad)

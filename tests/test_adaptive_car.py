@@ -18,7 +18,7 @@ from jaxhaul._vehicle.adaptive_car import (
 from jaxhaul._vehicle.base import AIR_DENSITY
 
 from .helpers import compiles, finite_difference_grad
-from .helpers_solver_bounds import EPS, fd_allowance, local_error
+from .helpers_solver_bounds import EPS, fd_allowance, local_error, two_step_allowance
 
 CAR = AdaptiveCar()
 FLAT = jh.make_road(jh.FlatProfile())
@@ -112,38 +112,80 @@ def test_wheel_leaves_the_road_over_a_high_bump_and_its_normal_force_is_zero():
     assert np.sum(normal[:, 0] == 0.0) >= 2  # front wheel airborne over several samples
 
 
-GAIN_SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
+# Gradients by forward mode (two directions: i_k and c_s1), rtol 1e-12 / atol 1e-14 so that one
+# step's local error, the value noise of a central difference, is far below its truncation
+GRAD_SETTINGS = jh.SolverSettings(rtol=1e-12, atol=1e-14, adjoint="forward")
 
 
-def _gain_run(i_k):
-    car = dataclasses.replace(CAR, i_k=i_k)
-    return simulate_car(car, FLAT, 20.0, 0.3, duration=0.5, settings=GAIN_SETTINGS)
+def _car_outputs(theta, height, throttle):
+    """(speed gained in 0.5 s, eta1, Z and theta at 1.5 s) from 20 m/s over a cosine bump of
+    `height` [m] (0: a flat road) 0.5 m long at 5 m, with (i_k, c_s1) = theta; and the run."""
+    car = dataclasses.replace(CAR, i_k=theta[0], c_s1=theta[1])
+    road = jh.make_road(jh.CosineBump(height, 0.5, 5.0))
+    sol = simulate_car(car, road, 20.0, throttle, duration=1.5, settings=GRAD_SETTINGS)
+    outputs = jnp.stack([sol.speed[50] - sol.speed[0], sol.q[-1, 3], sol.q[-1, 1], sol.q[-1, 2]])
+    return outputs, (outputs, sol)
 
 
-def _gain(i_k):
-    sol = _gain_run(i_k)
-    return sol.speed[-1] - sol.speed[0], sol
+# one compiled program for the two tests below, the differences included: the outputs, the run
+# and their derivatives in (i_k, c_s1), the road's height and the throttle traced
+_car_jacobian = eqx.filter_jit(jax.jacfwd(_car_outputs, has_aux=True))
+THETA = np.array([float(CAR.i_k), float(CAR.c_s1)])
 
 
-# one compiled program: the gain, the run and d gain / d i_k (the differences evaluate it too)
-_gain_and_grad = eqx.filter_jit(jax.value_and_grad(_gain, has_aux=True))
+def _at(theta, height, throttle):
+    jac, (outputs, sol) = _car_jacobian(jnp.asarray(theta), jnp.asarray(height),
+                                        jnp.asarray(throttle))  # fmt: skip
+    return np.asarray(jac), np.asarray(outputs), sol
+
+
+def _one_step_errors(sol):
+    """One accepted step's local error bound per state component (`local_error`)."""
+    xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
+    return local_error(GRAD_SETTINGS.rtol, GRAD_SETTINGS.atol, xs)
 
 
 def test_gradient_of_speed_gain_wrt_gear_ratio_matches_finite_differences():
-    # the speed gained in 0.5 s from 20 m/s at throttle 0.3, smooth in i_k (the engine in the
-    # flat part of its curve)
-    i_k, h = 5.0, 1e-3
-    (_, sol), grad = _gain_and_grad(jnp.asarray(i_k))
-    grad = float(grad)
-    fd = finite_difference_grad(lambda x: float(_gain_and_grad(jnp.asarray(x))[0][0]), i_k, h)
+    # the speed gained in 0.5 s from 20 m/s at throttle 0.3 on a flat road, smooth in i_k (the
+    # engine in the flat part of its curve)
+    h = 1e-3
+    jac, _, sol = _at(THETA, 0.0, 0.3)
+    grad = float(jac[0, 0])
+
+    def gain(i_k):
+        return float(_at(np.array([i_k, THETA[1]]), 0.0, 0.3)[1][0])
+
+    fd = finite_difference_grad(gain, THETA[0], h)
     # `fd_allowance`: truncation (h / i_k)² / 6; noise from one step's local error in the
     # speed, sqrt(24) (rtol |Ẋ| + atol) (the start speed is exact)
     assert int(sol.status) == 0
-    xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
-    value_error = float(local_error(GAIN_SETTINGS.rtol, GAIN_SETTINGS.atol, xs)[12])
-    allowed = fd_allowance(i_k, h, grad, value_error)
+    allowed = fd_allowance(THETA[0], h, grad, float(_one_step_errors(sol)[12]))
     assert allowed < 1e-3, allowed
     assert abs(grad / fd - 1) < allowed, (grad, fd, allowed)
+
+
+def test_gradients_across_the_front_wheel_leaving_the_road_match_central_differences():
+    # a 12 cm bump at 20 m/s throws the front wheel off the road, and it lands again (its tire
+    # damped: the force jumps at the landing); with contact events (the default) the steps end
+    # at both switches and the saltation term is in the derivative. eta1, Z and theta at the
+    # end, against central differences in c_s1 at h and 10 h (`two_step_allowance`); without
+    # events eta1's and Z's errors were 4.5e-5 and 7.1e-5 (rtol 1e-10), above the allowance
+    h = 10.0  # N s/m, on c_s1 = 4000
+    jac, _, sol = _at(THETA, 0.12, 0.1)
+    assert int(sol.status) == 0 and float(np.asarray(sol.normal_force).min()) == 0.0
+
+    def fd(step):
+        up = _at(THETA + [0.0, step], 0.12, 0.1)[1]
+        down = _at(THETA - [0.0, step], 0.12, 0.1)[1]
+        return (up - down)[1:] / (2 * step)
+
+    fd_h, fd_10h = fd(h), fd(10 * h)
+    e = _one_step_errors(sol)
+    for k, (name, index) in enumerate((("eta1", 3), ("Z", 1), ("theta", 2))):
+        grad = float(jac[k + 1, 1])
+        allowed = two_step_allowance(grad, float(fd_h[k]), float(fd_10h[k]), h, float(e[index]))
+        assert allowed < 1e-5, (name, allowed)  # a real check: the events-off errors fail it
+        assert abs(grad / fd_h[k] - 1) < allowed, (name, grad, fd_h[k], allowed)
 
 
 CAR_CONFIG = """

@@ -358,6 +358,3 @@ def test_constrained_vehicle_errors_name_the_fix():
     system = jh.ride_system(HitchedTrailerTruck(), FLAT, RUN)
     with pytest.raises(TypeError, match="constrained_normal_form"):
         jh.normal_form(system)
-    with pytest.raises(ValueError, match="contact_events"):
-        jh.simulate_ride(HitchedTrailerTruck(), FLAT, jh.Scenario(duration=0.1),
-                         jh.SolverSettings(contact_events=True))  # fmt: skip

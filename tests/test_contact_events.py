@@ -15,7 +15,7 @@ from jaxhaul._simulate.contact_events import contact_modes
 from jaxhaul._mechanics.euler_lagrange import normal_form
 
 from .helpers import finite_difference_grad
-from .helpers_solver_bounds import EPS, fd_allowance, global_error, local_error
+from .helpers_solver_bounds import EPS, fd_allowance, global_error, local_error, two_step_allowance
 
 SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12, contact_events=False)  # steps over switches
 EVENTS = dataclasses.replace(SETTINGS, contact_events=True, checkpoints=20_000)
@@ -188,19 +188,8 @@ def _outputs_jacobian(c_s, settings):
     return jacobian(outputs_and_aux, has_aux=True)(c_s)
 
 
-def _two_step_allowance(grad, fd_h, fd_10h, h, value_error):
-    """Allowed |grad / fd_h - 1| from central differences at h and 10 h (the issue's two step
-    sizes). Truncation: fd(h) = f' + c h² + O(h⁴), so fd(10 h) - fd(h) = 99 c h² and the
-    truncation at h is |fd(10 h) - fd(h)| / 99, less the noise of the two differences (at most
-    value_error / h and value_error / 10 h: one step's local error flipping in each
-    evaluation, `fd_allowance`), which is added back; plus fd(h)'s own noise."""
-    noise_h, noise_10h = value_error / h, value_error / (10 * h)
-    truncation = (abs(fd_10h - fd_h) + noise_h + noise_10h) / 99
-    return (truncation + noise_h) / abs(grad)
-
-
 def _gradient_check(settings, c_s=1500.0, h=0.5):
-    """Per output: |jacrev / fd(h) - 1| and its allowance (`_two_step_allowance`), with the run."""
+    """Per output: |jacrev / fd(h) - 1| and its allowance (`two_step_allowance`), with the run."""
     grad, (_, sol) = _outputs_jacobian(jnp.asarray(c_s), settings)
     grad = np.asarray(grad)
 
@@ -221,7 +210,7 @@ def _gradient_check(settings, c_s=1500.0, h=0.5):
                               dx=SCENARIO.save_every))  # fmt: skip
     value_error = [e[1], e[0], 2 * c_s * path * (e[2] + e[3])]
     errors = np.abs(grad / fd_h - 1)
-    allowed = np.array([_two_step_allowance(float(g), float(d), float(d10), h, float(ve))
+    allowed = np.array([two_step_allowance(float(g), float(d), float(d10), h, float(ve))
                         for g, d, d10, ve in zip(grad, fd_h, fd_10h, value_error)])  # fmt: skip
     return errors, allowed, sol
 

@@ -29,18 +29,20 @@ import jax.numpy as jnp
 import jax.tree_util as jtu
 
 from .._custom_types import ScalarLike
+from .._mechanics.constraints import ConstrainedNormalForm
 from .._mechanics.euler_lagrange import NormalForm
 
+AnyField = NormalForm | ConstrainedNormalForm  # x' = F(t, x) of a system, constrained or not
 SECANT_CLIP = (0.01, 0.99)  # a retried step is cut to this fraction range of the rejected one
 
 
-def has_contact_events(field: NormalForm, t0, x0) -> bool:
+def has_contact_events(field: AnyField, t0, x0) -> bool:
     """Whether the system behind `field` has switching contacts (trace-time check)."""
     n = field.system.n_dof
     return field.system.contact_guards(t0, x0[:n], x0[n:]) is not None
 
 
-def field_in_mode(field: NormalForm, mode) -> NormalForm:
+def field_in_mode(field: AnyField, mode) -> AnyField:
     """`field` with the contacts held at `mode` (None: they switch by themselves)."""
     if mode is None:
         return field
@@ -52,7 +54,7 @@ def _guards(system, t, y):
     return system.contact_guards(t, y[:n], y[n:])
 
 
-def contact_modes(field: NormalForm, t, y, f, tol: ScalarLike):
+def contact_modes(field: AnyField, t, y, f, tol: ScalarLike):
     """Each contact's state over a step from (t, y): engaged where the switching function is above
     `tol`, released below −`tol`, and in between by the direction it moves along f = y'."""
     system = field.system
@@ -107,7 +109,7 @@ class ContactModeSolver(dfx.AbstractAdaptiveSolver):
     (passed to the vector field as its `args`); pair with `ContactEventController`."""
 
     solver: dfx.AbstractAdaptiveSolver
-    field: NormalForm
+    field: AnyField
     tol: ScalarLike
 
     term_structure = dfx.AbstractTerm
@@ -143,7 +145,7 @@ class ContactEventController(dfx.AbstractAdaptiveStepSizeController):
     switching time (`SECANT_CLIP` of its length)."""
 
     controller: dfx.AbstractAdaptiveStepSizeController  # a PIDController (or one wrapped)
-    field: NormalForm
+    field: AnyField
     tol: ScalarLike
 
     @property
@@ -187,7 +189,7 @@ class ContactEventController(dfx.AbstractAdaptiveStepSizeController):
         return accept & ~retry, next_t0, next_t1, jump, state, result
 
 
-def contact_event_parts(field: NormalForm, controller: dfx.AbstractAdaptiveStepSizeController,
+def contact_event_parts(field: AnyField, controller: dfx.AbstractAdaptiveStepSizeController,
                         solver, tol: ScalarLike):
     """(term, solver, controller) for a diffrax solve with contact events."""
     term = dfx.ODETerm(lambda t, y, mode: field_in_mode(field, mode)(t, y))

@@ -64,25 +64,14 @@ def integrate(
     if jnp.shape(x0) != (2 * n,):
         raise ValueError(f"x0 must have shape ({2 * n},) = (q, qd); got {jnp.shape(x0)}")
     t_start = ts[0] if t0 is None else t0
-    if isinstance(system, AbstractConstrainedSystem):
-        # the constraints by multipliers (docs/constraints.md), never dropped
-        # explicit events only: by default a constrained run switches within the step control
-        guards = system.contact_guards(t_start, x0[:n], x0[n:])
-        if settings.contact_events is True and guards is not None:
-            raise ValueError(
-                "SolverSettings.contact_events: steps ending at contact changes are not built for "
-                f"constrained systems ({type(system).__name__}); leave contact_events unset (the "
-                "contacts still switch, within the step-size control's accuracy)"
-            )
+    constrained = isinstance(system, AbstractConstrainedSystem)
+    if constrained:  # the constraints by multipliers (docs/constraints.md), never dropped
         field = constrained_normal_form(system, t_start, baumgarte=baumgarte)
-        solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, settle=t0 is not None,
-                          solver=solver_of(settings, constrained=True))  # fmt: skip
-        return Trajectory(ts, solution.ys[:, :n], solution.ys[:, n:], solution.result,
-                          solution.stats["num_accepted_steps"])  # fmt: skip
-    field = normal_form(system, t_start, check=throw)
+    else:
+        field = normal_form(system, t_start, check=throw)
     events = settings.contact_events is not False and has_contact_events(field, t_start, x0)
     solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, events=events,
-                      settle=t0 is not None)
+                      settle=t0 is not None, solver=solver_of(settings, constrained=constrained))
     return Trajectory(
         ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]
     )

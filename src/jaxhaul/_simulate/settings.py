@@ -92,9 +92,9 @@ class SolverSettings(eqx.Module):
     - `contact_events`: end steps where a unilateral tire lands or lifts off (to within `atol`
       [m]) and hold each tire's contact state over a step, so gradients through contact changes
       are right (docs/bench.md, "Gradients through separation"). None (default): on wherever a contact can switch and
-      the run supports it (independent steps of an unconstrained system); off for shared steps
-      and constrained systems, where steps ending at switches are not built. True: on, and an
-      error where it cannot be. False: off; values stay accurate to the tolerances, but the
+      the run supports it (independent steps, constrained systems and the seed-002 car
+      included); off for shared steps, which cannot end at each design's switches. True: on,
+      and an error where it cannot be. False: off; values stay accurate to the tolerances, but the
       gradient of a run in which a contact switches is then off by up to tens of per cent.
     - `checkpoints`: states stored for reverse-mode gradients (diffrax's
       `RecursiveCheckpointAdjoint`); None: diffrax's choice, which recomputes steps from a few
@@ -142,7 +142,10 @@ class SolverSettings(eqx.Module):
                      self.batch_steps, self.contact_events, self.checkpoints, self.adjoint))
 
     def solver(self):
-        return METHODS[self.method]()
+        """The diffrax solver, its stage loop the kind diffrax picks for the adjoint ("lax" for
+        forward mode, "bounded" for reverse); set here, so a solver wrapped for contact events,
+        which diffrax cannot look into, gets it too (forward mode fails through the default)."""
+        return METHODS[self.method](scan_kind="lax" if self.adjoint == "forward" else "bounded")
 
     def diffrax_adjoint(self):
         """diffrax's adjoint for `adjoint` (reverse: with `checkpoints`)."""

@@ -28,20 +28,23 @@ M_tr2 (wheel side); rolling resistance f N r at each wheel; air drag; grade. Sig
 friction and rolling resistance are tanh(v / width), with their widths stated.
 """
 
+import dataclasses
 from typing import ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-from jaxtyping import Array, Float
+from jaxtyping import Array, Bool, Float
 
 from .._force.suspension import (
     adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
     progressive_spring_energy, torsional_energy,
 )  # fmt: skip
-from .._force.tire import check_contact, tire_damper_force, tire_elastic_energy, tire_force
+from .._force.tire import (
+    check_contact, contact_guard, tire_damper_force, tire_elastic_energy, tire_force,
+)  # fmt: skip
 from .._mechanics.constraints import AbstractConstrainedSystem
-from .._mechanics.virtual_work import deflection_jacobians, virtual_work
+from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
 from .._road.base import Road
 from .base import AIR_DENSITY, GRAVITY
 
@@ -146,11 +149,27 @@ class AdaptiveCar(eqx.Module):
 
 
 class AdaptiveCarSystem(AbstractConstrainedSystem):
-    """`car` on `road` with a constant `throttle` in [0, 1]: the constrained Lagrangian system."""
+    """`car` on `road` with a constant `throttle` in [0, 1]: the constrained Lagrangian system.
+    `contact_mode`: None (the unilateral tires switch by themselves), or a bool per tire (front,
+    rear) held over a step between contact events (`contact_guards`, `with_contact_modes`)."""
 
     car: AdaptiveCar
     road: Road
     throttle: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
+    contact_mode: Bool[Array, " 2"] | None = None
+
+    def contact_guards(self, t, q, qd):
+        """Switching function of each unilateral tire [m] (`jaxhaul._force.tire.contact_guard`),
+        front and rear; None for bilateral tires."""
+        if self.car.tire_contact != "unilateral":
+            return None
+        delta, rate = deflection_rate(self.tire_compression, t, q, qd)
+        k_t, c_t = self._rates()
+        return contact_guard(delta, rate, k_t, c_t)
+
+    def with_contact_modes(self, mode) -> "AdaptiveCarSystem":
+        """This system with each tire's contact state held at `mode` (bool, front and rear)."""
+        return dataclasses.replace(self, contact_mode=mode)
 
     @property
     def coordinate_names(self):
@@ -190,7 +209,8 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
                    + progressive_spring_energy(s[1], c.k_s2, c.k_s32, c.bump_clearance,
                                                c.bump_rate))  # fmt: skip
         k_t, _ = self._rates()
-        tires = jnp.sum(tire_elastic_energy(self.tire_compression(t, q), k_t, c.tire_contact))
+        tires = jnp.sum(tire_elastic_energy(self.tire_compression(t, q), k_t, c.tire_contact,
+                                            self.contact_mode))  # fmt: skip
         driveline = (torsional_energy(q[6] - q[7], c.C_TP1) + torsional_energy(q[8] - q[9], c.C_TP2)
                      + torsional_energy(q[9] - q[10], c.C_phi1))  # fmt: skip
         return gravity + springs + tires + driveline
@@ -207,7 +227,7 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         delta, ddt, J = deflection_jacobians(self.tire_compression, t, q)
         rate = ddt + J @ qd
         k_t, c_t = self._rates()
-        return tire_force(delta, rate, k_t, c_t, self.car.tire_contact)
+        return tire_force(delta, rate, k_t, c_t, self.car.tire_contact, self.contact_mode)
 
     def suspension_forces(self, q, qd, s_rate):
         """Adaptive part of the dampers (above c_si) and dry friction, per axle [N] (> 0 resisting
@@ -233,7 +253,8 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         delta, ddt, J_t = deflection_jacobians(self.tire_compression, t, q)
         rate = ddt + J_t @ qd
         k_t, c_t = self._rates()
-        return suspension, tire_damper_force(delta, rate, k_t, c_t, c.tire_contact) * rate
+        damper = tire_damper_force(delta, rate, k_t, c_t, c.tire_contact, self.contact_mode)
+        return suspension, damper * rate
 
     def generalized_forces(self, t, q, qd):
         c = self.car
@@ -241,7 +262,8 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         # tire damping by virtual work (a tire damper cannot pull)
         delta, ddt, J_t = deflection_jacobians(self.tire_compression, t, q)
         k_t, c_t = self._rates()
-        damper = tire_damper_force(delta, ddt + J_t @ qd, k_t, c_t, c.tire_contact)
+        damper = tire_damper_force(delta, ddt + J_t @ qd, k_t, c_t, c.tire_contact,
+                                   self.contact_mode)  # fmt: skip
         Q = Q + virtual_work(J_t, damper)
         # adaptive part of the dampers and dry friction, along the suspension deflections
         J_s = jax.jacfwd(c.suspension_compression)(q)
