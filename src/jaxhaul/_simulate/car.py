@@ -12,8 +12,8 @@ from jaxtyping import Array, Float, Int
 from .._mechanics.constraints import constrained_accelerations, constrained_normal_form
 from .._road.base import Road
 from .._vehicle.adaptive_car import AdaptiveCar, AdaptiveCarSystem
-from .contact_events import contact_event_parts
-from .integrate import solver_of
+from .contact_events import has_contact_events
+from .integrate import solve_field, solver_of
 from .ride import RideSolution, simulate_ride
 from .settings import Scenario, SolverSettings
 from .status import NO_EQUILIBRIUM, NON_FINITE, OK
@@ -94,19 +94,10 @@ def _simulate_car(car, road, speed, throttle, duration, save_every, settings) ->
     field = constrained_normal_form(system, baumgarte=BAUMGARTE)
     n_save = int(round(duration / save_every)) + 1
     ts = jnp.linspace(0.0, duration, n_save)
-    dtmax = settings.dtmax if settings.dtmax is not None else save_every
-    term = dfx.ODETerm(lambda t, x, args: field(t, x))
-    solver = solver_of(settings, constrained=True)
-    controller = dfx.PIDController(rtol=settings.rtol, atol=settings.atol, dtmax=dtmax)
-    if settings.contact_events is not False and car.tire_contact == "unilateral":
-        # steps end where a wheel leaves or lands on the road (contact_events.py), so gradients
-        # through the switches are right; tolerance: atol [m]
-        term, solver, controller = contact_event_parts(field, controller, solver, settings.atol)
-    sol = dfx.diffeqsolve(
-        term, solver, 0.0, duration, None, x0, saveat=dfx.SaveAt(ts=ts),
-        stepsize_controller=controller, max_steps=settings.max_steps, throw=False,
-        adjoint=settings.diffrax_adjoint(),
-    )  # fmt: skip
+    # steps end where a wheel leaves or lands on the road (contact events) unless turned off
+    events = settings.contact_events is not False and has_contact_events(field, 0.0, x0)
+    sol = solve_field(field, ts, x0, settings, throw=False, events=events,
+                      solver=solver_of(settings, constrained=True))  # fmt: skip
     xs = sol.ys
     q, qd = xs[:, :12], xs[:, 12:]
     qdd, lam = jax.vmap(field.accelerations)(ts, xs)

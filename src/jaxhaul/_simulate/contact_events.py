@@ -139,14 +139,11 @@ class ContactModeSolver(dfx.AbstractAdaptiveSolver):
         return self.solver.func(terms, t0, y0, args)
 
 
-class ContactEventController(dfx.AbstractAdaptiveStepSizeController):
-    """`controller`'s step sizes, with steps ended at contact switches: a step that ends with a
-    contact beyond its switch by more than `tol` is retried to the secant estimate of the
-    switching time (`SECANT_CLIP` of its length)."""
+class WrappedController(dfx.AbstractAdaptiveStepSizeController):
+    """A step-size controller that changes `controller`'s steps (subclasses override
+    `adapt_step_size` and perhaps `init`): the tolerances, norm and direction are its."""
 
     controller: dfx.AbstractAdaptiveStepSizeController  # a PIDController (or one wrapped)
-    field: AnyField
-    tol: ScalarLike
 
     @property
     def rtol(self):  # type: ignore[override]
@@ -165,6 +162,15 @@ class ContactEventController(dfx.AbstractAdaptiveStepSizeController):
 
     def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
         return self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
+
+
+class ContactEventController(WrappedController):
+    """`controller`'s step sizes, with steps ended at contact switches: a step that ends with a
+    contact beyond its switch by more than `tol` is retried to the secant estimate of the
+    switching time (`SECANT_CLIP` of its length)."""
+
+    field: AnyField
+    tol: ScalarLike
 
     def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order,
                         controller_state):  # fmt: skip

@@ -12,7 +12,7 @@ from .._custom_types import State
 from .._mechanics.constraints import AbstractConstrainedSystem, constrained_normal_form
 from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
-from .contact_events import contact_event_parts, has_contact_events
+from .contact_events import WrappedController, contact_event_parts, has_contact_events
 from .fused_rk import FusedERK
 from .settings import SolverSettings
 
@@ -70,7 +70,7 @@ def integrate(
     else:
         field = normal_form(system, t_start, check=throw)
     events = settings.contact_events is not False and has_contact_events(field, t_start, x0)
-    solution = _solve(field, ts, x0, settings, throw=throw, t0=t_start, events=events,
+    solution = solve_field(field, ts, x0, settings, throw=throw, t0=t_start, events=events,
                       settle=t0 is not None, solver=solver_of(settings, constrained=constrained))
     return Trajectory(
         ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]
@@ -100,32 +100,16 @@ def worst_design_rms(scaled_error: Array) -> Array:
     return jnp.max(jnp.where(jnp.isfinite(rms), rms, 0.0))
 
 
-class CappedFrom(dfx.AbstractAdaptiveStepSizeController):
+class CappedFrom(WrappedController):
     """`controller`'s step sizes, with the steps after `t_cap` [s] at most `dtmax` [s] long and
     none before it ending later than `t_cap` (unless within `dtmax` of it): a settling period
     stepped by the error control alone, then a record stepped no coarser than its samples."""
 
-    controller: dfx.PIDController
     t_cap: Array
     dtmax: Array
 
-    @property
-    def rtol(self):  # type: ignore[override]
-        return self.controller.rtol
-
-    @property
-    def atol(self):  # type: ignore[override]
-        return self.controller.atol
-
-    @property
-    def norm(self) -> Callable:  # type: ignore[override]
-        return self.controller.norm
-
     def _clip(self, t0, t1):
         return jnp.minimum(t1, jnp.maximum(self.t_cap, t0 + self.dtmax))
-
-    def wrap(self, direction):
-        return CappedFrom(self.controller.wrap(direction), self.t_cap, self.dtmax)
 
     def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
         t_next, state = self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
@@ -139,8 +123,12 @@ class CappedFrom(dfx.AbstractAdaptiveStepSizeController):
         return accept, next_t0, self._clip(next_t0, next_t1), jump, state, result
 
 
-def _solve(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False, solver=None,
-           settle=False):
+def solve_field(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False,
+                solver=None, settle=False):
+    """The diffrax solve of x' = `field`(t, x) from y0, saved at `ts`: `settings`' method (or
+    `solver`), tolerances and adjoint, steps capped at `settings.dtmax` (None: the save
+    interval; with `settle`, only from ts[0] on), contact `events` if asked: the solve behind
+    every ride, rail and car run."""
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]
@@ -188,7 +176,7 @@ def integrate_shared(
     bit), and one stiff design sets the step for all. Never raises: failures are in `result`.
     """
     n = x0s.shape[-1] // 2
-    solution = _solve(batch_field, ts, x0s, settings, throw=False, norm=worst_design_rms)
+    solution = solve_field(batch_field, ts, x0s, settings, throw=False, norm=worst_design_rms)
     ys = jnp.moveaxis(solution.ys, 0, 1)  # (n_design, n_time, n_state)
     return Trajectory(
         ts, ys[..., :n], ys[..., n:], solution.result, solution.stats["num_accepted_steps"]

@@ -42,8 +42,9 @@ def cmd_sweep(args) -> int:
     from .config import load_sweep
     from .run import run_sweep
 
-    if is_rail_config(read_toml(args.config)):
-        return _rail_family(args)
+    raw = read_toml(args.config)
+    if is_rail_config(raw):
+        return _rail_family(args, raw)
     config = load_sweep(args.config)
     client = None
     if args.scheduler:
@@ -68,14 +69,14 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-def _rail_family(args) -> int:
+def _rail_family(args, raw: dict) -> int:
     """A rail family ([sweep.params] on a rail config): its designs in one vmapped batch, the
     file `jaxhaul simulate` writes for it (no chunks, resume or cluster yet)."""
-    from .._config import ConfigError, read_toml
+    from .._config import ConfigError
     from .._rail.simulate_cli import run_rail_simulation
     from .._simulate.dataset import write_dataset
 
-    if "sweep" not in read_toml(args.config):
+    if "sweep" not in raw:
         raise ConfigError("[sweep] table missing: a rail family is a [sweep.params] table of "
                           "ranges, e.g. k_pz = { range = [0.6e6, 2.4e6], points = 3 }")  # fmt: skip
     for flag, given in (("--chunk-size", args.chunk_size is not None),
