@@ -204,5 +204,7 @@ def test_the_readme_example_runs_and_its_gradient_matches_central_differences(ca
         # each value off by at most `noise`, so noise / h in fd(h), and half that in the
         # estimate (noise / h + noise / 2h, over 3)
         allowed = abs(fd_2h - fd) / 3 + 1.5 * noise / h
-        assert allowed < 1e-3 * abs(grad), (name, allowed, grad)  # a wrong gradient fails
+        # a wrong gradient fails: stepping over the switches is 0.7-21 % off (issue 18's
+        # quarter-car table), a missing saltation term of that order
+        assert allowed < 1e-3 * abs(grad), (name, allowed, grad)
         assert abs(grad - fd) <= allowed, (name, grad, fd, allowed)

@@ -170,15 +170,17 @@ def test_suspend_holds_coordinates_and_rejects_unknown_names():
 
 
 def test_a_settling_period_before_the_saves_is_stepped_by_the_error_control_alone():
-    # from t0 = 0 to the first save at 2 s the steps are the error control's (at rtol 1e-6
-    # about 20 a second); over the 1 s record they are capped at the 0.01 s save interval, so
-    # the record alone takes >= 100 steps, and a cap over the settling would add >= 200 more
+    # from t0 = 0 to the first save at 2 s the steps are the error control's; over the 1 s
+    # record they are capped at dtmax = 1 ms, so the record alone takes >= 1000 steps, and the
+    # cap over the settling would add >= 2000 more. The error control alone never steps that
+    # finely: at h = 1 ms, h ω = 0.005 (ω = 5 rad/s), and Tsit5's local error ~ (h ω)^5 |q|
+    # = 3e-12 |q| is far below rtol 1e-6, so it takes much longer steps while settling
     m, k, c = 2.0, 50.0, 3.0
     ts = jnp.linspace(2.0, 3.0, 101)
-    settings = jh.SolverSettings(rtol=1e-6, atol=1e-9)
+    settings = jh.SolverSettings(rtol=1e-6, atol=1e-9, dtmax=1e-3)
     traj = jh.integrate(_osc(damping=jnp.array(c)), ts, jnp.array([0.1, 0.0]), settings,
                         t0=jnp.zeros(()))  # fmt: skip
-    assert 100 <= int(traj.num_steps) < 300
+    assert 1000 <= int(traj.num_steps) < 3000
     zeta, wn = c / (2 * np.sqrt(k * m)), np.sqrt(k / m)
     wd, t = wn * np.sqrt(1 - zeta**2), np.asarray(ts)
     exact = 0.1 * np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta * wn / wd * np.sin(wd * t))
