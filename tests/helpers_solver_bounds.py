@@ -1,7 +1,11 @@
 """Error allowances derived from the solver's tolerance (tests of energy, bench, contact events
 and the adaptive car): each test states which bound it uses beside its assertion."""
 
+import jax
+import jax.numpy as jnp
 import numpy as np
+
+import jaxhaul as jh
 
 from .helpers import step_error_bound
 
@@ -46,3 +50,47 @@ def two_step_allowance(grad, fd_h, fd_10h, h, value_error):
     noise_h, noise_10h = value_error / h, value_error / (10 * h)
     truncation = (abs(fd_10h - fd_h) + noise_h + noise_10h) / 99
     return (truncation + noise_h) / abs(grad)
+
+
+def ride_outputs(vehicle, road, scenario, settings, coordinates):
+    """(outputs, run): the end values of `coordinates` (indices into q) and the energy E = ∫ Σ P
+    dt [J] of the suspension dampers over the run, what the gradient checks across contact
+    switches differentiate."""
+    sol = jh.simulate_ride(vehicle, road, scenario, settings)
+    energy = jnp.sum(jh.dissipated_energy(sol.suspension_power, scenario.save_every))
+    return jnp.stack([sol.q[-1, i] for i in coordinates] + [energy]), sol
+
+
+def ride_output_noise(vehicle, sol, settings, coordinates, dt) -> list:
+    """One step's local error (`local_error`) in each of `ride_outputs`: the value noise of a
+    central difference. The coordinates' directly; the energy's through its integrand c_i ṡ_i²,
+    whose first-order change is 2 c_i |ṡ_i| |δṡ_i| with |δṡ_i| <= Σ_j |∂s_i/∂q_j| e(q̇_j) after
+    a flipped step (a damped system does not amplify it): at most Σ_i 2 c_i |δṡ_i| ∫ |ṡ_i| dt."""
+    q, qd = np.asarray(sol.q), np.asarray(sol.qd)
+    e = local_error(settings.rtol, settings.atol, np.concatenate([q, qd], axis=1))
+    e_rates = e[q.shape[1]:]
+    J_s = np.asarray(jax.jacfwd(vehicle.suspension_compression)(sol.q[-1]))  # constant: small angles
+    path = np.trapezoid(np.abs(qd @ J_s.T), dx=dt, axis=0)  # ∫ |ṡ_i| dt per damper
+    c = np.asarray(vehicle.suspension_damping())
+    return [e[i] for i in coordinates] + [float(np.sum(2 * c * (np.abs(J_s) @ e_rates) * path))]
+
+
+def central_difference_check(outputs_jacobian, p: float, h: float, noise):
+    """Per output: |d/dp / fd(h) - 1| and its allowance (`two_step_allowance`), with the run.
+
+    `outputs_jacobian(p)` gives (d outputs/dp, (outputs, run)) from one compiled program,
+    which the differences at p ± h and p ± 10 h evaluate too; `noise(run)` gives each output's
+    value noise (`ride_output_noise`)."""
+    grad, (_, sol) = outputs_jacobian(p)
+    grad = np.asarray(grad)
+
+    def fd(step):
+        up = np.asarray(outputs_jacobian(p + step)[1][0])
+        down = np.asarray(outputs_jacobian(p - step)[1][0])
+        return (up - down) / (2 * step)
+
+    fd_h, fd_10h = fd(h), fd(10 * h)
+    errors = np.abs(grad / fd_h - 1)
+    allowed = np.array([two_step_allowance(float(g), float(d), float(d10), h, float(ve))
+                        for g, d, d10, ve in zip(grad, fd_h, fd_10h, noise(sol))])  # fmt: skip
+    return errors, allowed, sol

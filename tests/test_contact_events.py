@@ -15,7 +15,8 @@ from jaxhaul._simulate.contact_events import contact_modes
 from jaxhaul._mechanics.euler_lagrange import normal_form
 
 from .helpers import finite_difference_grad
-from .helpers_solver_bounds import EPS, fd_allowance, global_error, local_error, two_step_allowance
+from .helpers_solver_bounds import (EPS, central_difference_check, fd_allowance, global_error,
+                                    local_error, ride_output_noise, ride_outputs)
 
 SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12, contact_events=False)  # steps over switches
 EVENTS = dataclasses.replace(SETTINGS, contact_events=True, checkpoints=20_000)
@@ -166,53 +167,29 @@ DEFAULT_EVENTS = jh.SolverSettings(rtol=1e-10, atol=1e-12)
 OUTPUTS = ("wheel height", "body height", "suspension energy")  # at the end of the run
 
 
-def _outputs_after_landing(c_s, settings):
-    """(z_u, z_s) at the end and the suspension damper's energy E = ∫ c_s ṡ² dt over the run."""
-    car = jh.QuarterCar(c_s=c_s, c_t=200.0)
-    sol = jh.simulate_ride(car, BUMP, SCENARIO, settings)
-    energy = jnp.sum(jh.dissipated_energy(sol.suspension_power, SCENARIO.save_every))
-    return jnp.stack([sol.q[-1, 1], sol.q[-1, 0], energy]), sol
-
-
 @eqx.filter_jit
 def _outputs_jacobian(c_s, settings):
     """(d outputs / d c_s, (outputs, run)) from one compiled program, which the differences
-    evaluate too: reverse mode (`jax.jacrev`, the default adjoint), or forward mode
-    (`jax.jacfwd`) for `adjoint = "forward"`; both differentiate the same discrete solution."""
+    evaluate too: (z_u, z_s) at the end and the suspension damper's energy (`ride_outputs`), by
+    reverse mode (`jax.jacrev`, the default adjoint), or forward mode (`jax.jacfwd`) for
+    `adjoint = "forward"`; both differentiate the same discrete solution."""
     jacobian = jax.jacfwd if settings.adjoint == "forward" else jax.jacrev
 
     def outputs_and_aux(c):
-        outputs, run = _outputs_after_landing(c, settings)
+        outputs, run = ride_outputs(jh.QuarterCar(c_s=c, c_t=200.0), BUMP, SCENARIO, settings,
+                                    (1, 0))  # fmt: skip
         return outputs, (outputs, run)
 
     return jacobian(outputs_and_aux, has_aux=True)(c_s)
 
 
 def _gradient_check(settings, c_s=1500.0, h=0.5):
-    """Per output: |jacrev / fd(h) - 1| and its allowance (`two_step_allowance`), with the run."""
-    grad, (_, sol) = _outputs_jacobian(jnp.asarray(c_s), settings)
-    grad = np.asarray(grad)
-
-    def fd(step):
-        up = np.asarray(_outputs_jacobian(jnp.asarray(c_s + step), settings)[1][0])
-        down = np.asarray(_outputs_jacobian(jnp.asarray(c_s - step), settings)[1][0])
-        return (up - down) / (2 * step)
-
-    fd_h, fd_10h = fd(h), fd(10 * h)
-    # one step's local error (the settings' rtol and atol; a step across a switch passes the
-    # same error control) in each output, the value noise of the differences: z_u and z_s
-    # directly; the energy through its integrand c_s ṡ², whose first-order change is
-    # 2 c_s |ṡ| |δṡ|, |δṡ| <= e(ż_s) + e(ż_u) after the flipped step (a damped system does not
-    # amplify it): at most 2 c_s (e(ż_s) + e(ż_u)) ∫ |ṡ| dt
-    xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
-    e = local_error(settings.rtol, settings.atol, xs)
-    path = float(np.trapezoid(np.abs(np.asarray(sol.qd[:, 0] - sol.qd[:, 1])),
-                              dx=SCENARIO.save_every))  # fmt: skip
-    value_error = [e[1], e[0], 2 * c_s * path * (e[2] + e[3])]
-    errors = np.abs(grad / fd_h - 1)
-    allowed = np.array([two_step_allowance(float(g), float(d), float(d10), h, float(ve))
-                        for g, d, d10, ve in zip(grad, fd_h, fd_10h, value_error)])  # fmt: skip
-    return errors, allowed, sol
+    """Per output: |jacrev / fd(h) - 1| and its allowance (`two_step_allowance`, with one step's
+    local error as each output's value noise, `ride_output_noise`), with the run."""
+    car = jh.QuarterCar(c_s=c_s, c_t=200.0)
+    return central_difference_check(
+        lambda c: _outputs_jacobian(jnp.asarray(c), settings), c_s, h,
+        lambda run: ride_output_noise(car, run, settings, (1, 0), SCENARIO.save_every))
 
 
 def test_default_settings_resolve_the_switches_and_their_gradients_are_right():

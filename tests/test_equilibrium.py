@@ -2,6 +2,7 @@
 
 import functools
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -9,6 +10,9 @@ import optimistix as optx
 import pytest
 
 import jaxhaul as jh
+from jaxhaul._mechanics.euler_lagrange import normal_form
+from jaxhaul._simulate.equilibrium import contact_static_equilibrium
+from jaxhaul._simulate.ride import ride_system
 
 G = jh.GRAVITY
 
@@ -157,3 +161,39 @@ def test_equilibrium_derivative_is_the_implicit_function_and_zero_where_no_root(
         one_step = functools.partial(q_and_ok, max_steps=1, throw=False)
         dq, (_, ok) = jax.jit(derivative(one_step, has_aux=True))(k)
         assert not bool(ok) and float(dq) == 0.0
+
+
+@eqx.filter_jit
+def _at_rest(truck, road, scenario):
+    """(ok, tire forces [N], q̈ with the unilateral law [m/s²]) at the ride's start state."""
+    x0, ok = jh.initial_state(truck, road, scenario)
+    system = ride_system(truck, road, scenario)
+    n = system.n_dof
+    q = system.full_coordinates(0.0, x0[:n])
+    forces = system.system.tire_forces(0.0, q, jnp.zeros_like(q))
+    return ok, forces, normal_form(system, 0.0)(0.0, x0)[n:]
+
+
+def test_a_front_wheel_over_a_deep_pothole_leaves_the_truck_on_three_wheels():
+    # the front-left wheel over a 1.5 m deep pothole at the start: with every tire in contact
+    # (the first pass) the diagonally opposite rear-right tire would pull; the active set
+    # releases it, and the truck rests on three wheels
+    truck = jh.SpatialDumpTruck()
+    front_left = float(truck.contact_offsets()[0])
+    scenario = jh.Scenario(speed=10.0)
+    loads = {}
+    for depth in (1.5, 0.0):  # the pothole, and no pothole (one program for both)
+        road = jh.make_road(jh.CosineBump(-depth, 1.0, front_left - 0.5), track="left")
+        ok, loads[depth], qdd = _at_rest(truck, road, scenario)
+        assert bool(ok)
+        # at rest with the unilateral law itself: Newton stops at |q̈| <= atol = 1e-10 m/s²
+        # (max norm), and evaluating q̈ rounds at eps x 5e5 N / 4e3 kg ~ 3e-14 m/s²
+        assert float(jnp.max(jnp.abs(qdd))) <= 1e-10 + 1e-13, qdd
+    assert loads[1.5][3] == 0.0 and np.all(loads[1.5][:3] > 0.0)  # FL, FR, RL, RR
+    # both carry the weight: |q̈| <= 1e-10 m/s² leaves at most ~1e-5 N of 9e5 N unbalanced
+    np.testing.assert_allclose(loads[1.5].sum(), loads[0.0].sum(), rtol=1e-10)
+    # one pass alone (every tire in contact) is not settled: a failure, not a tire that pulls
+    hole = jh.make_road(jh.CosineBump(-1.5, 1.0, front_left - 0.5), track="left")
+    eq, _ = eqx.filter_jit(contact_static_equilibrium)(ride_system(truck, hole, scenario),
+                                                       max_passes=1, throw=False)  # fmt: skip
+    assert eq.result != optx.RESULTS.successful

@@ -7,6 +7,8 @@ import jax.tree_util as jtu
 import lineax as lx
 import optimistix as optx
 
+from jaxtyping import Array
+
 from .._custom_types import Coordinates, ScalarLike
 from .._mechanics.constraints import AbstractConstrainedSystem, constrained_accelerations
 from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix, mass_matrix
@@ -51,9 +53,67 @@ def static_equilibrium(
     t = jnp.asarray(t, dtype=float)
     q0 = jnp.zeros(system.n_dof) if q_guess is None else jnp.asarray(q_guess, dtype=float)
     options = dict(rtol=rtol, atol=atol, max_steps=max_steps, throw=throw)
-    q, code = _root(system, t, jax.lax.stop_gradient(q0), **options)
+    q, code = _newton(*_without_tangents((system, t)), jax.lax.stop_gradient(q0), **options)
+    return _equilibrium(system, t, q, code)
+
+
+def contact_static_equilibrium(
+    system: AbstractLagrangianSystem,
+    t: ScalarLike = 0.0,
+    *,
+    max_passes: int = 4,
+    rtol: float = 1e-12,
+    atol: float = 1e-10,
+    max_steps: int = 64,
+    throw: bool = True,
+) -> tuple[Equilibrium, Array]:
+    """(equilibrium, contact modes) of a system with one-sided contacts (`contact_guards`).
+
+    Newton's method (`static_equilibrium`) with each contact's state held: first every contact
+    engaged (as bilateral tires: each has its stiffness, so the Jacobian is regular), then in
+    the states the last solution has, until they agree (an active-set iteration of at most
+    `max_passes` passes; where they never agree the result is a failure). One Newton loop in
+    the program for all passes; the derivative is that of the last pass's held states, which
+    the unilateral law has near the solution.
+    """
+    t = jnp.asarray(t, dtype=float)
+    frozen, t_frozen = _without_tangents((system, t))
+    zero = jnp.zeros(system.n_dof)
+    options = dict(rtol=rtol, atol=atol, max_steps=max_steps, throw=throw)
+
+    def modes_at(q):
+        return frozen.contact_guards(t_frozen, q, zero) > 0
+
+    def unsettled(carry):
+        passes, q, mode, next_mode, code = carry
+        return (passes == 0) | ((passes < max_passes) & jnp.any(mode != next_mode))
+
+    def solve_pass(carry):
+        passes, q, _, mode, _ = carry
+        q, code = _newton(frozen.with_contact_modes(mode), t_frozen, q, **options)
+        return passes + 1, q, mode, modes_at(q), code
+
+    engaged = jnp.ones_like(modes_at(zero))
+    start = (0, zero, engaged, engaged, jnp.asarray(optx.RESULTS.successful._value))
+    _, q, mode, next_mode, code = jax.lax.while_loop(unsettled, solve_pass, start)
+    settled = jnp.all(mode == next_mode)
+    if throw:
+        q = eqx.error_if(q, ~settled, "the contacts' states at the static equilibrium did not "
+                         "settle (each pass's solution switches a contact again)")  # fmt: skip
+    code = jnp.where(settled, code, optx.RESULTS.nonlinear_divergence._value)
+    return _equilibrium(system.with_contact_modes(mode), t, q, code), mode
+
+
+def _without_tangents(tree):
+    """`tree` with its floating arrays under stop_gradient (the solve is not differentiated:
+    `_equilibrium` attaches its derivative)."""
+    arrays, rest = eqx.partition(tree, eqx.is_inexact_array)
+    return eqx.combine(jax.lax.stop_gradient(arrays), rest)
+
+
+def _equilibrium(system, t, q, code) -> Equilibrium:
     result = type(optx.RESULTS.successful)(code, optx.RESULTS)  # the code back as optx.RESULTS
-    return Equilibrium(q, result)
+    return Equilibrium(_at_root(system, t, q, code), result)
 
 
 def _mass_constant(system: AbstractLagrangianSystem, t, q, *, check: bool):
@@ -89,21 +149,21 @@ def _newton(system, t, q0, *, rtol, atol, max_steps, throw):
 
 
 @eqx.filter_custom_jvp
-def _root(system, t, q0, *, rtol, atol, max_steps, throw):
-    """(q*, result code) of `_newton`, with the implicit-function derivative below."""
-    return _newton(system, t, q0, rtol=rtol, atol=atol, max_steps=max_steps, throw=throw)
+def _at_root(system, t, q, code):
+    """q, a root of `_residual` found by `_newton` (`code` its result), with the
+    implicit-function derivative below: the solve itself is never differentiated."""
+    return q
 
 
-@_root.def_jvp
-def _root_jvp(primals, tangents, *, rtol, atol, max_steps, throw):
+@_at_root.def_jvp
+def _at_root_jvp(primals, tangents):
     """q̇* = −(∂r/∂q)⁺ (∂r/∂p ṗ + ∂r/∂t ṫ) at the root (the pseudo-inverse: a velocity-only
     constraint leaves directions without stiffness, kept at the guess as Newton's SVD steps do).
     Where no root was found the tangent is 0 and the run is flagged by its `result`: a failed
     design is data, never an error from a linear solve on a non-finite Jacobian. Linear in the
     tangents, so reverse mode transposes it."""
-    system, t, q0 = primals
+    system, t, q, code = primals
     system_dot, t_dot = tangents[0], tangents[1]
-    q, code = _newton(system, t, q0, rtol=rtol, atol=atol, max_steps=max_steps, throw=throw)
     ok = code == optx.RESULTS.successful._value
     constant = _mass_constant(system, t, q, check=False)
     J = jax.jacfwd(lambda x: _residual(system, t, x, constant))(q)
@@ -119,5 +179,5 @@ def _root_jvp(primals, tangents, *, rtol, atol, max_steps, throw):
         q_dot = -jnp.linalg.pinv(J) @ r_dot
     else:
         q_dot = -jnp.linalg.solve(J, r_dot)
-    return (q, code), (jnp.where(ok, q_dot, 0.0), None)
+    return q, jnp.where(ok, q_dot, 0.0)
 

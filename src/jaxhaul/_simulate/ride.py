@@ -1,6 +1,5 @@
 """Ride runs: a vehicle on a road under a scenario, from static equilibrium, with outputs."""
 
-import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -21,7 +20,7 @@ from .._mechanics.system import AbstractLagrangianSystem
 from .._road.base import Road
 from .._vehicle.base import AbstractRideVehicle
 from .._vehicle.ride_system import RideSystem, make_ride_system, on_road_input, road_input_at
-from .equilibrium import static_equilibrium
+from .equilibrium import contact_static_equilibrium, static_equilibrium
 from .integrate import integrate, integrate_shared
 from .settings import Scenario, SolverSettings
 from .status import MASS_NOT_SPD, NO_EQUILIBRIUM, NON_FINITE, OK
@@ -49,8 +48,8 @@ def _held_longitudinal(vehicle, road, scenario):
 def initial_state(vehicle: AbstractRideVehicle, road: Road, scenario: Scenario, *, throw=True):
     """(x0, ok): static equilibrium at t = 0 as a state (q, q̇) of `ride_system`'s system.
 
-    Solved first with bilateral tires (linear in q for small angles), then polished with the
-    vehicle's own tire contact. A free X is held at x0 for the solve and released at `speed`.
+    Solved with every unilateral tire in contact first (linear in q for small angles), then
+    with the contacts that solution has (`contact_static_equilibrium`). A free X is held at x0 for the solve and released at `speed`.
     A constrained vehicle's rates are then made consistent with its constraints, X at its speed
     (`project_velocities`: a wheel spin tied to X starts at its rolling speed).
     """
@@ -59,10 +58,13 @@ def initial_state(vehicle: AbstractRideVehicle, road: Road, scenario: Scenario, 
     def equilibrium_system(v):
         return _held_longitudinal(v, road, scenario) if free_x else ride_system(v, road, scenario)
 
-    bilateral = dataclasses.replace(vehicle, tire_contact="bilateral")
-    guess = static_equilibrium(equilibrium_system(bilateral), throw=throw)
-    eq = static_equilibrium(equilibrium_system(vehicle), q_guess=guess.q, throw=throw)
-    ok = (guess.result == optx.RESULTS.successful) & (eq.result == optx.RESULTS.successful)
+    held = equilibrium_system(vehicle)
+    zero = jnp.zeros(held.n_dof)
+    if held.contact_guards(0.0, zero, zero) is None:  # nothing switches: one Newton solve
+        eq = static_equilibrium(held, throw=throw)
+    else:
+        eq, _ = contact_static_equilibrium(held, throw=throw)
+    ok = eq.result == optx.RESULTS.successful
     q = eq.q
     qd = jnp.zeros_like(q)
     # the rates the constraints need, with X at its speed (a driven X's is the system's own)
