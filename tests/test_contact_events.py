@@ -19,7 +19,9 @@ from .helpers_solver_bounds import (EPS, central_difference_check, fd_allowance,
                                     local_error, ride_output_noise, ride_outputs)
 
 SETTINGS = jh.SolverSettings(rtol=1e-10, atol=1e-12, contact_events=False)  # steps over switches
-EVENTS = dataclasses.replace(SETTINGS, contact_events=True, checkpoints=20_000)
+# 50 stored states of a run of 855 steps: the reverse pass recomputes nearly every step,
+# and the gradient test below checks that the recomputed steps are the original ones
+EVENTS = dataclasses.replace(SETTINGS, contact_events=True, checkpoints=50)
 BUMP_HEIGHT, BUMP_LENGTH, SPEED = 0.12, 1.0, 10.0
 BUMP = jh.make_road(jh.CosineBump(BUMP_HEIGHT, BUMP_LENGTH, 2.0))  # lifts the wheel off
 SCENARIO = jh.Scenario(speed=SPEED, duration=1.5, save_every=0.005)

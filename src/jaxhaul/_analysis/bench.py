@@ -116,12 +116,8 @@ def bench_run(
     `samples_per_period` samples each with the step size capped at the sample interval, so a
     short return onto the support is not stepped over. With `settings.contact_events` (the
     default) steps also end at each landing and lift-off, and gradients through separation are
-    right: reverse mode stores every step (`checkpoints` = `max_steps` unless given; memory only
-    when differentiating), as recomputed steps can differ from the original ones under `jit`.
-    jit-, vmap- (over frequencies) and grad-safe.
+    right. jit-, vmap- (over frequencies) and grad-safe.
     """
-    if settings.checkpoints is None:
-        settings = dataclasses.replace(settings, checkpoints=settings.max_steps)
     frequency = jnp.asarray(frequency, dtype=float)
     road = bench_support(amplitude)
     scenario = Scenario(speed=bench_speed(frequency))

@@ -97,10 +97,9 @@ class SolverSettings(eqx.Module):
       and an error where it cannot be. False: off; values stay accurate to the tolerances, but the
       gradient of a run in which a contact switches is then off by up to tens of per cent.
     - `checkpoints`: states stored for reverse-mode gradients (diffrax's
-      `RecursiveCheckpointAdjoint`); None: diffrax's choice, which recomputes steps from a few
-      stored states. Give at least the number of steps a run takes when differentiating through
-      contact changes under `jit`: the recomputed steps can differ from the original ones there,
-      and the gradient with them (docs/bench.md, "Gradients through separation").
+      `RecursiveCheckpointAdjoint`); None: diffrax's choice (about sqrt(2 max_steps)), which
+      recomputes the steps between them. The recomputed steps are the original ones, so this
+      trades memory against time only (docs/bench.md, "Gradients through separation").
     - `adjoint`: "reverse" (default): derivatives by reverse mode (`jax.grad`, `jax.jacrev`);
       "forward": by forward mode only (`jax.jvp`, `jax.jacfwd`; `jax.grad` then raises). For a
       few parameters forward mode is the cheaper one: a 2-parameter Jacobian of a quarter-car
