@@ -21,7 +21,8 @@ P_s by virtual work; the vertical contact is a spring and damper
 (`1/2 k_v delta^2` in Pi, `1/2 c_v delta'^2` in D); flange contact is a one-sided lateral spring
 of the wheelset on the track after the clearance, in Pi (its force is `flange_force`; its
 stiffness is that of flange contact and rail in series), with the track's lateral viscous
-resistance `flange_damping` while engaged.
+resistance `flange_damping` while engaged; each flange's engagement is a contact event
+(`contact_guards`).
 With one wheelset on springs to the ground, linear creep and only (y, yaw) free, these are the
 `wheelset` model's equations term for term (tests/test_general_vehicle.py).
 """
@@ -58,6 +59,7 @@ class AbstractDescribedRailVehicle(AbstractLagrangianSystem):
     speed: eqx.AbstractVar[Float[Array, ""]]
     track: eqx.AbstractVar[AbstractTrack]
     arrays: eqx.AbstractVar[dict | None]
+    contact_mode: eqx.AbstractVar[Array | None]  # flanges held engaged/released (events)
 
     def parts(self) -> DescribedBodies:
         return DescribedBodies(self.description, lambda name: getattr(self, name), self.arrays)
@@ -164,11 +166,34 @@ class AbstractDescribedRailVehicle(AbstractLagrangianSystem):
                 fy = jnp.where(laws == "polach", py, fy)
         return fx, fy
 
+    def contact_guards(self, t, q, qd):
+        """Switching functions of the flanges [m], (2 n_ws,): y_rel - c then -y_rel - c per
+        wheelset, > 0 where that flange is in contact (`flange_force`'s kinks, where the track's
+        `flange_damping` engages): contact events end steps there."""
+        y = self.lateral_positions(t, q)
+        c = self._wheelset("flange_clearance")
+        return jnp.concatenate([y - c, -y - c])
+
+    def with_contact_modes(self, mode):
+        """This vehicle with each flange's contact held at `mode` (bool, `contact_guards`'
+        order): the spring and damping of an engaged flange act whatever the gap, a released
+        one's not at all, over a step between contact events."""
+        return dataclasses.replace(self, contact_mode=mode)
+
+    def _flange_engaged(self, y):
+        """(engaged beyond +c, engaged beyond -c) per wheelset: the held modes, or by the gap."""
+        c = self._wheelset("flange_clearance")
+        if self.contact_mode is None:
+            return y - c > 0, -y - c > 0
+        n = c.shape[0]
+        return self.contact_mode[:n], self.contact_mode[n:]
+
     def flange_energy(self, t, q):
         """1/2 k (|y_rel| - c)^2 beyond the clearance, summed [J]."""
         y = self.lateral_positions(t, q)
         k, c = self._wheelset("flange_stiffness"), self._wheelset("flange_clearance")
-        gap = jnp.maximum(y - c, 0.0) ** 2 + jnp.maximum(-y - c, 0.0) ** 2
+        plus, minus = self._flange_engaged(y)
+        gap = jnp.where(plus, (y - c) ** 2, 0.0) + jnp.where(minus, (-y - c) ** 2, 0.0)
         return 0.5 * jnp.sum(k * gap)
 
     def kinetic_energy(self, t, q, qd):
@@ -195,8 +220,8 @@ class AbstractDescribedRailVehicle(AbstractLagrangianSystem):
         y = self.lateral_positions(t, q)
         (_, yd_t), _ = self._track_inputs(t)
         rate = self._centre_lateral(qd) - yd_t
-        engaged = jnp.abs(y) > self._wheelset("flange_clearance")
-        return jnp.where(engaged, -self._wheelset("flange_damping") * rate, 0.0)
+        plus, minus = self._flange_engaged(y)
+        return jnp.where(plus | minus, -self._wheelset("flange_damping") * rate, 0.0)
 
     def generalized_forces(self, t, q, qd):
         fx, fy = self.creep_forces(t, q, qd)
@@ -235,6 +260,7 @@ def described_rail_vehicle(source, *, class_name: str | None = None, module: str
         "speed": (Float[Array, ""], eqx.field(converter=_f, default=float(speed))),
         "track": (AbstractTrack, eqx.field(default_factory=PerfectTrack)),
         "arrays": (dict | None, eqx.field(default=None)),
+        "contact_mode": (Array | None, eqx.field(default=None)),
     }
     constants = {"coordinate_names": description.coordinate_names,
                  "coordinate_units": description.coordinate_units}  # fmt: skip
