@@ -27,7 +27,8 @@ RAIL_MODELS = {
     "mine-locomotive": "four-axle bogie mine locomotive from its description, 69 coordinates "
                        "(presets/descriptions/mine_locomotive.toml)",
 }  # fmt: skip
-_FIXED = ("speed", "track", "arrays")  # set by the analysis, the [track] table, prepared()
+_FIXED = ("speed", "track", "arrays",  # set by the analysis, the [track] table, prepared()
+          "contact_mode")  # and by contact events (flanges held over a step)
 
 
 @functools.cache
