@@ -34,21 +34,27 @@ rolling resistance, grade or aerodynamic drag.
 """
 
 import abc
+import dataclasses
 
-import diffrax as dfx
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+from jaxtyping import Array
 
 from .._custom_types import Scalar
-from .._force.slip_tire import check_tire_model, lateral_force, slips
+from .._force.slip_tire import (adhesion_margin, check_tire_model, lateral_force, linear_demand,
+                                slips)
 from .._mechanics.constraints import AbstractConstrainedSystem, constrained_normal_form
 from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
-from .._simulate.settings import ADJOINTS
+from .._simulate.contact_events import has_contact_events
+from .._simulate.integrate import solve_field, solver_of
+from .._simulate.settings import ADJOINTS, SolverSettings
 from .derived import G
 from .planar import heading, left_normal, smooth_ramp
 from .turning import rectangle_radii
+
+UNCAPPED = 1e9  # [s]: a dtmax no run reaches (the steps are the error control's alone)
 
 
 def _f(x):
@@ -209,12 +215,18 @@ class ArticulatedVehicle(AbstractArticulated):
     - `C_f`, `C_r` [N/rad]: cornering stiffness of the front / rear axle (both tires).
     - `mu` [-]: tire-road friction coefficient.
     - `tire_model`: "linear" (F = C s up to mu N) or "fiala" (brush model).
+    - `contact_mode`: None, or each axle's range held (True: linear, False: at the friction
+      limit), as over a step between contact events (`with_contact_modes`).
+
+    With the `"linear"` model each axle's friction limit is a contact event (`contact_guards`):
+    steps end where an axle reaches or leaves it, so gradients through saturation are right.
     """
 
     C_f: Scalar = eqx.field(converter=_f, default=7.0e5)
     C_r: Scalar = eqx.field(converter=_f, default=9.4e5)
     mu: Scalar = eqx.field(converter=_f, default=0.6)
     tire_model: str = eqx.field(static=True, default="linear")
+    contact_mode: Array | None = None
 
     def __check_init__(self):
         check_tire_model(self.tire_model)
@@ -228,16 +240,30 @@ class ArticulatedVehicle(AbstractArticulated):
         n_f = G * (self.m_f * (self.L_r + self.d_f) + self.m_r * (self.L_r - self.d_r)) / wheelbase
         return n_f, (self.m_f + self.m_r) * G - n_f
 
+    def _lateral_slips(self, t, q, qd):
+        """(s_y front, s_y rear): each axle centre's lateral slip (free rolling)."""
+        return tuple(slips(v_x, v_y, v_x)[1] for v_x, v_y in self.axle_velocities_body(t, q, qd))
+
     def lateral_tire_forces(self, t, q, qd):
         """(F_y front, F_y rear) [N], in each body's frame (positive to the left)."""
-        loads = self.static_axle_loads()
-        forces = []
-        for (v_x, v_y), load, c in zip(
-            self.axle_velocities_body(t, q, qd), loads, (self.C_f, self.C_r)
-        ):
-            _, s_y = slips(v_x, v_y, v_x)
-            forces.append(lateral_force(s_y, load, c, self.mu, self.tire_model))
-        return tuple(forces)
+        modes = (None, None) if self.contact_mode is None else tuple(self.contact_mode)
+        return tuple(lateral_force(s_y, load, c, self.mu, self.tire_model, mode)
+                     for s_y, load, c, mode in zip(self._lateral_slips(t, q, qd),
+                                                   self.static_axle_loads(),
+                                                   (self.C_f, self.C_r), modes))  # fmt: skip
+
+    def contact_guards(self, t, q, qd):
+        """Each axle's adhesion margin 1 − |C s_y| / (mu N) [-] (`slip_tire.adhesion_margin`,
+        > 0 in the linear range) with the `"linear"` model; None with the brush model, which
+        reaches its limit smoothly."""
+        if self.tire_model != "linear":
+            return None
+        return jnp.stack([adhesion_margin(linear_demand(0.0, s_y, 0.0, c), self.mu * load)
+                          for s_y, load, c in zip(self._lateral_slips(t, q, qd),
+                                                  self.static_axle_loads(), (self.C_f, self.C_r))])
+
+    def with_contact_modes(self, mode) -> "ArticulatedVehicle":
+        return dataclasses.replace(self, contact_mode=mode)
 
     def generalized_forces(self, t, q, qd):
         return self.axle_forces_q(
@@ -332,15 +358,17 @@ def initial_state(vehicle: AbstractArticulated, speed):
 
 def _solve(vehicle, speed, duration, n_saves, rtol, atol, baumgarte, max_steps,
            adjoint="reverse"):  # fmt: skip
+    """The run through the one solve (`solve_field`), with the stiff tires' friction limits as
+    contact events; steps set by the error control alone (not capped at the save interval)."""
     field = articulated_field(vehicle, baumgarte)
     ts = jnp.linspace(0.0, 1.0, n_saves) * duration
-    sol = dfx.diffeqsolve(
-        dfx.ODETerm(lambda t, y, args: field(t, y)), dfx.Tsit5(scan_kind="bounded"), t0=0.0,
-        t1=ts[-1], dt0=None,
-        y0=initial_state(vehicle, speed), saveat=dfx.SaveAt(ts=ts),
-        stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
-        max_steps=max_steps, adjoint=ADJOINTS[adjoint](),
-    )  # fmt: skip
+    y0 = initial_state(vehicle, speed)
+    settings = SolverSettings(rtol=rtol, atol=atol, max_steps=max_steps, adjoint=adjoint,
+                              dtmax=UNCAPPED)  # fmt: skip
+    constrained = isinstance(vehicle, AbstractConstrainedSystem)
+    sol = solve_field(field, ts, y0, settings, throw=True,
+                      events=has_contact_events(field, 0.0, y0),
+                      solver=solver_of(settings, constrained=constrained))  # fmt: skip
     return field, ts, sol.ys
 
 

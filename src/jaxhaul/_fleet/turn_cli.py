@@ -48,7 +48,8 @@ RIGID_STATIC = ("steering", "tire_model")
 ARTICULATED_INPUTS = ("gamma_final", "ramp_time", "drive_f", "drive_r", "speed_gain",
                       "target_speed")  # fmt: skip
 ARTICULATED_FIELDS = (*(f.name for f in dataclasses.fields(ArticulatedVehicle)
-                        if f.name not in ARTICULATED_INPUTS), "wheels")  # fmt: skip
+                        if f.name not in (*ARTICULATED_INPUTS, "contact_mode")),
+                      "wheels")  # fmt: skip (contact_mode: held by contact events)
 ARTICULATED_STATIC = ("tire_model", "wheels")
 BODY_KEYS = ("front_overhang", "rear_overhang", "width")
 

@@ -45,10 +45,23 @@ def slips(v_x, v_y, rim_speed, v_min=V_MIN):
     return (rim_speed - v_x) / speed, v_y / speed
 
 
-def saturation_ratio(phi, capacity, model: str):
+def adhesion_margin(phi, capacity):
+    """1 − phi / (mu N) [-], > 0 where a `"linear"` tire is in its linear range: the switching
+    function of its friction limit (contact events end steps where it crosses zero). The brush
+    law reaches mu N with zero slope and zero curvature: nothing there needs an event."""
+    return 1.0 - phi / jnp.maximum(capacity, 1e-12)
+
+
+def saturation_ratio(phi, capacity, model: str, mode=None):
     """F / phi: the saturated force over the linear one, for `phi` >= 0 and capacity `mu N` [N]
-    (1 in the linear range)."""
+    (1 in the linear range). `mode` (`"linear"` only; True in the linear range): the range held
+    fixed, as over a step between contact events: 1, or mu N / phi (the force at its limit).
+    """
     capacity = jnp.maximum(capacity, 1e-12)  # a wheel that carries no load transmits nothing
+    if mode is not None:
+        if model != "linear":
+            raise ValueError("a held friction range is for the \"linear\" tire model only")
+        return jnp.where(mode, 1.0, capacity / phi)
     lam = phi / (3.0 * capacity)
     saturated = 1.0 / (3.0 * jnp.maximum(lam, 1.0 / 3.0 if model == "linear" else 1.0))
     if model == "linear":
@@ -57,15 +70,22 @@ def saturation_ratio(phi, capacity, model: str):
     return jnp.where(lam < 1.0, 1.0 - lam_in + lam_in**2 / 3.0, saturated)
 
 
-def slip_forces(s_x, s_y, normal_load, c_x, c_y, mu, model: str):
+def linear_demand(s_x, s_y, c_x, c_y):
+    """phi [N]: the linear force the slips ask for (floored, so its derivative stays finite at
+    zero slip)."""
+    return jnp.sqrt((c_x * s_x) ** 2 + (c_y * s_y) ** 2 + _PHI_FLOOR**2)
+
+
+def slip_forces(s_x, s_y, normal_load, c_x, c_y, mu, model: str, mode=None):
     """(F_x, F_y) [N] in the wheel frame from the slips, the normal load N [N] (>= 0), the
-    stiffnesses and the friction coefficient; |(F_x, F_y)| <= mu N."""
+    stiffnesses and the friction coefficient; |(F_x, F_y)| <= mu N (`mode`:
+    `saturation_ratio`'s held range)."""
     fx_lin, fy_lin = c_x * s_x, -c_y * s_y
-    phi = jnp.sqrt(fx_lin**2 + fy_lin**2 + _PHI_FLOOR**2)
-    ratio = saturation_ratio(phi, mu * jnp.maximum(normal_load, 0.0), model)
+    phi = linear_demand(s_x, s_y, c_x, c_y)
+    ratio = saturation_ratio(phi, mu * jnp.maximum(normal_load, 0.0), model, mode)
     return ratio * fx_lin, ratio * fy_lin
 
 
-def lateral_force(s_y, normal_load, c_y, mu, model: str):
+def lateral_force(s_y, normal_load, c_y, mu, model: str, mode=None):
     """F_y [N] of a free-rolling tire (no longitudinal slip) at lateral slip `s_y`."""
-    return slip_forces(jnp.zeros_like(s_y), s_y, normal_load, 0.0, c_y, mu, model)[1]
+    return slip_forces(jnp.zeros_like(s_y), s_y, normal_load, 0.0, c_y, mu, model, mode)[1]
