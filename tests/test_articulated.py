@@ -199,8 +199,14 @@ def test_mass_matrix_spd_and_not_constant():
         assert float(jnp.max(jnp.abs(dM_dt))) > 1e2
 
 
+# mu = 0.3: the front axle reaches its friction limit in the ramp and leaves it again (15 of
+# the 41 samples beyond it, adhesion margin down to -1.7), so the derivatives below cross two
+# contact events of the linear tire model
+SATURATING = ArticulatedVehicle(mu=0.3)
+
+
 def _radius_of_L_f(adjoint):
-    base = ArticulatedVehicle()
+    base = SATURATING
 
     def radius(L_f):
         vehicle = eqx.tree_at(lambda v: v.L_f, base, L_f)
@@ -216,8 +222,9 @@ def _central_difference(L_f=1.6, rel_step=1e-4):
     return (float(radius(jnp.asarray(L_f + h))) - float(radius(jnp.asarray(L_f - h)))) / (2 * h)
 
 
-# d R_front / d L_f of the stiff-tire model at speed (slip included), through the adaptive
-# solve, against central differences with h = 1e-4 L_f: the truncation error is
+# d R_front / d L_f of the stiff-tire model at speed (slip and the front axle's friction limit
+# included, `SATURATING`), through the adaptive solve, against central differences with
+# h = 1e-4 L_f: the truncation error is
 # h^2 R_fff / 6 ~ (h / L_f)^2 ~ 1e-8 relative (R varies on the scale L_f), and the solver's
 # noise is rtol R / h ~ 1e-9 x 6 m / 1.6e-4 m ~ 4e-5 m/m on a derivative ~ 1.5, i.e. ~2.5e-5
 # relative: rel 1e-4. The kinematic value, cot(g) = 1.73, is a sanity bound (rel 0.25: slip
@@ -229,6 +236,9 @@ def test_forward_mode_derivative_of_radius_against_central_differences(stiff):
     # mode (diffrax ForwardMode, jax.jvp: about half the compile), the same central differences.
     radius = _radius_of_L_f("forward")
     _, tangent = jax.jit(lambda x: jax.jvp(radius, (x,), (jnp.ones_like(x),)))(jnp.asarray(1.6))
+    run = steady_turn_articulated(SATURATING, FAST, GAMMA, radius="circle")  # the differences'
+    margin = jax.vmap(run["vehicle"].contact_guards)(run["ts"], run["q"], run["qd"])[:, 0]
+    assert float(margin.min()) < 0.0 < float(margin[-1])  # saturates, then grips again
     assert float(tangent) == pytest.approx(_central_difference(), rel=1e-4)
     assert float(tangent) == pytest.approx(1.0 / math.tan(GAMMA), rel=0.25)
 
