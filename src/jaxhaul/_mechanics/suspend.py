@@ -111,6 +111,9 @@ class SuspendedSystem(AbstractLagrangianSystem):
     def with_contact_modes(self, mode):
         return dataclasses.replace(self, system=self.system.with_contact_modes(mode))
 
+    def smoothing_rate(self):
+        return self.system.smoothing_rate()
+
     def has_constant_mass_matrix(self) -> bool:
         # T(q_full(t), q̇_full) keeps a constant M and gains only terms constant in t and q when the
         # prescribed velocity is constant, so the mixed terms still vanish.

@@ -5,6 +5,7 @@ from collections.abc import Callable
 
 import diffrax as dfx
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
@@ -14,7 +15,7 @@ from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
 from .contact_events import WrappedController, contact_event_parts, has_contact_events
 from .fused_rk import FusedERK
-from .settings import SolverSettings
+from .settings import IMPLICIT_METHODS, SolverSettings
 
 
 class Trajectory(eqx.Module):
@@ -123,21 +124,56 @@ class CappedFrom(WrappedController):
         return accept, next_t0, self._clip(next_t0, next_t1), jump, state, result
 
 
+# largest |h λ| of an explicit step at a regularised switch's rate λ: half each method's real
+# stability interval (3.51, 3.31, 5.17 and 2.0, from diffrax's tableaus), where its step
+# factor R(h λ) on that mode is 0.18, 0.20, 0.075 and 0.50 (exact e^{h λ}: 0.17, 0.19, 0.076,
+# 0.37), falling monotonically from 1 at h λ = 0 (tests/test_narrow_friction_gradient.py)
+SMOOTHING_STEP = {"tsit5": 1.75, "dopri5": 1.65, "dopri8": 2.58, "heun": 1.0}
+
+
+def smoothing_step_cap(system, method: str = "tsit5") -> Array | None:
+    """The longest step [s] of the explicit `method` at `system`'s fastest regularised switch,
+    `SMOOTHING_STEP[method]` / `smoothing_rate()` (inf at rate 0), or None when the system
+    declares none or the method is implicit.
+
+    Where dry friction sticks, the relative motion decays at λ = P / (v_f m). Left to itself, an
+    explicit method's error control steps there at the edge of its stability region, where its
+    factor R(h λ) on that mode nears -1: the state stays within tolerance, since that mode's
+    share of it is nil, but the state's derivative is the same method applied to the
+    variational equation, whose forcing keeps exciting the mode, and it never decays. The
+    error control does not see it; reverse mode through Tsit5 gave the wrong sign at v_f = 1e-4
+    m/s (docs/lipschitz_failures.md). At half the stability interval the mode is damped by
+    R ≤ 0.5 per step, as in the exact solution, and the derivative is right (measured at
+    |h λ| = 1, 2, 2.5 and 3 alike). A step size, so never differentiated."""
+    rate = system.smoothing_rate()
+    if rate is None or method in IMPLICIT_METHODS:  # implicit: stable at any h λ ≤ 0
+        return None
+    rate = jax.lax.stop_gradient(jnp.asarray(rate, dtype=float))
+    positive = rate > 0
+    return jnp.where(positive, SMOOTHING_STEP[method] / jnp.where(positive, rate, 1.0), jnp.inf)
+
+
 def solve_field(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False,
-                solver=None, settle=False):
+                solver=None, settle=False, step_cap=None):
     """The diffrax solve of x' = `field`(t, x) from y0, saved at `ts`: `settings`' method (or
     `solver`), tolerances and adjoint, steps capped at `settings.dtmax` (None: the save
     interval; with `settle`, only from ts[0] on), contact `events` if asked: the solve behind
-    every ride, rail and car run."""
+    every ride, rail and car run. An explicit method's steps are also capped, throughout, at
+    `step_cap` [s] (None: `smoothing_step_cap` of `field.system`, where the field has one)."""
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]
+    if step_cap is None and hasattr(field, "system"):
+        step_cap = smoothing_step_cap(field.system, settings.method)
+    if step_cap is not None and dtmax is not None:
+        dtmax = jnp.minimum(dtmax, step_cap)
     controller_norm = {} if norm is None else dict(norm=norm)
     term = dfx.ODETerm(lambda t, y, args: field(t, y))
     solver = solver_of(settings) if solver is None else solver
     settling = settle and dtmax is not None  # from t0 to ts[0] uncapped (`integrate`'s t0)
     controller = dfx.PIDController(
-        rtol=settings.rtol, atol=settings.atol, dtmax=None if settling else dtmax,
+        rtol=settings.rtol, atol=settings.atol,
+        dtmax=step_cap if settling or dtmax is None else dtmax,
         **controller_norm,
     )  # fmt: skip
     if settling:
@@ -165,6 +201,7 @@ def integrate_shared(
     ts: Float[Array, " n_time"],
     x0s: Float[Array, "n_design n_state"],
     settings: SolverSettings = SolverSettings(),
+    step_cap=None,
 ) -> Trajectory:
     """Integrate a batch of designs as one system X' = F(t, X), X of shape (n_design, 2 n_dof).
 
@@ -174,9 +211,11 @@ def integrate_shared(
     stage for the batch. The trade-off: a design's steps, and so its rounding, depend on the
     other designs in the batch (results agree with `integrate` to the tolerance, not bit for
     bit), and one stiff design sets the step for all. Never raises: failures are in `result`.
+    `step_cap` [s]: the batch's `smoothing_step_cap` (the smallest of its designs'), or None.
     """
     n = x0s.shape[-1] // 2
-    solution = solve_field(batch_field, ts, x0s, settings, throw=False, norm=worst_design_rms)
+    solution = solve_field(batch_field, ts, x0s, settings, throw=False, norm=worst_design_rms,
+                           step_cap=step_cap)  # fmt: skip
     ys = jnp.moveaxis(solution.ys, 0, 1)  # (n_design, n_time, n_state)
     return Trajectory(
         ts, ys[..., :n], ys[..., n:], solution.result, solution.stats["num_accepted_steps"]

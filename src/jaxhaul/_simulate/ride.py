@@ -21,7 +21,7 @@ from .._road.base import Road
 from .._vehicle.base import AbstractRideVehicle
 from .._vehicle.ride_system import RideSystem, make_ride_system, on_road_input, road_input_at
 from .equilibrium import contact_static_equilibrium, static_equilibrium
-from .integrate import integrate, integrate_shared
+from .integrate import integrate, integrate_shared, smoothing_step_cap
 from .settings import Scenario, SolverSettings
 from .status import MASS_NOT_SPD, NO_EQUILIBRIUM, NON_FINITE, OK
 
@@ -238,7 +238,10 @@ def simulate_ride_shared(
         return jax.vmap(one)(params, constants, xs, inputs)
 
     ts = scenario.save_times()
-    traj = integrate_shared(batch_field, ts, x0s, settings)
+    # each design's step cap at its regularised switches (None: none), the batch's the smallest
+    caps = jax.vmap(lambda p: smoothing_step_cap(system_of(p), settings.method))(params)
+    traj = integrate_shared(batch_field, ts, x0s, settings,
+                            step_cap=None if caps is None else jnp.min(caps))  # fmt: skip
     xs = jnp.concatenate([traj.q, traj.qd], axis=-1)
 
     def solution(p, constant, xs_, eq_ok):

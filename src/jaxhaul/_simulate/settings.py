@@ -19,6 +19,7 @@ METHODS = {
     "heun": dfx.Heun,
     "kvaerno5": dfx.Kvaerno5,
 }
+IMPLICIT_METHODS = ("kvaerno5",)  # stable at any step on decaying modes (L-stable)
 
 
 def _f(x):

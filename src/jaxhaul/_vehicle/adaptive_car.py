@@ -38,7 +38,7 @@ from jaxtyping import Array, Bool, Float
 
 from .._force.suspension import (
     adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
-    progressive_spring_energy, torsional_energy,
+    dry_friction_lipschitz, progressive_spring_energy, torsional_energy,
 )  # fmt: skip
 from .._force.tire import (
     check_contact, contact_guard, tire_damper_force, tire_elastic_energy, tire_force,
@@ -166,6 +166,18 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         delta, rate = deflection_rate(self.tire_compression, t, q, qd)
         k_t, c_t = self._rates()
         return contact_guard(delta, rate, k_t, c_t)
+
+    def smoothing_rate(self):
+        """The faster axle's (P_i / w)(1 / M_i + 1 / M_p + L_i² / J_theta) [1/s]: the decay rate
+        of its suspension travel where its dry friction sticks (w = `SIGN_WIDTH`, the inverse
+        mass that of the wheel against the body at the axle). The driveline's friction torques
+        and the rolling resistance are left out: they switch only where the car stands still,
+        which a ride at speed never reaches."""
+        c = self.car
+        inverse_mass = (jnp.stack([1.0 / c.M1, 1.0 / c.M2]) + 1.0 / c.M_p
+                        + jnp.stack([c.L1, c.L2]) ** 2 / c.J_theta)  # fmt: skip
+        friction = jnp.stack([c.friction_1, c.friction_2])
+        return jnp.max(dry_friction_lipschitz(friction, SIGN_WIDTH) * inverse_mass)
 
     def with_contact_modes(self, mode) -> "AdaptiveCarSystem":
         """This system with each tire's contact state held at `mode` (bool, front and rear)."""

@@ -100,6 +100,11 @@ class AbstractRideVehicle(eqx.Module):
     def positive_parameters(self) -> dict[str, Float[Array, "..."]]:
         """Parameters that must be > 0 (masses, inertias, lengths), by name, for validation."""
 
+    def smoothing_rate(self) -> Scalar | None:
+        """The largest decay rate [1/s] of the vehicle's regularised switches, None without any
+        (`AbstractLagrangianSystem.smoothing_rate`)."""
+        return None
+
     def constraint_matrix(self, q: Coordinates) -> Float[Array, "n_constraint n_dof"]:
         """A(q), one row per name in `constraint_names`: the constraints A(q) q̇ = 0 (only for a
         vehicle with constraints)."""

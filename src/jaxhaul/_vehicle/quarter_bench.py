@@ -8,7 +8,7 @@ from .._road.base import make_road, Road
 from .._road.profiles import Harmonic
 from .._force.suspension import (
     adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
-    progressive_spring_energy,
+    dry_friction_lipschitz, progressive_spring_energy,
 )  # fmt: skip
 from .quarter_car import QuarterCar
 
@@ -66,6 +66,13 @@ class QuarterBench(QuarterCar):
     def positive_parameters(self):
         return {**super().positive_parameters(), "control_width": self.control_width,
                 "friction_width": self.friction_width}  # fmt: skip
+
+    def smoothing_rate(self):
+        """(P / v_f)(1 / m_s + 1 / m_u) [1/s]: the decay rate of the suspension's travel where
+        the dry friction sticks (|ṡ| < v_f, a damper of P / v_f N s/m between the masses)."""
+        return dry_friction_lipschitz(self.friction, self.friction_width) * (
+            1.0 / self.m_s + 1.0 / self.m_u
+        )
 
     def suspension_energy(self, s):
         return jnp.sum(progressive_spring_energy(
