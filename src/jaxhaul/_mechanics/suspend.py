@@ -111,8 +111,8 @@ class SuspendedSystem(AbstractLagrangianSystem):
     def with_contact_modes(self, mode):
         return dataclasses.replace(self, system=self.system.with_contact_modes(mode))
 
-    def smoothing_rate(self):
-        return self.system.smoothing_rate()
+    def smoothing_rate(self, t, q, qd):
+        return self.system.smoothing_rate(t, self.full_coordinates(t, q), self.full_velocities(qd))
 
     def has_constant_mass_matrix(self) -> bool:
         # T(q_full(t), q̇_full) keeps a constant M and gains only terms constant in t and q when the

@@ -61,13 +61,14 @@ class AbstractLagrangianSystem(eqx.Module):
         before any step): the same equations, cheaper to evaluate. Default: itself."""
         return self
 
-    def smoothing_rate(self) -> Scalar | None:
-        """The largest decay rate [1/s] of the system's regularised switches, or None (the
-        default) when it has none: dry friction P tanh(ṡ / v_f) sticks as a damper of P / v_f
-        N s/m. An explicit method's steps are capped at 1 / rate (`jaxhaul._simulate.
-        integrate.smoothing_step_cap`): unchecked, its error control steps there at the edge
-        of its stability region, where the state stays within tolerance but its derivative,
-        which the error control never sees, comes out wrong (docs/lipschitz_failures.md)."""
+    def smoothing_rate(self, t: ScalarLike, q: Coordinates, qd: Velocities) -> Scalar | None:
+        """The rate [1/s] of the fastest mode that the system's regularised switches set at
+        this state, or None (the default) when it has none: dry friction P tanh(ṡ / v_f)
+        sticks as a damper of P / v_f N s/m. An explicit method's steps are capped by it
+        (`jaxhaul._simulate.integrate.smoothing_step`): unchecked, its error control steps
+        there at the edge of its stability region, where the state stays within tolerance but
+        its derivative, which the error control never sees, comes out wrong
+        (docs/lipschitz_failures.md)."""
         return None
 
     def contact_guards(self, t: ScalarLike, q: Coordinates, qd: Velocities):

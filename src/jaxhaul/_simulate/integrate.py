@@ -127,30 +127,59 @@ class CappedFrom(WrappedController):
 # largest |h λ| of an explicit step at a regularised switch's rate λ: half each method's real
 # stability interval (3.51, 3.31, 5.17 and 2.0, from diffrax's tableaus), where its step
 # factor R(h λ) on that mode is 0.18, 0.20, 0.075 and 0.50 (exact e^{h λ}: 0.17, 0.19, 0.076,
-# 0.37), falling monotonically from 1 at h λ = 0 (tests/test_narrow_friction_gradient.py)
+# 0.37), falling monotonically from 1 at h λ = 0 (tests/test_narrow_switch_gradients.py)
 SMOOTHING_STEP = {"tsit5": 1.75, "dopri5": 1.65, "dopri8": 2.58, "heun": 1.0}
 
 
-def smoothing_step_cap(system, method: str = "tsit5") -> Array | None:
-    """The longest step [s] of the explicit `method` at `system`'s fastest regularised switch,
-    `SMOOTHING_STEP[method]` / `smoothing_rate()` (inf at rate 0), or None when the system
-    declares none or the method is implicit.
+def smoothing_step(rate, method: str) -> Array:
+    """The longest step [s] of the explicit `method` on a mode decaying (or growing) at `rate`
+    [1/s]: `SMOOTHING_STEP[method]` / |rate| (inf at rate 0).
 
-    Where dry friction sticks, the relative motion decays at λ = P / (v_f m). Left to itself, an
-    explicit method's error control steps there at the edge of its stability region, where its
-    factor R(h λ) on that mode nears -1: the state stays within tolerance, since that mode's
-    share of it is nil, but the state's derivative is the same method applied to the
+    Where a regularised switch is in its narrow layer (dry friction sticking, an adaptive
+    damper switching), the state moves there on a mode of rate λ ~ P / (v_f m). Left to itself,
+    an explicit method's error control steps there at the edge of its stability region, where
+    its factor R(h λ) on that mode nears −1: the state stays within tolerance, since that
+    mode's share of it is nil, but the state's derivative is the same method applied to the
     variational equation, whose forcing keeps exciting the mode, and it never decays. The
-    error control does not see it; reverse mode through Tsit5 gave the wrong sign at v_f = 1e-4
+    error control does not see it: reverse mode through Tsit5 gave the wrong sign at v_f = 1e-4
     m/s (docs/lipschitz_failures.md). At half the stability interval the mode is damped by
     R ≤ 0.5 per step, as in the exact solution, and the derivative is right (measured at
     |h λ| = 1, 2, 2.5 and 3 alike). A step size, so never differentiated."""
-    rate = system.smoothing_rate()
-    if rate is None or method in IMPLICIT_METHODS:  # implicit: stable at any h λ ≤ 0
-        return None
-    rate = jax.lax.stop_gradient(jnp.asarray(rate, dtype=float))
+    rate = jnp.abs(jax.lax.stop_gradient(jnp.asarray(rate, dtype=float)))
     positive = rate > 0
     return jnp.where(positive, SMOOTHING_STEP[method] / jnp.where(positive, rate, 1.0), jnp.inf)
+
+
+def smoothing_step_cap(system, t0, y0, method: str = "tsit5") -> Callable | None:
+    """`(t, y) -> ` the longest step [s] of the explicit `method` at `system`'s regularised
+    switches in state y (`smoothing_step` of its `smoothing_rate`), or None when the system
+    declares none (checked at (t0, y0), at trace time) or the method is implicit (stable at
+    any h λ ≤ 0)."""
+    n = system.n_dof
+    if method in IMPLICIT_METHODS or system.smoothing_rate(t0, y0[:n], y0[n:]) is None:
+        return None
+    return lambda t, y: smoothing_step(system.smoothing_rate(t, y[:n], y[n:]), method)
+
+
+class SmoothingCap(WrappedController):
+    """`controller`'s step sizes, each at most `cap(t, y)` [s] at the time and state it starts
+    from (`smoothing_step_cap`): an explicit method's steps where a regularised switch is in
+    its layer."""
+
+    cap: Callable
+
+    def init(self, terms, t0, t1, y0, dt0, args, func, error_order):
+        t_next, state = self.controller.init(terms, t0, t1, y0, dt0, args, func, error_order)
+        return jnp.minimum(t_next, t0 + self.cap(t0, y0)), state
+
+    def adapt_step_size(self, t0, t1, y0, y1_candidate, args, y_error, error_order,
+                        controller_state):  # fmt: skip
+        accept, next_t0, next_t1, jump, state, result = self.controller.adapt_step_size(
+            t0, t1, y0, y1_candidate, args, y_error, error_order, controller_state
+        )
+        y_next = jnp.where(accept, y1_candidate, y0)
+        return accept, next_t0, jnp.minimum(next_t1, next_t0 + self.cap(next_t0, y_next)), \
+            jump, state, result
 
 
 def solve_field(field, ts, y0, settings, *, throw, norm=None, t0=None, events=False,
@@ -158,27 +187,28 @@ def solve_field(field, ts, y0, settings, *, throw, norm=None, t0=None, events=Fa
     """The diffrax solve of x' = `field`(t, x) from y0, saved at `ts`: `settings`' method (or
     `solver`), tolerances and adjoint, steps capped at `settings.dtmax` (None: the save
     interval; with `settle`, only from ts[0] on), contact `events` if asked: the solve behind
-    every ride, rail and car run. An explicit method's steps are also capped, throughout, at
-    `step_cap` [s] (None: `smoothing_step_cap` of `field.system`, where the field has one)."""
+    every ride, rail and car run. An explicit method's steps are also capped by `step_cap`
+    (t, y) [s] (None: `smoothing_step_cap` of `field.system`, where the field has one)."""
     dtmax = settings.dtmax
     if dtmax is None and ts.shape[0] > 1:
         dtmax = ts[1] - ts[0]
     if step_cap is None and hasattr(field, "system"):
-        step_cap = smoothing_step_cap(field.system, settings.method)
-    if step_cap is not None and dtmax is not None:
-        dtmax = jnp.minimum(dtmax, step_cap)
+        step_cap = smoothing_step_cap(field.system, ts[0] if t0 is None else t0, y0,
+                                      settings.method)  # fmt: skip
     controller_norm = {} if norm is None else dict(norm=norm)
     term = dfx.ODETerm(lambda t, y, args: field(t, y))
     solver = solver_of(settings) if solver is None else solver
     settling = settle and dtmax is not None  # from t0 to ts[0] uncapped (`integrate`'s t0)
     controller = dfx.PIDController(
         rtol=settings.rtol, atol=settings.atol,
-        dtmax=step_cap if settling or dtmax is None else dtmax,
+        dtmax=None if settling else dtmax,
         **controller_norm,
     )  # fmt: skip
     if settling:
         controller = CappedFrom(controller, jnp.asarray(ts[0], dtype=float),
                                 jnp.asarray(dtmax, dtype=float))  # fmt: skip
+    if step_cap is not None:
+        controller = SmoothingCap(controller, step_cap)
     if events:  # steps end at contact switches (contact_events.py); tolerance: atol [m]
         term, solver, controller = contact_event_parts(field, controller, solver, settings.atol)
     return dfx.diffeqsolve(
@@ -211,7 +241,8 @@ def integrate_shared(
     stage for the batch. The trade-off: a design's steps, and so its rounding, depend on the
     other designs in the batch (results agree with `integrate` to the tolerance, not bit for
     bit), and one stiff design sets the step for all. Never raises: failures are in `result`.
-    `step_cap` [s]: the batch's `smoothing_step_cap` (the smallest of its designs'), or None.
+    `step_cap`: (t, X) -> the batch's longest step [s] at its regularised switches (the
+    smallest of its designs' `smoothing_step`), or None.
     """
     n = x0s.shape[-1] // 2
     solution = solve_field(batch_field, ts, x0s, settings, throw=False, norm=worst_design_rms,

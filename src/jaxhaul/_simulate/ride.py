@@ -238,10 +238,15 @@ def simulate_ride_shared(
         return jax.vmap(one)(params, constants, xs, inputs)
 
     ts = scenario.save_times()
-    # each design's step cap at its regularised switches (None: none), the batch's the smallest
-    caps = jax.vmap(lambda p: smoothing_step_cap(system_of(p), settings.method))(params)
-    traj = integrate_shared(batch_field, ts, x0s, settings,
-                            step_cap=None if caps is None else jnp.min(caps))  # fmt: skip
+
+    def design_cap(p, t, x):  # a design's step cap at its regularised switches, None if none
+        return smoothing_step_cap(system_of(p), t, x, settings.method)
+
+    def batch_cap(t, xs):  # the batch's: the smallest of its designs'
+        return jnp.min(jax.vmap(lambda p, x: design_cap(p, t, x)(t, x))(params, xs))
+
+    capped = design_cap(jax.tree.map(lambda a: a[0], params), ts[0], x0s[0]) is not None
+    traj = integrate_shared(batch_field, ts, x0s, settings, step_cap=batch_cap if capped else None)
     xs = jnp.concatenate([traj.q, traj.qd], axis=-1)
 
     def solution(p, constant, xs_, eq_ok):

@@ -38,7 +38,7 @@ from jaxtyping import Array, Bool, Float
 
 from .._force.suspension import (
     adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
-    dry_friction_lipschitz, progressive_spring_energy, torsional_energy,
+    progressive_spring_energy, torsional_energy,
 )  # fmt: skip
 from .._force.tire import (
     check_contact, contact_guard, tire_damper_force, tire_elastic_energy, tire_force,
@@ -167,17 +167,19 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         k_t, c_t = self._rates()
         return contact_guard(delta, rate, k_t, c_t)
 
-    def smoothing_rate(self):
-        """The faster axle's (P_i / w)(1 / M_i + 1 / M_p + L_i² / J_theta) [1/s]: the decay rate
-        of its suspension travel where its dry friction sticks (w = `SIGN_WIDTH`, the inverse
-        mass that of the wheel against the body at the axle). The driveline's friction torques
-        and the rolling resistance are left out: they switch only where the car stands still,
-        which a ride at speed never reaches."""
+    def smoothing_rate(self, t, q, qd):
+        """‖(∂F/∂q̇) M⁻¹ (∂s/∂q)ᵀ‖∞ [1/s] of the axles' switched suspension forces F (adaptive
+        dampers and dry friction, `suspension_forces`) at (q, q̇): a bound on the eigenvalues of
+        their rank-two share of ∂q̈/∂q̇ (M is diagonal). With front friction alone, sticking, it is
+        (P_1 / w)(1/M_1 + 1/M_p + L_1² / J_theta) plus the rear axle's coupling through the
+        body, (P_1 / w)|L_1 L_2 / J_theta − 1/M_p|; w = `SIGN_WIDTH`. The
+        driveline's friction torques and the rolling resistance are left out: they switch only
+        where the car stands still, which a ride at speed never reaches."""
         c = self.car
-        inverse_mass = (jnp.stack([1.0 / c.M1, 1.0 / c.M2]) + 1.0 / c.M_p
-                        + jnp.stack([c.L1, c.L2]) ** 2 / c.J_theta)  # fmt: skip
-        friction = jnp.stack([c.friction_1, c.friction_2])
-        return jnp.max(dry_friction_lipschitz(friction, SIGN_WIDTH) * inverse_mass)
+        J_s = jax.jacfwd(c.suspension_compression)(q)
+        dF = jax.jacfwd(lambda v: self.suspension_forces(q, v, J_s @ v))(qd)
+        share = dF @ (J_s / self._inertia()[None, :]).T
+        return jnp.max(jnp.sum(jnp.abs(share), axis=1))
 
     def with_contact_modes(self, mode) -> "AdaptiveCarSystem":
         """This system with each tire's contact state held at `mode` (bool, front and rear)."""
@@ -194,11 +196,14 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
     def has_constant_mass_matrix(self):
         return True
 
-    def kinetic_energy(self, t, q, qd):
+    def _inertia(self):
+        """The diagonal of M [kg, kg m²], in coordinate order."""
         c = self.car
-        inertia = jnp.stack([c.M_p + c.M1 + c.M2, c.M_p, c.J_theta, c.M1, c.M2, c.J_dv, c.J_sts,
-                             c.J_kp, c.J_g, c.J_k1, c.J_N1, c.J_k2])  # fmt: skip
-        return 0.5 * jnp.sum(inertia * qd**2)
+        return jnp.stack([c.M_p + c.M1 + c.M2, c.M_p, c.J_theta, c.M1, c.M2, c.J_dv, c.J_sts,
+                          c.J_kp, c.J_g, c.J_k1, c.J_N1, c.J_k2])  # fmt: skip
+
+    def kinetic_energy(self, t, q, qd):
+        return 0.5 * jnp.sum(self._inertia() * qd**2)
 
     def tire_compression(self, t, q):
         """δ_i = h(x_i) − eta_i [m] under the front (X + L1) and rear (X − L2) wheels."""

@@ -100,9 +100,9 @@ class AbstractRideVehicle(eqx.Module):
     def positive_parameters(self) -> dict[str, Float[Array, "..."]]:
         """Parameters that must be > 0 (masses, inertias, lengths), by name, for validation."""
 
-    def smoothing_rate(self) -> Scalar | None:
-        """The largest decay rate [1/s] of the vehicle's regularised switches, None without any
-        (`AbstractLagrangianSystem.smoothing_rate`)."""
+    def smoothing_rate(self, q: Coordinates, qd: Velocities) -> Scalar | None:
+        """The rate [1/s] of the fastest mode the vehicle's regularised switches set at this
+        state, None without any (`AbstractLagrangianSystem.smoothing_rate`)."""
         return None
 
     def constraint_matrix(self, q: Coordinates) -> Float[Array, "n_constraint n_dof"]:

@@ -1,6 +1,7 @@
 """The seed-002 bench stand: a quarter car standing on a support that moves up and down."""
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
@@ -8,7 +9,7 @@ from .._road.base import make_road, Road
 from .._road.profiles import Harmonic
 from .._force.suspension import (
     adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
-    dry_friction_lipschitz, progressive_spring_energy,
+    progressive_spring_energy,
 )  # fmt: skip
 from .quarter_car import QuarterCar
 
@@ -67,12 +68,14 @@ class QuarterBench(QuarterCar):
         return {**super().positive_parameters(), "control_width": self.control_width,
                 "friction_width": self.friction_width}  # fmt: skip
 
-    def smoothing_rate(self):
-        """(P / v_f)(1 / m_s + 1 / m_u) [1/s]: the decay rate of the suspension's travel where
-        the dry friction sticks (|ṡ| < v_f, a damper of P / v_f N s/m between the masses)."""
-        return dry_friction_lipschitz(self.friction, self.friction_width) * (
-            1.0 / self.m_s + 1.0 / self.m_u
-        )
+    def smoothing_rate(self, q, qd):
+        """|(∂F/∂q̇) M⁻¹ (∂s/∂q)ᵀ| [1/s] of the suspension's switched force F (adaptive damper
+        and dry friction, `suspension_forces`) at (q, q̇): the one eigenvalue of its rank-one
+        share of ∂q̈/∂q̇, which sets the explicit step's factor on that mode exactly. Where the
+        friction sticks, (P / v_f)(1/m_s + 1/m_u) sech²(ṡ / v_f)."""
+        J_s = jax.jacfwd(self.suspension_compression)(q)[0]
+        dF = jax.jacfwd(lambda v: self.suspension_forces(q, v, J_s[None] @ v)[0])(qd)
+        return jnp.abs(dF @ (J_s / jnp.stack([self.m_s, self.m_u])))
 
     def suspension_energy(self, s):
         return jnp.sum(progressive_spring_energy(

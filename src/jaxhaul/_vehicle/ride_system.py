@@ -128,8 +128,8 @@ class RideSystem(AbstractLagrangianSystem):
         delta, rate = deflection_rate(self.tire_compression, t, q, qd)
         return contact_guard(delta, rate, v.tire_rates(), v.tire_damping())
 
-    def smoothing_rate(self):
-        return self.vehicle.smoothing_rate()
+    def smoothing_rate(self, t, q, qd):
+        return self.vehicle.smoothing_rate(q, qd)
 
     def with_contact_modes(self, mode) -> "RideSystem":
         """This system with each tire's contact state held at `mode` (bool per tire)."""
