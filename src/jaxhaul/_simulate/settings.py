@@ -85,6 +85,9 @@ class SolverSettings(eqx.Module):
       other tolerances (a convergence study) reuse one compiled program.
     - `method`: one of "tsit5" (default), "dopri5", "dopri8", "heun", "kvaerno5" (implicit).
     - `dtmax` [s]: largest step (None: the save interval, so no road feature is stepped over).
+      An explicit method's steps are also capped where a regularised switch (dry friction, an
+      adaptive damper) is in its narrow layer, so derivatives through it are right
+      (`smoothing_rate`; docs/lipschitz_failures.md).
     - `max_steps`: step budget; a run that needs more is flagged, not silently cut.
     - `batch_steps`: how a batch of designs steps. "independent" (default): each design its own
       steps (`vmap` of the solve), so a design's result does not depend on its batch;
