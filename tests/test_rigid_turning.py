@@ -161,6 +161,14 @@ def test_turn_config_preset_family():
      "speed"),
     ({"vehicle": {"model": "rigid-vehicle"}, "scenario": {"speed": 1.0, "steer_deg": 5.0},
       "body": {"width": 2.0}}, r"\[body\] needs all"),
+    # no friction, no lateral force: the steady turn has no meaning (it once answered a front
+    # axle radius of -111.7 m with status 0)
+    ({"vehicle": {"model": "articulated-vehicle", "params": {"mu": 0.0}},
+      "scenario": {"speed": 1.0, "articulation_deg": 30.0}}, r"mu = 0.0: must be > 0"),
+    ({"vehicle": {"preset": "shuttle-car/mean", "overrides": {"mu": 0.0}},
+      "scenario": {"speed": 1.0, "steer_deg": 10.0}}, r"mu = 0.0 \(preset 'shuttle-car/mean'"),
+    ({"vehicle": {"model": "rigid-vehicle", "params": {"m": [1.0e4, -1.0]}},
+      "scenario": {"speed": 1.0, "steer_deg": 5.0}}, r"m = -1.0: must be > 0"),
 ])  # fmt: skip
 def test_turn_config_errors(raw, match):
     with pytest.raises(ConfigError, match=match):

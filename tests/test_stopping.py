@@ -167,6 +167,10 @@ def _config(**tables):
         ({"vehicle": {"preset": "lhd/nope"}}, "lhd/nope"),
         ({"vehicle": {"load": "full"}}, "load"),
         ({"road": {"grade": "steep"}}, "grade"),
+        # percent written for a fraction: -10 is -1000 %, which once answered "no stop"
+        ({"scenario": {"speed": V0, "grade": -10.0}},
+         r"grade = -10.0 is rise over run \(-1000 %\)"),
+        ({"sweep": {"params": {"grade": {"values": [0.1, 12.0]}}}}, r"grade = 12.0"),
         ({"sweep": {"params": {"speed": {"range": [1.0], "points": 3}}}}, "range"),
         ({"proximity": {"detection_distance": 0.0}}, "detection_distance"),
     ],

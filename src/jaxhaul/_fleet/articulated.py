@@ -231,6 +231,14 @@ class ArticulatedVehicle(AbstractArticulated):
     def __check_init__(self):
         check_tire_model(self.tire_model)
 
+    def positive_parameters(self) -> dict:
+        """Parameters that must be > 0, by name: masses, inertias, axle distances, the ramp
+        time, the cornering stiffnesses and the friction coefficient (mu = 0 leaves the
+        vehicle no lateral force, and its steady turn no meaning)."""
+        return {"m_f": self.m_f, "m_r": self.m_r, "I_f": self.I_f, "I_r": self.I_r,
+                "L_f": self.L_f, "L_r": self.L_r, "ramp_time": self.ramp_time,
+                "C_f": self.C_f, "C_r": self.C_r, "mu": self.mu}  # fmt: skip
+
     def static_axle_loads(self):
         """(N_f, N_r) [N]: static axle loads, the vehicle taken as rigid in pitch (the hinge is
         vertical and carries pitch moments) and straight: moments about the rear axle,

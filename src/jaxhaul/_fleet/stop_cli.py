@@ -44,6 +44,7 @@ from .stopping import (
 from .vehicle import expand_preset_names, fleet_vehicle
 
 LOADS = ("loaded", "empty")
+MAX_GRADE = 1.0  # rise over run (45 deg): a grade beyond it is percent written for a fraction
 SWEEPABLE = ("speed", "grade", "delay", "mu", "deceleration", "rolling_resistance", "m_r",
              "split_front")  # fmt: skip
 
@@ -149,6 +150,11 @@ def parse_stop_config(raw: dict) -> StopConfig:
             raise ConfigError(f"[sweep.params] {key}: the [brake] table uses "
                               f"{braking!r} braking")  # fmt: skip
         axes[key] = sweep_values(spec, key)
+    for grade in axes["grade"]:
+        if not abs(grade) <= MAX_GRADE:
+            raise ConfigError(f"[{grade_where}] grade = {grade!r} is rise over run "
+                              f"({100 * grade:g} %): give it as a fraction within "
+                              f"+-{MAX_GRADE:g} (45 deg), e.g. 0.1 for 10 %")  # fmt: skip
     proximity = raw.get("proximity", {})
     _check_keys(proximity, ("detection_distance",), "proximity")
     detection = proximity.get("detection_distance")

@@ -201,6 +201,8 @@ def parse_turn_config(raw: dict) -> TurnConfig:
         else:
             params[key] = sweep_values(spec, key)
     members = _members(model, names, presets, loads, params, body, axes, static)
+    _check_member_params(members, RigidVehicle if model == "rigid-vehicle" else
+                         ArticulatedVehicle)  # fmt: skip
     param_axes = {k: v for k, v in params.items() if k not in static and len(v) > 1}
     return TurnConfig(model, members, {"preset": names, "load": loads, **axes, **param_axes})
 
@@ -231,6 +233,24 @@ def _members(model, names, presets, loads, params, body, axes, static) -> list[d
                             "params": {**base, **fixed, **{k: p[k] for k in numeric}},
                             "body": shape, **{k: p[k] for k in axes}})  # fmt: skip
     return members
+
+
+def _check_member_params(members: list[dict], cls) -> None:
+    """Every member's numbers (preset, overrides and [vehicle.params] merged) finite, and those
+    of `cls().positive_parameters()` > 0: a ConfigError naming the first that is not, and its
+    member, before anything runs."""
+    positive = set(cls().positive_parameters())
+    for member in members:
+        for key, value in member["params"].items():
+            if isinstance(value, str):
+                continue
+            bad = not math.isfinite(value) or (key in positive and value <= 0)
+            if bad:
+                who = f" (preset {member['preset']!r}, {member['load']})" if member["preset"] \
+                    else ""
+                rule = "> 0" if key in positive else "finite"
+                raise ConfigError(f"[vehicle.params] {key} = {value!r}{who}: must be {rule}; "
+                                  f"set it in [vehicle.params] or [vehicle.overrides]")
 
 
 def load_turn_config(path: str | Path) -> TurnConfig:

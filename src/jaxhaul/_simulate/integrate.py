@@ -73,9 +73,8 @@ def integrate(
     events = settings.contact_events is not False and has_contact_events(field, t_start, x0)
     solution = solve_field(field, ts, x0, settings, throw=throw, t0=t_start, events=events,
                       settle=t0 is not None, solver=solver_of(settings, constrained=constrained))
-    return Trajectory(
-        ts, solution.ys[:, :n], solution.ys[:, n:], solution.result, solution.stats["num_accepted_steps"]
-    )
+    ys, steps = solution.ys, solution.stats["num_accepted_steps"]
+    return Trajectory(ts, ys[:, :n], ys[:, n:], solution.result, steps)
 
 
 def solver_of(settings: SolverSettings, *, constrained: bool = False) -> dfx.AbstractSolver:

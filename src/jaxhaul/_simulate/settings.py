@@ -93,11 +93,13 @@ class SolverSettings(eqx.Module):
       steps (`vmap` of the solve), so a design's result does not depend on its batch;
       "shared": the batch as one system, steps sized by the worst design (every design meets
       the tolerances; several times faster on small models, docs/sweeps.md).
-    - `contact_events`: end steps where a unilateral tire lands or lifts off, or a rail flange
-      engages or lets go (to within `atol` [m]), and hold each contact's state over a step, so gradients through contact changes
-      are right (docs/bench.md, "Gradients through separation"). None (default): on wherever a contact can switch and
-      the run supports it (independent steps, constrained systems and the seed-002 car
-      included); off for shared steps, which cannot end at each design's switches. True: on,
+    - `contact_events`: end steps where a unilateral tire lands or lifts off, a rail flange
+      engages or lets go, or an articulated vehicle's axle reaches its friction limit (to within
+      `atol` [m]), and hold each contact's state over a step, so gradients through contact
+      changes are right (docs/bench.md, "Gradients through separation"). None (default): on
+      wherever a contact can switch and the run supports it (independent steps, constrained
+      systems and the seed-002 car included); off for shared steps, which cannot end at each
+      design's switches. True: on,
       and an error where it cannot be. False: off; values stay accurate to the tolerances, but the
       gradient of a run in which a contact switches is then off by up to tens of per cent.
     - `checkpoints`: states stored for reverse-mode gradients (diffrax's
