@@ -177,7 +177,7 @@ def parse_turn_config(raw: dict) -> TurnConfig:
     if other in scenario:
         raise ConfigError(f"[scenario] {other} is for the "
                           f"{'articulated' if other == 'articulation_deg' else 'rigid'} vehicle; "
-                          f"a {model} takes {angle}")  # fmt: skip
+                          f"the {model} takes {angle}")  # fmt: skip
     axes = {"speed": values(scenario, "speed", "scenario", None, positive=True),
             angle: values(scenario, angle, "scenario", None)}  # fmt: skip
     for value in axes[angle]:
