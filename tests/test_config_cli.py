@@ -144,6 +144,18 @@ def test_console_script_lists_models_and_presets():
         assert name in result.stdout
 
 
+def test_version_is_the_installed_packages(capsys):
+    import importlib.metadata
+
+    from jaxhaul._cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    assert capsys.readouterr().out.strip() == f"jaxhaul {importlib.metadata.version('jaxhaul')}"
+    assert importlib.metadata.version("jaxhaul") == jh.__version__  # pyproject and the package
+
+
 def test_sum_road_parts_on_their_own_tracks():
     config = _with(QUARTER, "road", type="sum", grade=0.07, parts=[
         {"type": "harmonic", "amplitude": 0.01, "wavelength": 4.0},

@@ -3,6 +3,7 @@
 import argparse
 import contextlib
 import dataclasses
+import importlib.metadata
 import json
 import os
 import sys
@@ -153,6 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="jaxhaul", description="Differentiable, batched vehicle dynamics in JAX."
     )
+    parser.add_argument("--version", action="version",
+                        version=f"jaxhaul {importlib.metadata.version('jaxhaul')}")  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="the vehicles and presets").set_defaults(func=_cmd_list)
     sim = sub.add_parser("simulate", help="one run (or a batch) from a TOML config")
