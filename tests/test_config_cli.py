@@ -144,6 +144,34 @@ def test_console_script_lists_models_and_presets():
         assert name in result.stdout
 
 
+@pytest.mark.parametrize("table, values, message", [
+    ("vehicle", {"params": {"k_s": []}}, r"k_s is an empty list"),
+    # an integer written out past a float's range (a float's is 1.8e308)
+    ("vehicle", {"params": {"k_t": 10**400}}, r"k_t is beyond the range of a float"),
+    ("scenario", {"duration": 1e7}, r"1e\+09 saved samples; a run keeps at most 1e\+06"),
+    ("scenario", {"save_every": 1e-300}, r"saved samples; a run keeps at most"),
+])  # fmt: skip
+def test_inputs_that_would_crash_or_exhaust_memory_are_refused(table, values, message):
+    with pytest.raises(jh.ConfigError, match=message):
+        jh.parse_config(_with(QUARTER, table, **values))
+
+
+def test_unreadable_files_are_refused_with_their_names(tmp_path):
+    binary = tmp_path / "latin1.toml"
+    binary.write_bytes("[vehicle]\nmodel = \"quarter-car\" # \xe9t\xe9\n".encode("latin-1"))
+    with pytest.raises(jh.ConfigError, match=r"latin1.toml is not UTF-8 text \(byte 0xe9"):
+        jh.load_config(binary)
+    with pytest.raises(jh.ConfigError, match=r"is a folder, not a file"):
+        jh.load_config(tmp_path)
+    (tmp_path / "fake.xlsx").write_text("not a workbook")
+    (tmp_path / "profile.csv").mkdir()
+    for name, message in (("fake.xlsx", "not an XLSX workbook"), ("profile.csv", "is a folder")):
+        raw = _with(QUARTER, "road", type="table", file=name)
+        raw["road"] = {"type": "table", "file": name}
+        with pytest.raises(jh.ConfigError, match=message):
+            jh.parse_config(raw, base_dir=tmp_path)
+
+
 def test_version_is_the_installed_packages(capsys):
     import importlib.metadata
 

@@ -166,6 +166,7 @@ def _config(**tables):
         ({"brake": {"delay": "soon"}}, "delay"),
         ({"vehicle": {"preset": "lhd/nope"}}, "lhd/nope"),
         ({"vehicle": {"load": "full"}}, "load"),
+        ({"vehicle": {"load": []}}, r"load is an empty list"),
         ({"road": {"grade": "steep"}}, "grade"),
         # percent written for a fraction: -10 is -1000 %, which once answered "no stop"
         ({"scenario": {"speed": V0, "grade": -10.0}},
@@ -178,6 +179,13 @@ def _config(**tables):
 def test_config_errors_name_the_field(tables, field):
     with pytest.raises(ConfigError, match=field):
         parse_stop_config(_config(**tables))
+
+
+def test_an_empty_preset_list_is_refused():
+    raw = _config()
+    raw["vehicle"] = {"presets": []}
+    with pytest.raises(ConfigError, match=r"presets is an empty list"):
+        parse_stop_config(raw)
 
 
 def test_config_family_and_msha_delay(batch):

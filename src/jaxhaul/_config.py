@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import jax.random as jr
 import numpy as np
 
+from ._files import read_text
 from ._force.suspension import DAMPER_LAWS
 from ._models import BENCH_MODELS, parameter_defaults, resolve_model
 from ._road.base import make_road, Road
@@ -22,6 +23,9 @@ from ._vehicle.adaptive_car import AdaptiveCar
 from ._vehicle.kinds import AnyVehicle
 from ._vehicle.quarter_bench import bench_speed, bench_support
 from .presets import load_preset
+
+
+MAX_SAVES = 10**6  # saved samples of one run: 1e4 s at 10 ms (a planar truck: ~0.3 GB)
 
 
 class ConfigError(ValueError):
@@ -60,13 +64,18 @@ def _number(table, key, where, default=None, *, positive=False, nonnegative=Fals
     value = table[key]
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(f"[{where}] {key} must be a number; got {value!r}")
-    if not np.isfinite(value):
+    try:
+        number = float(value)  # an integer written out past float's range overflows here
+    except OverflowError as e:
+        raise ConfigError(f"[{where}] {key} is beyond the range of a float (1.8e308); got an "
+                          f"integer of {len(str(value))} digits") from e  # fmt: skip
+    if not np.isfinite(number):
         raise ConfigError(f"[{where}] {key} must be finite; got {value!r}")
-    if positive and value <= 0:
+    if positive and number <= 0:
         raise ConfigError(f"[{where}] {key} must be > 0; got {value!r}")
-    if nonnegative and value < 0:
+    if nonnegative and number < 0:
         raise ConfigError(f"[{where}] {key} must be >= 0; got {value!r}")
-    return float(value)
+    return number
 
 
 def _choice(table, key, where, choices, default):
@@ -121,10 +130,12 @@ def emit_report(report: dict, args, suffix: str, table) -> Path:
 def read_toml(path: str | Path) -> dict:
     """The TOML file's tables, or a ConfigError naming the file and what is wrong."""
     path = Path(path)
-    if not path.exists():
-        raise ConfigError(f"config file not found: {path}")
     try:
-        return tomllib.loads(path.read_text())
+        text = read_text(path, "config file")
+    except ValueError as e:
+        raise ConfigError(str(e)) from e
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from e
 
@@ -215,6 +226,10 @@ def build_vehicle(table: dict):
         raise ConfigError("[vehicle.params] alpha: the grade belongs to the road; set [road] grade")
     _check_keys(params, defaults, "vehicle.params")
     lengths = {k: len(v) for k, v in params.items() if isinstance(v, list)}
+    for key, length in lengths.items():
+        if length == 0:
+            raise ConfigError(f"[vehicle.params] {key} is an empty list: give a number, or a "
+                              f"list of one value per design")  # fmt: skip
     if len(set(lengths.values())) > 1:
         raise ConfigError(f"[vehicle.params] listed designs must have equal lengths; got {lengths}")
     n = next(iter(lengths.values()), None)
@@ -374,6 +389,10 @@ def build_scenario(table: dict, vehicle=None) -> Scenario:
     if save_every > duration:
         raise ConfigError(f"[scenario] save_every ({save_every} s) must not exceed duration "
                           f"({duration} s)")  # fmt: skip
+    if duration / save_every > MAX_SAVES:  # checked before anything is allocated
+        raise ConfigError(f"[scenario] duration / save_every = {duration / save_every:.3g} saved "
+                          f"samples; a run keeps at most {MAX_SAVES:.0e} (every state, rate and "
+                          f"output at each): raise save_every or shorten duration")  # fmt: skip
     return Scenario(
         speed=_number(table, "speed", where, 10.0 if drive == "speed" else 0.0, nonnegative=True),
         x0=_number(table, "x0", where, 0.0),

@@ -67,12 +67,18 @@ def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
                           "presets = [...] (see `jaxhaul list`)")  # fmt: skip
     key = "preset" if "preset" in table else "presets"
     names = table[key] if isinstance(table[key], list) else [table[key]]
+    if not names:
+        raise ConfigError(f"[vehicle] {key} is an empty list: name at least one preset "
+                          f"(see `jaxhaul list`)")  # fmt: skip
     try:
         names = expand_preset_names(names)
     except ValueError as e:
         raise ConfigError(f"[vehicle] {key}: {e}") from e
     loads = table.get("load", "loaded")
     loads = loads if isinstance(loads, list) else [loads]
+    if not loads:
+        raise ConfigError(f"[vehicle] load is an empty list: give one of {list(LOADS)} or a "
+                          f"list of them")  # fmt: skip
     for load in loads:
         if load not in LOADS:
             raise ConfigError(f"[vehicle] load must be one of {list(LOADS)} or a list of them; "

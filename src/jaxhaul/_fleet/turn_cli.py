@@ -162,6 +162,9 @@ def parse_turn_config(raw: dict) -> TurnConfig:
                           f"{sorted(models)}")  # fmt: skip
     loads = vehicle.get("load", "loaded")
     loads = loads if isinstance(loads, list) else [loads]
+    if not loads:
+        raise ConfigError(f"[vehicle] load is an empty list: give one of {list(LOADS)} or a "
+                          f"list of them")  # fmt: skip
     for load in loads:
         if load not in LOADS:
             raise ConfigError(f"[vehicle] load must be one of {list(LOADS)} or a list of them; "

@@ -33,6 +33,7 @@ import dataclasses
 import tomllib
 from pathlib import Path
 
+from .._files import read_text
 from .expressions import DescriptionError, parse_value
 
 SLOTS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -328,10 +329,12 @@ def read_description(source) -> tuple[Description, dict]:
     if isinstance(source, dict):
         return parse_description(source), source
     path = Path(source)
-    if not path.exists():
-        raise DescriptionError(f"vehicle description not found: {path}")
     try:
-        raw = tomllib.loads(path.read_text())
+        text = read_text(path, "vehicle description")
+    except ValueError as e:
+        raise DescriptionError(str(e)) from e
+    try:
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise DescriptionError(f"{path}: not valid TOML ({e})") from e
     try:

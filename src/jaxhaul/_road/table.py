@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import read_text
 from .profiles import TableProfile
 
 
@@ -29,7 +30,7 @@ def _read_csv(path: Path, columns: int = 2, what: str = "road", *, exact=False):
     """Rows of the first `columns` numbers of a CSV (`,`, `;` or tab; `#` comments; a header
     row allowed); `exact`: a row must have exactly `columns` cells. Errors name the line."""
     rows = []
-    for number, line in enumerate(path.read_text().splitlines(), start=1):
+    for number, line in enumerate(read_text(path, f"{what} table").splitlines(), start=1):
         line = line.strip()
         if not line or line.startswith("#"):
             continue
@@ -55,7 +56,13 @@ def _read_xlsx(path: Path, columns: int = 2, what: str = "road") -> list[list[fl
         import openpyxl
     except ImportError as e:
         raise ValueError(f"reading XLSX {what} tables needs openpyxl: pip install openpyxl") from e
-    sheet = openpyxl.load_workbook(path, read_only=True, data_only=True).active
+    if path.is_dir():
+        raise ValueError(f"{what} table {path} is a folder, not a file")
+    try:
+        sheet = openpyxl.load_workbook(path, read_only=True, data_only=True).active
+    except Exception as e:  # openpyxl raises zipfile, KeyError or its own for a broken file
+        raise ValueError(f"{what} table {path} is not an XLSX workbook that can be read "
+                         f"({type(e).__name__}: {e})") from e
     rows = []
     for row in sheet.iter_rows(values_only=True):
         cells = list(row[:columns])
