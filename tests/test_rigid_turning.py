@@ -233,3 +233,11 @@ def test_load_transfer_on_a_grade_under_traction():
     assert float(normal[0]) == pytest.approx(float(n_f), rel=1e-12)
     assert float(normal[1]) == pytest.approx(float(n_r), rel=1e-12)
     assert float(normal.sum()) == pytest.approx(float(veh.m) * G * math.cos(theta), rel=1e-12)
+
+
+def test_ackermann_is_accepted_for_the_contracts_ackerman():
+    from jaxhaul._fleet.rigid import RigidVehicle
+
+    assert RigidVehicle(steering="ackermann").steering == "ackerman"
+    with pytest.raises(ValueError, match="steering must be one of"):
+        RigidVehicle(steering="ackermannn")

@@ -58,6 +58,9 @@ def _f(x):
 
 
 def _check_steering(kind: str) -> str:
+    """`kind`, with "ackermann" (the geometry's name, after Rudolph Ackermann) taken as the
+    contract's spelling "ackerman"."""
+    kind = "ackerman" if kind == "ackermann" else kind
     if kind not in RIGID_STEERING:
         raise ValueError(f"steering must be one of {RIGID_STEERING} for a rigid vehicle (use "
                          f"articulated-vehicle for articulated steering); got {kind!r}")  # fmt: skip
@@ -88,7 +91,8 @@ class RigidVehicle(AbstractLagrangianSystem):
     - `grade` [-]: rise over run along +x.
     - `steer` [rad]: front steer angle held after `steer_time` [s] (positive: turn left).
     - `drive_torque` [N m]: total wheel torque; `drive_split_front` [-]: its front share.
-    - `steering`: "ackerman" (front axle steers) or "all-wheel" (rear steers by `-steer`).
+    - `steering`: "ackerman" (front axle steers; "ackermann" accepted) or "all-wheel" (rear
+      steers by `-steer`).
     - `tire_model`: "linear" (to the friction limit) or "fiala" (brush).
     """
 
