@@ -248,6 +248,12 @@ def test_contract_json_has_exactly_the_keys_and_types():
     assert report["frequencies_hz"] == sorted(report["frequencies_hz"])
     table = format_modes_table(report, ["X is held"])
     assert "body roll" in table and "FL" in table and "note: X is held" in table
+    # with the coordinates' units, as `jaxhaul modes` prints it
+    units = dict(zip(jh.SpatialDumpTruck.coordinate_names, jh.SpatialDumpTruck.coordinate_units,
+                     strict=True))  # fmt: skip
+    table = format_modes_table(report, units=units)
+    assert f" Z = {report['equilibrium']['Z']: .6g} m" in table
+    assert f" phi = {report['equilibrium']['phi']: .6g} rad" in table
 
 
 def _planar_loads(t, grade):

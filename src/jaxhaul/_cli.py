@@ -145,7 +145,8 @@ def _cmd_modes(args) -> int:
         for note in result.equilibrium.notes:
             print(f"note: {note}", file=sys.stderr)
     else:
-        print(format_modes_table(result.report(), result.equilibrium.notes))
+        print(format_modes_table(result.report(), result.equilibrium.notes,
+                                 result.coordinate_units))  # fmt: skip
     return 0
 
 

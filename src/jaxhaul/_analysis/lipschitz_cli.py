@@ -112,7 +112,7 @@ def _fmt(v):
 def format_lipschitz_table(report: dict) -> str:
     lines = [f"Lipschitz constants of x' = F(t, x; p), induced {report['norm']}-norm, "
              f"{report['samples']} samples, t in [0, {report['time_box'][1]:g}] s", ""]  # fmt: skip
-    for label, key in (("L_x (state)", "state"), ("L_p (parameters)", "parameters")):
+    for label, key in (("L_x [1/s]", "state"), ("L_p (parameters)", "parameters")):
         r = report[key]
         lines.append(f"  {label:18s} lower {_fmt(r['lower'])}   upper {_fmt(r['upper'])}")
         lines.append(f"  {'':18s} {r['method']}")

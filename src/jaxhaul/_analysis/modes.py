@@ -175,12 +175,14 @@ class RideModes:
     """The modes of a ride vehicle with the equilibrium they are about.
 
     **Attributes:** `equilibrium` (`RideEquilibrium`: loads, notes such as a held X),
-    `linearization` (`Linearization`, bilateral tires, X left out), `modes` (`Modes`).
+    `linearization` (`Linearization`, bilateral tires, X left out), `modes` (`Modes`),
+    `coordinate_units` (coordinate name -> unit, for the equilibrium).
     """
 
     equilibrium: RideEquilibrium
     linearization: Linearization
     modes: Modes
+    coordinate_units: dict[str, str] = dataclasses.field(default_factory=dict)  # name -> unit
 
     def report(self) -> dict:
         """The contract object of `jaxhaul modes CONFIG.toml --json` (plain Python values)."""
@@ -210,7 +212,8 @@ def ride_modes(
     free = system.coordinate_names
     q_eq = jnp.asarray([eq.coordinates[n] for n in free])
     lin = linearize(system, q_eq)
-    return RideModes(eq, lin, modes(lin))
+    units = dict(zip(vehicle.coordinate_names, vehicle.coordinate_units, strict=True))
+    return RideModes(eq, lin, modes(lin), units)
 
 
 def modes_report(
@@ -224,16 +227,19 @@ def modes_report(
     return ride_modes(vehicle, road, scenario).report()
 
 
-def format_modes_table(report: dict, notes: Sequence[str] = ()) -> str:
-    """A readable table of a `modes_report` (and optional notes, e.g. `equilibrium.notes`)."""
+def format_modes_table(report: dict, notes: Sequence[str] = (), units: dict | None = None) -> str:
+    """A readable table of a `modes_report` (and optional notes, e.g. `equilibrium.notes`;
+    `units`: coordinate name -> unit of the equilibrium, e.g. `RideModes.coordinate_units`)."""
     lines = [f"{'mode':>4}  {'frequency [Hz]':>14}  {'damping ratio':>13}  label"]
     for i, (f, z, label) in enumerate(
         zip(report["frequencies_hz"], report["damping_ratios"], report["labels"]), start=1
     ):
         lines.append(f"{i:>4}  {f:>14.4f}  {z:>13.4f}  {label}")
     lines.append("")
-    lines.append("static equilibrium:")
-    lines += [f"  {name:>6} = {value: .6g}" for name, value in report["equilibrium"].items()]
+    lines.append("static equilibrium (from the spring-free configuration):")
+    units = units or {}
+    lines += [f"  {name:>6} = {value: .6g} {units.get(name, '')}".rstrip()
+              for name, value in report["equilibrium"].items()]  # fmt: skip
     lines.append("static tire forces [N]:")
     lines += [f"  {name:>6} = {value: .6g}" for name, value in report["static_tire_forces"].items()]
     if report.get("constraint_forces"):
