@@ -100,11 +100,15 @@ def direct():
                             throw=False)  # fmt: skip
 
 
-def test_cli_simulate_writes_the_contract_dataset(tmp_path, direct):
+def test_cli_simulate_writes_the_contract_dataset(tmp_path, direct, capsys):
     config = _with(QUARTER, "road", height=0.15)  # big enough to lift the wheel off
     out = tmp_path / "run.nc"
     assert main(["simulate", _write(tmp_path, config), "--out", str(out)]) == 0
     ds = xr.open_dataset(out)
+    # the summary printed: the file's metrics, to the 6 digits printed
+    printed = capsys.readouterr().out
+    assert f"  {'body_acc_rms':28s} {float(ds.body_acc_rms):.6g} m/s^2" in printed
+    assert f"  {'liftoff_count':28s} {float(ds.liftoff_count):.6g}\n" in printed
     assert set(ds.q.dims) == {"time", "coordinate"} and list(ds.coordinate.values) == ["z_s", "z_u"]
     assert list(ds.tire.values) == ["tire"] and ds.tire_force.dims == ("time", "tire")
     for name in ("q", "qd", "qdd", "tire_force"):

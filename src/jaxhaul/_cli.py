@@ -91,6 +91,7 @@ def _cmd_simulate(args) -> int:
     n = 1 if config.n_designs is None else config.n_designs
     print(f"wrote {out}: {config.model}, {n} design(s), {ds.sizes['time']} samples, "
           f"{failed} failed")  # fmt: skip
+    print(_metric_summary(ds))
     if failed and config.n_designs is None:
         print(f"run failed: {ds.reason.item()}", file=sys.stderr)
     if args.plot:
@@ -99,6 +100,31 @@ def _cmd_simulate(args) -> int:
         paths = plotting.plot_run(ds, Path(args.plot))
         print(f"wrote {len(paths)} plots to {args.plot}")
     return 0 if failed == 0 else 3
+
+
+def _metric_summary(ds) -> str:
+    """The run's ride metrics, one per line with its unit (a batch: the range over its designs
+    that ran); what a quick look needs without opening the file."""
+    import numpy as np
+
+    from ._analysis.metrics import METRIC_UNITS
+
+    ok = ds.status.values.reshape(-1) == 0
+    lines = ["ride metrics" + ("" if "design" not in ds.dims else
+                               f" (range over the {int(ok.sum())} designs that ran)") + ":"]
+    for name, unit in METRIC_UNITS.items():
+        if name not in ds or set(ds[name].dims) - {"design"}:
+            continue  # absent, or per tire / per element: in the file
+        values = np.asarray(ds[name].values, dtype=float).reshape(-1)[ok]
+        values = values[np.isfinite(values)]
+        if values.size == 0:
+            text = "-"
+        elif values.size == 1 or values.min() == values.max():
+            text = f"{values[0]:.6g}"
+        else:
+            text = f"{values.min():.6g} .. {values.max():.6g}"
+        lines.append(f"  {name:28s} {text} {'' if unit == '1' else unit}".rstrip())
+    return "\n".join(lines)
 
 
 def _cmd_simulate_rail(args) -> int:
