@@ -199,8 +199,7 @@ def solve_field(field, ts, y0, settings, *, throw, norm=None, t0=None, events=Fa
     solver = solver_of(settings) if solver is None else solver
     settling = settle and dtmax is not None  # from t0 to ts[0] uncapped (`integrate`'s t0)
     controller = dfx.PIDController(
-        rtol=settings.rtol, atol=settings.atol,
-        dtmax=None if settling else dtmax,
+        rtol=settings.rtol, atol=settings.atol, dtmax=None if settling else dtmax,
         **controller_norm,
     )  # fmt: skip
     if settling:
