@@ -78,6 +78,14 @@ def _number(table, key, where, default=None, *, positive=False, nonnegative=Fals
     return number
 
 
+def _text(table, key, where, what="a name"):
+    """table[key] as text (`what` it names), or a ConfigError naming the field."""
+    value = table[key]
+    if not isinstance(value, str):
+        raise ConfigError(f"[{where}] {key} must be text ({what}); got {value!r}")
+    return value
+
+
 def _choice(table, key, where, choices, default):
     value = table.get(key, default)
     if value not in choices:
@@ -135,9 +143,28 @@ def read_toml(path: str | Path) -> dict:
     except ValueError as e:
         raise ConfigError(str(e)) from e
     try:
-        return tomllib.loads(text)
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: not valid TOML: {e}") from e
+    check_toml_integers(raw)
+    return raw
+
+
+def check_toml_integers(tree, where: str = "top level") -> None:
+    """A ConfigError for any integer outside TOML's 64-bit range (which a TOML reader must
+    refuse, and Python's reads anyway): every command reads its config through `read_toml`,
+    so no number past a float's or a seed's range gets further."""
+    items = tree.items() if isinstance(tree, dict) else enumerate(tree)
+    for key, value in items:
+        if isinstance(value, dict | list):
+            inner = where if isinstance(tree, list) else (
+                key if where == "top level" else f"{where}.{key}")  # fmt: skip
+            check_toml_integers(value, inner)
+        elif isinstance(value, int) and not isinstance(value, bool) and \
+                not -(2**63) <= value < 2**63:  # fmt: skip
+            name = f"item {key}" if isinstance(tree, list) else key
+            raise ConfigError(f"[{where}] {name}: an integer of {len(str(abs(value)))} digits, "
+                              f"beyond TOML's 64-bit range; write it as a float (e.g. 1e30)")
 
 
 def load_config(path: str | Path) -> RunConfig:
@@ -192,7 +219,7 @@ def vehicle_parameters(table: dict) -> tuple[str, dict]:
     params = {}
     if "preset" in table:
         try:
-            preset = load_preset(table["preset"])
+            preset = load_preset(_text(table, "preset", "vehicle", "a preset, see `jaxhaul list`"))
         except ValueError as e:
             raise ConfigError(f"[vehicle] preset: {e}") from e
         model = preset["model"]
@@ -203,7 +230,7 @@ def vehicle_parameters(table: dict) -> tuple[str, dict]:
             )
         params.update(preset.get("params", {}))
     elif "model" in table:
-        model = table["model"]
+        model = _text(table, "model", "vehicle", "a model name or 'package.module:ClassName'")
     else:
         raise ConfigError("[vehicle] needs model = \"...\" or preset = \"...\"")
     try:

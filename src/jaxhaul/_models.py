@@ -38,6 +38,9 @@ def resolve_model(name: str) -> type[AnyVehicle]:
     """The vehicle class of a registered model name, or of a user's model given by import path,
     "package.module:ClassName" (an `AbstractRideVehicle` subclass whose fields all have
     defaults). Raises ValueError naming what is wrong."""
+    if not isinstance(name, str):
+        raise ValueError(f"model must be text: one of {list(MODELS)} or an import path "
+                         f"'package.module:ClassName'; got {name!r}")  # fmt: skip
     if name in MODELS:
         return MODELS[name]
     if ":" not in name:

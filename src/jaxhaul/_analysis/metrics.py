@@ -174,6 +174,9 @@ def metric_attributes(name: str) -> dict:
 def check_differentiable_metric(name: str, role: str) -> None:
     """Raise a ValueError naming `role` (e.g. "[tune] objective") unless `name` is a ride metric
     with a meaningful gradient (`DIFFERENTIABLE_METRICS`)."""
+    if not isinstance(name, str):
+        raise ValueError(f"{role} must be the name of a ride metric, one of "
+                         f"{list(DIFFERENTIABLE_METRICS)}; got {name!r}")  # fmt: skip
     if name in NON_DIFFERENTIABLE_METRICS:
         raise ValueError(
             f"{role} {name!r} has no gradient to follow ({NON_DIFFERENTIABLE_METRICS[name]}); "

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .._config import (
-    _check_keys, _integer, _number, build_road, ConfigError, emit_report, read_toml,
+    _check_keys, _integer, _number, _text, build_road, ConfigError, emit_report, read_toml,
     single_ride_run,
 )  # fmt: skip
 from .._models import parameter_defaults, STRUCTURAL_FIELDS
@@ -51,7 +51,7 @@ TUNE_KEYS = ("params", "log", "objective", "aggregate", "cvar_fraction", "temper
 def metric_key(table: dict, key: str, where: str, default: str) -> str:
     """A ride metric named by `table[key]` that has a gradient to follow (tune's objective,
     bound's metric): a ConfigError naming `[where] key` otherwise."""
-    name = table.get(key, default)
+    name = _text(table, key, where, "a ride metric") if key in table else default
     try:
         check_differentiable_metric(name, f"[{where}] {key}")
     except ValueError as e:

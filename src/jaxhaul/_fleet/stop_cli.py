@@ -70,6 +70,10 @@ def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
     if not names:
         raise ConfigError(f"[vehicle] {key} is an empty list: name at least one preset "
                           f"(see `jaxhaul list`)")  # fmt: skip
+    for name in names:
+        if not isinstance(name, str):
+            raise ConfigError(f"[vehicle] presets must be preset names (text, see `jaxhaul "
+                              f"list`); got {name!r}")  # fmt: skip
     try:
         names = expand_preset_names(names)
     except ValueError as e:

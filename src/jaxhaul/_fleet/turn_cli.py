@@ -131,6 +131,10 @@ def parse_turn_config(raw: dict) -> TurnConfig:
     if "preset" in vehicle and "presets" in vehicle:
         raise ConfigError("[vehicle] give preset or presets, not both")
     names = [] if names is None else names if isinstance(names, list) else [names]
+    for name in names:
+        if not isinstance(name, str):
+            raise ConfigError(f"[vehicle] presets must be preset names (text, see `jaxhaul "
+                              f"list`); got {name!r}")  # fmt: skip
     try:
         names = expand_preset_names(names)
     except ValueError as e:

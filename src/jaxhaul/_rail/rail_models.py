@@ -15,7 +15,7 @@ import dataclasses
 import functools
 from pathlib import Path
 
-from .._config import ConfigError, _check_keys, _number
+from .._config import ConfigError, _check_keys, _number, _text
 from .._general.description import DescriptionError
 from .._general.rail_vehicle import AbstractDescribedRailVehicle, described_rail_vehicle
 from .._general.submodels import SUBMODELS, submodel, submodel_coordinates
@@ -74,7 +74,8 @@ def build_rail_vehicle(vehicle, base_dir: Path = Path("."), **fixed):
         raise ConfigError(f"[vehicle] model is required: one of {list(RAIL_MODELS)} or a "
                           f"description file")  # fmt: skip
     _check_keys(vehicle, ("model", "params", "submodel"), "vehicle")
-    cls = rail_model_class(vehicle["model"], base_dir, described="track" in fixed)
+    model = _text(vehicle, "model", "vehicle", "a rail model or a description file")
+    cls = rail_model_class(model, base_dir, described="track" in fixed)
     params = vehicle.get("params", {})
     _check_keys(params, model_parameters(cls), "vehicle.params")
     defaults = {f.name: f.default for f in dataclasses.fields(cls)}
@@ -86,7 +87,7 @@ def build_rail_vehicle(vehicle, base_dir: Path = Path("."), **fixed):
                           f"(described vehicles do)")  # fmt: skip
     system = cls(**values, **fixed)
     if name != "full":
-        if name not in SUBMODELS:
+        if not isinstance(name, str) or name not in SUBMODELS:
             raise ConfigError(f"[vehicle] submodel must be one of {list(SUBMODELS)}; got "
                               f"{name!r}")  # fmt: skip
         if not submodel_coordinates(system.description, name):

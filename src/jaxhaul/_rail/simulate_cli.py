@@ -28,7 +28,9 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._config import ConfigError, _check_keys, _integer, _number, build_solver, read_toml
+from .._config import (
+    ConfigError, _check_keys, _integer, _number, _text, build_solver, read_toml,
+)  # fmt: skip
 from .._family_config import sweep_values
 from .._simulate.settings import SolverSettings
 from .rail_models import RAIL_MODELS, build_rail_vehicle, model_parameters, rail_model_class
@@ -39,7 +41,7 @@ from .track import PerfectTrack, read_track_csv
 def is_rail_config(raw: dict) -> bool:
     """True when a config's [vehicle] model is a rail model (or a [track] table is given)."""
     model = raw.get("vehicle", {}).get("model") if isinstance(raw.get("vehicle"), dict) else None
-    return model in RAIL_MODELS or "track" in raw
+    return (isinstance(model, str) and model in RAIL_MODELS) or "track" in raw
 
 
 def _track(raw: dict, base_dir: Path):
@@ -47,7 +49,7 @@ def _track(raw: dict, base_dir: Path):
     _check_keys(table, ("file",), "track")
     if "file" not in table:
         return PerfectTrack()
-    path = Path(table["file"])
+    path = Path(_text(table, "file", "track", "a CSV path"))
     try:
         return read_track_csv(path if path.is_absolute() else base_dir / path)
     except ValueError as e:
@@ -81,8 +83,8 @@ def parse_rail_run(raw: dict, base_dir: Path = Path(".")):
     initial = {k: _number(initial, k, "scenario.initial") for k in initial}
     track = _track(raw, base_dir)
     vehicle = raw.get("vehicle")
-    designs = _designs(raw, vehicle, base_dir) if isinstance(vehicle, dict) else None
-    system, _ = build_rail_vehicle(vehicle, base_dir, speed=speed, track=track)
+    system, _ = build_rail_vehicle(vehicle, base_dir, speed=speed, track=track)  # checks model
+    designs = _designs(raw, vehicle, base_dir)
     unknown = sorted(set(initial) - set(system.coordinate_names))
     if unknown:
         raise ConfigError(f"[scenario] initial: {unknown} are not coordinates of the model; "

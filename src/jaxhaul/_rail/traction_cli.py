@@ -140,7 +140,7 @@ def parse_traction_config(raw: dict):
     if not isinstance(vehicle, dict) or "model" not in vehicle:
         raise ConfigError(f"[vehicle] model is required: one of {list(TRACTION_MODELS)}")
     _check_keys(vehicle, ("model", "params", "motor", "creep"), "vehicle")
-    if vehicle["model"] not in TRACTION_MODELS:
+    if not isinstance(vehicle["model"], str) or vehicle["model"] not in TRACTION_MODELS:
         raise ConfigError(f"[vehicle] model must be one of {list(TRACTION_MODELS)} for `jaxhaul "
                           f"traction`; got {vehicle['model']!r}")  # fmt: skip
     params = vehicle.get("params", {})
