@@ -58,9 +58,10 @@ def test_the_step_cap_is_half_of_each_methods_stability_interval(method):
     assert np.all(np.diff(factors[inside]) >= 0) and 0 < factors[inside][0] <= 0.5
 
 
-# (vehicle of the parameter, parameter): each reverse mode through Tsit5 got wrong uncapped,
-# on this 0.6 s ride: dry friction at v_f = 1e-4 m/s, d/dP 1.79e-3 against 1.18e-3 m/s² per
-# N; a groundhook damper switched over 1 mm/s (c_s 1500 N s/m), d/dc_max -5e63 against 1.2e-4
+# (vehicle of the parameter, parameter): each derivative through Tsit5 was wrong uncapped, on
+# this 0.6 s ride: dry friction at v_f = 1e-4 m/s, d/dP 1.79e-3 against 1.18e-3 m/s² per N
+# (forward mode: the same discrete derivative); a groundhook damper switched over 1 mm/s
+# (c_s 1500 N s/m), d/dc_max 3.5e79 against 1.8e-4 (reverse mode)
 CASES = {
     "dry friction": (lambda p: QuarterBench(friction=p, friction_width=1e-4,
                                             tire_contact="bilateral"), 200.0),
@@ -121,7 +122,7 @@ def test_reverse_mode_through_a_narrow_switch_matches_central_differences(case):
     jac = np.asarray(jax.vmap(jax.grad(body_acc, argnums=1))(sol.ts, jnp.asarray(xs)))
     noise = float(np.max(np.abs(jac) @ e))
     allowed = two_step_allowance(grad, fd_h, fd_10h, h, noise)
-    assert allowed < 1e-2  # tight enough to see the uncapped errors (0.51 and 1e68)
+    assert allowed < 1e-2  # tight enough to see the uncapped errors (0.51 and 2e83)
     assert abs(grad / fd_h - 1) <= allowed
 
 
