@@ -181,6 +181,16 @@ def test_config_errors_name_the_field(tables, field):
         parse_stop_config(_config(**tables))
 
 
+def test_a_family_too_large_for_one_run_is_refused_before_it_is_built():
+    # 6 speeds x 3 grades x 100 delays x 100 mu: 180 000 members, beyond the 100 000 of one run
+    raw = _config(scenario={"speed": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0], "grade": [0.0, 0.1, 0.2]},
+                  brake={"delay": [0.01 * i for i in range(100)],
+                         "mu": [0.3 + 0.001 * i for i in range(100)]})  # fmt: skip
+    with pytest.raises(ConfigError, match=r"the family has 180000 members \(.*speed 6.*\); "
+                                          r"one run takes at most 100000"):
+        parse_stop_config(raw)
+
+
 def test_an_empty_preset_list_is_refused():
     raw = _config()
     raw["vehicle"] = {"presets": []}

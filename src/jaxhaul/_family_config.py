@@ -11,6 +11,20 @@ import numpy as np
 from ._config import ConfigError, _check_keys, _choice, _number
 
 
+MAX_MEMBERS = 100_000  # members of one family command's run: all in one batch, in memory
+
+
+def check_family_size(sizes: dict) -> None:
+    """A ConfigError, before any member is built, when the family the lists make (their
+    product: every combination is a member) exceeds `MAX_MEMBERS`; `sizes`: list name -> length."""
+    n = math.prod(sizes.values())
+    if n > MAX_MEMBERS:
+        listed = ", ".join(f"{k} {v}" for k, v in sizes.items() if v > 1)
+        raise ConfigError(f"the family has {n} members ({listed}); one run takes at most "
+                          f"{MAX_MEMBERS} (all in one batch): shorten the lists, or split the "
+                          f"family into several configs")  # fmt: skip
+
+
 def number_value(value, where: str, key: str, *, positive=False, nonnegative=False) -> float:
     """`value` (of `key` in [where]) as a finite float, checked as `_config._number` does."""
     return _number({key: value}, key, where, positive=positive, nonnegative=nonnegative)

@@ -34,7 +34,9 @@ from .powertrain import (
     ramp_speed_model, stack_drivetrains,
 )  # fmt: skip
 from .stop_cli import _vehicles
-from .._family_config import add_family_parser, emit_family_report, json_ready, number_value, values
+from .._family_config import (
+    add_family_parser, check_family_size, emit_family_report, json_ready, number_value, values,
+)  # fmt: skip
 from .vehicle import fleet_vehicle
 
 BATCH_GEARS = 5  # gears padded to at least this (the presets' most): fewer compiled programs
@@ -85,6 +87,8 @@ def parse_ramp_config(raw: dict) -> RampConfig:
             powertrains[name] = powertrain_parameters(vehicles[name], powertrain)
         except (TypeError, ValueError) as e:
             raise ConfigError(f"[powertrain] {name}: {e}") from e
+    check_family_size({"presets": len(names), "loads": len(loads), "grade": len(grades),
+                       "rolling_resistance": len(rolling)})  # fmt: skip
     members = []
     for name, load, grade, rr in itertools.product(names, loads, grades, rolling):
         v = vehicles[name]

@@ -35,7 +35,8 @@ import numpy as np
 
 from .._config import ConfigError, _check_keys, _choice, read_toml
 from .._family_config import (
-    add_family_parser, emit_family_report, json_ready, number_value, sweep_values, values,
+    add_family_parser, check_family_size, emit_family_report, json_ready, number_value,
+    sweep_values, values,
 )  # fmt: skip
 from .stopping import (
     MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
@@ -170,6 +171,8 @@ def parse_stop_config(raw: dict) -> StopConfig:
     detection = proximity.get("detection_distance")
     if detection is not None:
         detection = number_value(detection, "proximity", "detection_distance", positive=True)
+    check_family_size({"presets": len(names), "loads": len(loads),
+                       **{k: len(v) for k, v in axes.items()}})  # fmt: skip
     members = _members(names, loads, overrides, axes, braking)
     return StopConfig(members, {"preset": names, "load": loads, **axes}, braking, detection)
 

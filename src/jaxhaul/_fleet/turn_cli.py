@@ -34,7 +34,9 @@ from .._config import ConfigError, _check_keys, _choice, read_toml
 from .articulated import ArticulatedVehicle
 from .rigid import RIGID_STEERING, RigidVehicle
 from .stop_cli import LOADS
-from .._family_config import add_family_parser, emit_family_report, json_ready, sweep_values, values
+from .._family_config import (
+    add_family_parser, check_family_size, emit_family_report, json_ready, sweep_values, values,
+)  # fmt: skip
 from .turning import (
     TURN_REASONS, characteristic_speeds, kinematic_radii, offtracking_exact, radii_report,
     rigid_swept_path, steady_turn_batch, understeer_gradient_formula,
@@ -207,6 +209,9 @@ def parse_turn_config(raw: dict) -> TurnConfig:
             axes[key] = sweep_values(spec, key)
         else:
             params[key] = sweep_values(spec, key)
+    check_family_size({"presets": max(len(names), 1), "loads": len(loads) if names else 1,
+                       **{k: len(v) for k, v in axes.items()},
+                       **{k: len(v) for k, v in params.items() if k not in static}})  # fmt: skip
     members = _members(model, names, presets, loads, params, body, axes, static)
     _check_member_params(members, RigidVehicle if model == "rigid-vehicle" else
                          ArticulatedVehicle)  # fmt: skip
