@@ -18,7 +18,7 @@ import jaxhaul as jh
 from jaxhaul._simulate.integrate import SMOOTHING_STEP
 from jaxhaul._vehicle.quarter_bench import QuarterBench
 
-from .helpers_solver_bounds import local_error, two_step_allowance
+from .helpers_solver_bounds import EPS, local_error, two_step_allowance
 
 ROAD = jh.make_road(jh.CosineBump(0.02, 1.0, 2.0))  # 2 cm over 1 m from x = 2 m
 SCENARIO = jh.Scenario(speed=10.0, duration=0.6, save_every=0.005)
@@ -85,13 +85,16 @@ def test_the_rate_where_the_friction_sticks_is_that_of_a_damper_between_the_mass
     vehicle = CASES["dry friction"][0](200.0)
     zero = jnp.zeros(2)
     rate = float(vehicle.smoothing_rate(zero, zero))
-    # (P / v_f)(1/m_s + 1/m_u) at ṡ = 0, where sech² = 1; a few roundings: 1e-12
+    # (P / v_f)(1/m_s + 1/m_u) at ṡ = 0, where tanh(0) = 0 and sech² = 1 exactly: each side is
+    # at most 16 roundings of terms of one sign, eps / 2 each, so the two differ by <= 16 eps
     expected = 200.0 / 1e-4 * (1 / float(vehicle.m_s) + 1 / float(vehicle.m_u))
-    assert rate == pytest.approx(expected, rel=1e-12)
-    # sliding at 3 v_f: sech²(3) = 9.9e-3 of it, which autodiff forms as 1 - tanh²(3), exact to
-    # about 2 eps / 9.9e-3 = 4.5e-14 relative: 1e-12
-    sliding = float(vehicle.smoothing_rate(zero, jnp.array([0.0, 3e-4])))
-    assert sliding == pytest.approx(expected / np.cosh(3.0) ** 2, rel=1e-12)
+    assert rate == pytest.approx(expected, rel=16 * EPS)
+    # inside the layer at ṡ = v_f / 2: sech²(1/2) = 0.786 of it. Autodiff forms it as
+    # 1 - tanh², whose relative error is 2 tanh² / sech² = 0.54 times tanh's (XLA's float64
+    # tanh: 1 ulp at 0.5 against mpmath; 4 ulp allowed for other CPUs' libraries: 2.2 eps),
+    # plus numpy's cosh (1 ulp, squared: 2 eps) and the 16 eps of the products: 32 eps
+    inside = float(vehicle.smoothing_rate(zero, jnp.array([0.0, 0.5e-4])))
+    assert inside == pytest.approx(expected / np.cosh(0.5) ** 2, rel=32 * EPS)
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -133,9 +136,11 @@ def test_the_cars_rate_where_its_front_friction_sticks_is_its_axles_closed_form(
     system = AdaptiveCarSystem(car, jh.make_road(jh.FlatProfile()))
     zero = jnp.zeros(12)
     # the front row of (∂F/∂q̇) M⁻¹ (∂s/∂q)ᵀ at rest: s_1 = eta1 - Z + L1 theta,
-    # s_2 = eta2 - Z - L2 theta, M diagonal; a few roundings: 1e-12
+    # s_2 = eta2 - Z - L2 theta, M diagonal. Each side is at most 16 roundings, eps / 2 each;
+    # the coupling subtracts two terms of 7.4e-4 (to 1.5e-5), whose roundings are 0.06 eps of
+    # the row's 1.24e-2: 16 eps
     M_p, J, M1, L1, L2 = (float(x) for x in (car.M_p, car.J_theta, car.M1, car.L1, car.L2))
     own = 1 / M1 + 1 / M_p + L1**2 / J
     coupling = abs(1 / M_p - L1 * L2 / J)
     expected = 300.0 / SIGN_WIDTH * (own + coupling)
-    assert float(system.smoothing_rate(0.0, zero, zero)) == pytest.approx(expected, rel=1e-12)
+    assert float(system.smoothing_rate(0.0, zero, zero)) == pytest.approx(expected, rel=16 * EPS)
