@@ -43,11 +43,8 @@ import numpy as np
 
 import jaxhaul as jh
 from jaxhaul._analysis.tune import aggregate, member_grid  # not public
-from jaxhaul._analysis.tune_cli import (  # not public: the CLI's own parser, table and runs
-    format_tune_table,
-    load_tune_config,
-    tune_response_runs,
-)
+from jaxhaul._cli.tune import format_tune_table  # not public: the CLI's table
+from jaxhaul._config.tune import load_tune_config, tune_response_runs  # the CLI's config
 from jaxhaul.plotting import plot_tune, plot_tune_response
 
 CONFIG = Path(__file__).resolve().parent / "configs" / "spatial_truck_tune.toml"

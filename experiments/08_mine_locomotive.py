@@ -62,7 +62,7 @@ from jaxhaul._rail.irregularity import (
     generate_track,
     track_header,
 )
-from jaxhaul._rail.simulate_cli import run_rail_simulation
+from jaxhaul._config.rail import run_rail_simulation
 from jaxhaul._rail.track import TabulatedTrack, read_track_csv, write_track_csv
 from jaxhaul.plotting import plot_stability
 from jaxhaul.plotting._rail import plot_rail_run

@@ -287,7 +287,7 @@ def test_turn_config_full_lock_reproduces_the_printed_turning_radii():
     simulation and the swept-path geometry, to the solver error (rel 1e-6); the stiff tires at
     1 m/s track slightly outside it (slip), within 1 %."""
     from jaxhaul._fleet import fleet_vehicle
-    from jaxhaul._fleet.turn_cli import parse_turn_config, run_turn_config
+    from jaxhaul._config.turn import parse_turn_config, run_turn_config
 
     names = ["lhd/mean", "haul-truck/mean"]
     for wheels, rel in (("no-slip", 1e-6), ("stiff", 1e-2)):

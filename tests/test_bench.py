@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 
 import jaxhaul as jh
 from jaxhaul._analysis.bench import bench_run, bench_sweep, BENCH_SETTINGS
-from jaxhaul._analysis.bench_cli import parse_bench_config
+from jaxhaul._config.bench import parse_bench_config
 from jaxhaul._config import ConfigError
 from jaxhaul._vehicle.quarter_bench import QuarterBench
 

@@ -10,7 +10,7 @@ import jaxhaul as jh
 from jaxhaul._analysis.calibrate import (
     CalibrationProblem, gauss_newton_statistics, identifiability_warnings,
 )  # fmt: skip
-from jaxhaul._analysis.calibrate_cli import parse_calibrate_config, read_data_csv
+from jaxhaul._config.calibrate import parse_calibrate_config, read_data_csv
 from jaxhaul._config import ConfigError
 
 TRUE = {"c_s": 1500.0, "k_s": 2.0e4}

@@ -12,15 +12,15 @@ from pathlib import Path
 
 import pytest
 
-from jaxhaul._analysis.bench_cli import parse_bench_config
-from jaxhaul._analysis.tune_cli import parse_tune_config
+from jaxhaul._config.bench import parse_bench_config
+from jaxhaul._config.tune import parse_tune_config
 from jaxhaul._config import check_toml_integers, parse_config
-from jaxhaul._fleet.ramp_cli import parse_ramp_config
-from jaxhaul._fleet.stop_cli import parse_stop_config
-from jaxhaul._fleet.turn_cli import parse_turn_config
-from jaxhaul._rail.simulate_cli import parse_rail_run
-from jaxhaul._rail.stability_cli import parse_stability_config
-from jaxhaul._rail.traction_cli import parse_traction_config
+from jaxhaul._config.ramp import parse_ramp_config
+from jaxhaul._config.stop import parse_stop_config
+from jaxhaul._config.turn import parse_turn_config
+from jaxhaul._config.rail import parse_rail_run
+from jaxhaul._config.stability import parse_stability_config
+from jaxhaul._config.traction import parse_traction_config
 from jaxhaul._sweep.config import parse_sweep_config
 
 CONFIGS = Path(__file__).parents[1] / "experiments" / "configs"

@@ -160,7 +160,7 @@ def _check_adaptive_steps(report, gaps):
 def test_bound_config_errors_name_the_field(table, field):
     import tomllib
 
-    from jaxhaul._analysis.bound_cli import parse_bound_config
+    from jaxhaul._config.bound import parse_bound_config
     from jaxhaul._config import ConfigError
 
     raw = tomllib.loads(f"[vehicle]\nmodel = \"quarter-car\"\n[bound]\n{table}\n")
@@ -173,7 +173,7 @@ def test_bound_config_errors_name_the_field(table, field):
     ({"model": "quarter-car", "params": {"c_s": [1000.0, 2000.0]}}, "several designs"),
 ])  # fmt: skip
 def test_bound_refuses_the_car_and_design_lists(vehicle, message):
-    from jaxhaul._analysis.bound_cli import parse_bound_config
+    from jaxhaul._config.bound import parse_bound_config
     from jaxhaul._config import ConfigError
 
     raw = {"vehicle": vehicle, "bound": {"param_box": {"k_s": [1.0e4, 2.0e4]}}}

@@ -9,10 +9,11 @@ import pytest
 
 import jaxhaul as jh
 from jaxhaul._analysis.lipschitz import lipschitz_constants
-from jaxhaul._analysis.lipschitz_cli import add_lipschitz_parser, parse_lipschitz_config
+from jaxhaul._cli.lipschitz import add_lipschitz_parser
+from jaxhaul._config.lipschitz import parse_lipschitz_config
 from jaxhaul._config import ConfigError
 from jaxhaul._road.base import make_road
-from jaxhaul._road.profiles import FlatProfile
+from jaxhaul._road.base import FlatProfile
 from jaxhaul._vehicle.quarter_bench import QuarterBench
 
 FLAT = make_road(FlatProfile())

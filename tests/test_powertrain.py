@@ -27,7 +27,8 @@ from jaxhaul._fleet.powertrain import (
     RPM, EngineCurve, LongitudinalPowertrain, accelerate, check_engine_curve, drivetrain,
     equivalent_mass, gear_count, powertrain_parameters, ramp_speed_model, stack_drivetrains,
 )  # fmt: skip
-from jaxhaul._fleet.ramp_cli import BATCH_GEARS, add_ramp_parser, parse_ramp_config
+from jaxhaul._cli.ramp import add_ramp_parser
+from jaxhaul._config.ramp import BATCH_GEARS, parse_ramp_config
 from jaxhaul._fleet.vehicle import fleet_names, fleet_vehicle
 from jaxhaul._mechanics.euler_lagrange import accelerations, mass_matrix
 

@@ -15,7 +15,7 @@ from scipy.linalg import expm
 
 import jaxhaul as jh
 from jaxhaul._cli import main
-from jaxhaul._rail.simulate_cli import run_rail_simulation
+from jaxhaul._config.rail import run_rail_simulation
 
 from .helpers import compiles
 

@@ -15,7 +15,7 @@ import pytest
 
 from jaxhaul._config import ConfigError
 from jaxhaul._fleet.rigid import RigidVehicle
-from jaxhaul._fleet.turn_cli import parse_turn_config, run_turn_config
+from jaxhaul._config.turn import parse_turn_config, run_turn_config
 from jaxhaul._fleet.turning import (
     characteristic_speeds, kinematic_radii, offtracking_exact, steady_turn,
     understeer_gradient_formula,

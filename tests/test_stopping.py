@@ -17,7 +17,7 @@ import pytest
 
 from jaxhaul._config import ConfigError
 from jaxhaul._fleet.derived import G
-from jaxhaul._fleet.stop_cli import parse_stop_config, run_stop_config
+from jaxhaul._config.stop import parse_stop_config, run_stop_config
 from jaxhaul._fleet.stopping import (
     MSHA_TABLE_M1_MISPRINTS, MSHA_TABLE_M1_PRINTED_FT, STOP_INPUTS, STOP_OK, STOP_RUNAWAY,
     closed_form_stop, friction_brake_force, msha_limit_m, msha_rule_table_ft, stop_batch,

@@ -12,7 +12,7 @@ import jaxhaul as jh
 from jaxhaul._analysis.metrics import METRIC_UNITS, ride_metrics
 from jaxhaul._sweep import chunks, storage
 from jaxhaul._sweep import run as sweep_run
-from jaxhaul._sweep.cli import main as sweep_main
+from jaxhaul._cli import main as jaxhaul_main
 from jaxhaul._sweep.config import parse_sweep_config
 from jaxhaul._sweep.run import run_sweep, sweep_designs
 
@@ -356,7 +356,7 @@ def test_cli_writes_the_file_and_maps_config_errors_to_status_2(tmp_path, capsys
     bad = tmp_path / "bad.toml"
     bad.write_text('[vehicle]\nmodel = "quarter-car"\n[sweep]\nplan = "grid"\n'
                    '[sweep.params]\nk_s = { range = [2.0, 1.0], points = 2 }\n')  # fmt: skip
-    assert sweep_main([str(bad), "--out", str(tmp_path / "x.nc"), "--quiet"]) == 2
+    assert jaxhaul_main(["sweep", str(bad), "--out", str(tmp_path / "x.nc"), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "config error: [sweep.params.k_s] range = [lo, hi] needs lo < hi" in err
     assert not (tmp_path / "x.nc").exists()

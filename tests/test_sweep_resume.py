@@ -57,7 +57,7 @@ def _done(path) -> int:
 
 
 def _sweep(config, out, env, *extra):
-    cmd = [sys.executable, "-m", "jaxhaul._sweep.cli", str(config), "--out", str(out),
+    cmd = [sys.executable, "-m", "jaxhaul", "sweep", str(config), "--out", str(out),
            "--chunk-size", str(CHUNK), *extra]  # fmt: skip
     return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)  # fmt: skip

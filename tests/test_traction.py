@@ -39,7 +39,8 @@ from jaxhaul._rail.traction import (
     power_limit,
     tractive_force,
 )
-from jaxhaul._rail.traction_cli import add_traction_parser, parse_traction_config, run_traction
+from jaxhaul._cli.traction import add_traction_parser
+from jaxhaul._config.traction import parse_traction_config, run_traction
 from jaxhaul._rail.train_braking import TrainBraking, braking_check, braking_distance
 
 ROOT = Path(__file__).resolve().parents[1]

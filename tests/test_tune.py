@@ -16,7 +16,7 @@ from jaxhaul._analysis.tune import (
     to_unconstrained,
     tune,
 )
-from jaxhaul._analysis.tune_cli import parse_tune_config
+from jaxhaul._config.tune import parse_tune_config
 from jaxhaul._config import ConfigError
 
 # A 5 cm cosine bump at 10 m/s: the 1.5 s record holds the bump (0.2-0.3 s) and the decay.

@@ -138,8 +138,8 @@ def test_the_tutorial_blocks_and_commands(tmp_path, monkeypatch, capsys, _forget
     _check_modes(outputs["jaxhaul modes"])
     _check_lipschitz(tmp_path)
     # the tune and calibrate configs name the user's class by import path
-    from jaxhaul._analysis.calibrate_cli import load_calibrate_config
-    from jaxhaul._analysis.tune_cli import load_tune_config
+    from jaxhaul._config.calibrate import load_calibrate_config
+    from jaxhaul._config.tune import load_tune_config
 
     tune = load_tune_config(tmp_path / "tune.toml")
     assert type(tune.problem.vehicle).__name__ == "SeatedQuarterCar"

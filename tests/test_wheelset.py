@@ -12,7 +12,7 @@ import jaxhaul as jh
 from jaxhaul._analysis.linearize import linearize
 from jaxhaul._config import ConfigError
 from jaxhaul._rail.stability import eigenvalues_over_speeds, stability_over_speeds
-from jaxhaul._rail.stability_cli import parse_stability_config, run_stability
+from jaxhaul._config.stability import parse_stability_config, run_stability
 from jaxhaul._rail.wheelset import Wheelset, critical_speed_closed_form, klingel_wavelength
 
 WS = Wheelset()

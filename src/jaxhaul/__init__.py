@@ -132,9 +132,9 @@ from ._road.iso8608 import (
     iso8608_variance as iso8608_variance,
     ISO8608Profile as ISO8608Profile,
 )
+from ._road.base import FlatProfile as FlatProfile
 from ._road.profiles import (
     CosineBump as CosineBump,
-    FlatProfile as FlatProfile,
     Harmonic as Harmonic,
     SumProfile as SumProfile,
     TableProfile as TableProfile,
@@ -173,7 +173,7 @@ __version__ = "0.1.0"
 from ._config import ConfigError as ConfigError, load_config as load_config
 from ._config import parse_config as parse_config, RunConfig as RunConfig
 from ._models import MODELS as MODELS, parameter_defaults as parameter_defaults
-from ._run import run_config as run_config
+from ._config.run_ride import run_config as run_config
 from ._sweep.config import load_sweep as load_sweep, parse_sweep_config as parse_sweep_config
 from ._sweep.config import ParamSpec as ParamSpec, SweepConfig as SweepConfig, SweepSpec as SweepSpec
 from ._sweep.plan import plan_designs as plan_designs
@@ -193,7 +193,7 @@ from ._fleet.powertrain import (
     ramp_speed_model as ramp_speed_model,
 )
 from ._fleet.rigid import RigidVehicle as RigidVehicle
-from ._fleet.runs import run_ramp as run_ramp, run_stop as run_stop, run_turn as run_turn
+from ._config.runs import run_ramp as run_ramp, run_stop as run_stop, run_turn as run_turn
 from ._fleet.stopping import (
     LongitudinalMachine as LongitudinalMachine,
     msha_limit_m as msha_limit_m,
@@ -245,7 +245,7 @@ from ._rail.traction import (
     power_limit as power_limit,
     tractive_force as tractive_force,
 )
-from ._rail.traction_cli import run_traction as run_traction
+from ._config.traction import run_traction as run_traction
 from ._rail.track import (
     PerfectTrack as PerfectTrack,
     read_track_csv as read_track_csv,
@@ -263,5 +263,5 @@ from ._general.rail_vehicle import described_rail_vehicle as described_rail_vehi
 from ._general.road_vehicle import described_vehicle as described_vehicle
 from ._general.submodels import submodel as submodel, SUBMODELS as SUBMODELS
 from ._rail.stability import stability_over_speeds as stability_over_speeds
-from ._rail.stability_cli import run_stability as run_stability
+from ._config.stability import run_stability as run_stability
 from ._rail.wheelset import Wheelset as Wheelset

@@ -21,7 +21,6 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-import diffrax as dfx
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -41,6 +40,7 @@ from ._mechanics.constraints import AbstractConstrainedSystem
 from ._simulate.ride import (
     ride_field, ride_system, RideSolution, simulate_ride, simulate_ride_batch,
 )  # fmt: skip
+from ._simulate.integrate import solve_end_state
 from ._simulate.settings import Scenario, SolverSettings
 from ._simulate.status import reason
 from ._vehicle.base import AbstractRideVehicle, AbstractTruck
@@ -271,18 +271,14 @@ def _interval_works(system, ts, xs):
     rates = _power_rates(system)
     n = xs.shape[1]
 
-    def rhs(t, y, args):
+    def rhs(t, y):
         x = y[:n]
         return jnp.concatenate([field(t, x), jnp.stack(rates(t, x[: n // 2], x[n // 2 :]))])
 
     def one(t0, t1, x0):
-        sol = dfx.diffeqsolve(
-            dfx.ODETerm(rhs), dfx.Tsit5(), t0, t1, None, jnp.concatenate([x0, jnp.zeros(2)]),
-            saveat=dfx.SaveAt(t1=True),
-            stepsize_controller=dfx.PIDController(rtol=_WORK_RTOL, atol=_WORK_ATOL),
-            max_steps=16_384,
-        )  # fmt: skip
-        return sol.ys[-1, n:]
+        y1, _ = solve_end_state(rhs, t0, t1, jnp.concatenate([x0, jnp.zeros(2)]),
+                                rtol=_WORK_RTOL, atol=_WORK_ATOL, max_steps=16_384, throw=True)
+        return y1[n:]
 
     return jax.vmap(one)(ts[:-1], ts[1:], xs[:-1])
 

@@ -25,7 +25,7 @@ from jaxtyping import Array, ArrayLike, Complex, Float
 
 from .._mechanics.suspend import SuspendedSystem
 from .._road.base import Road
-from .._road.profiles import FlatProfile
+from .._road.base import FlatProfile
 from .._simulate.equilibrium import static_equilibrium
 from .._simulate.settings import Scenario
 from .._vehicle.base import AbstractRideVehicle

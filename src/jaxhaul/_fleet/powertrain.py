@@ -37,6 +37,7 @@ from jaxtyping import Array, Float
 
 from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix
 from .._mechanics.system import AbstractLagrangianSystem
+from .._simulate.integrate import solve_end_state
 from .derived import G
 
 RPM = 2.0 * math.pi / 60.0  # rad/s per rpm (exact)
@@ -544,20 +545,15 @@ def accelerate(dt: Drivetrain, m, grade, rolling_resistance, speed, drag_area=0.
         inverse_mass = inverse_mass_matrix(system, 0.0, jnp.zeros(1), check=False)  # M > 0
         return accelerations(system, 0.0, jnp.zeros(1), jnp.stack([v]), inverse_mass)[0]
 
-    def field(v, y, args):
+    def field(v, y):
         a = acc(v)
         a = jnp.where(a > 0.0, a, jnp.nan)  # a <= 0: the speed is not reached; the solve fails
         return jnp.stack([1.0 / a, v / a])
 
     shifts = v_tops[:-1] if dt.n_gears > 1 else None
-    sol = dfx.diffeqsolve(
-        dfx.ODETerm(field), dfx.Tsit5(), t0=0.0, t1=speed, dt0=None, y0=jnp.zeros(2),
-        saveat=dfx.SaveAt(t1=True),
-        stepsize_controller=dfx.PIDController(rtol=_RTOL, atol=_ATOL, jump_ts=shifts),
-        max_steps=ACCEL_MAX_STEPS, throw=False,
-        adjoint=dfx.RecursiveCheckpointAdjoint(checkpoints=ACCEL_MAX_STEPS),
-    )  # fmt: skip
-    t, x = sol.ys[0, 0], sol.ys[0, 1]
-    reached = (sol.result == dfx.RESULTS.successful) & jnp.isfinite(t) & jnp.isfinite(x)
+    (t, x), result = solve_end_state(field, 0.0, speed, jnp.zeros(2), rtol=_RTOL, atol=_ATOL,
+                                     max_steps=ACCEL_MAX_STEPS, jump_ts=shifts,
+                                     checkpoints=ACCEL_MAX_STEPS)  # fmt: skip
+    reached = (result == dfx.RESULTS.successful) & jnp.isfinite(t) & jnp.isfinite(x)
     return {"time_s": jnp.where(reached, t, jnp.nan), "distance_m": jnp.where(reached, x, jnp.nan),
             "reached": reached}

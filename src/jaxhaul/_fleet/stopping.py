@@ -39,6 +39,7 @@ from jaxtyping import Array, Float
 
 from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix
 from .._mechanics.system import AbstractLagrangianSystem
+from .._simulate.integrate import solve_end_state
 from .derived import G
 
 # Status codes of a stop (per member).
@@ -149,7 +150,7 @@ def axle_loads_braking(m, grade, a_x, L, a, h_cg):
 
 
 _RTOL, _ATOL = 1e-10, 1e-12
-SOLVER = dfx.Tsit5
+METHOD = "tsit5"
 MAX_STEPS = 64  # constant forces take a handful of steps (Tsit5 is exact on their quadratics)
 
 
@@ -181,15 +182,10 @@ def stop_one(m, m_r, grade, rolling_resistance, speed, delay, brake_force, L, a,
 
     # State (t, x, v, w, x_1): x_1 follows x during the dead time and is constant after.
     y0 = jnp.stack([jnp.zeros(()), jnp.zeros(()), speed, speed, jnp.zeros(())])
-    sol = dfx.diffeqsolve(
-        dfx.ODETerm(lambda u, y, args: field(u, y)), SOLVER(), t0=0.0, t1=2.0, dt0=None,
-        y0=y0, saveat=dfx.SaveAt(t1=True),
-        stepsize_controller=dfx.PIDController(rtol=_RTOL, atol=_ATOL, jump_ts=jnp.array([1.0])),
-        max_steps=MAX_STEPS, throw=False,
-        adjoint=dfx.RecursiveCheckpointAdjoint(checkpoints=MAX_STEPS),
-    )  # fmt: skip
-    ok = sol.result == dfx.RESULTS.successful
-    t_stop, x_stop, _, v1, x1 = (sol.ys[0, i] for i in range(5))
+    y1, result = solve_end_state(field, 0.0, 2.0, y0, rtol=_RTOL, atol=_ATOL, max_steps=MAX_STEPS,
+                                 method=METHOD, jump_ts=jnp.array([1.0]), checkpoints=MAX_STEPS)
+    ok = result == dfx.RESULTS.successful
+    t_stop, x_stop, _, v1, x1 = (y1[i] for i in range(5))
     a_dead = qdd(-1.0, x1, v1)
     a_brake = qdd(delay, x1, v1)
     a_end = qdd(t_stop, x_stop, 0.0)

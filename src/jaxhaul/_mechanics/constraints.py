@@ -66,6 +66,10 @@ class AbstractConstrainedSystem(AbstractLagrangianSystem):
         return None
 
     @property
+    def constrained(self) -> bool:
+        return True
+
+    @property
     def n_constraints(self) -> int:
         """m, from the shape of `constraint_matrix` (found by shape evaluation, no FLOPs)."""
         return constraint_shape(self)[0]

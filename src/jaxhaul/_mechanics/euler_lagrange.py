@@ -155,9 +155,7 @@ def normal_form(
     """x' = F(t, x) for `system`, with M inverted once when it is constant (`check`: see
     `mass_cholesky`); the system's constants are evaluated once (`prepared`). A constrained
     system raises: its field is `constrained_normal_form` (the constraints are never dropped)."""
-    from .constraints import AbstractConstrainedSystem  # constraints builds on this module
-
-    if isinstance(system, AbstractConstrainedSystem):
+    if system.constrained:
         raise TypeError(
             f"normal_form would drop the constraints {system.constraint_names} of "
             f"{type(system).__name__}; use jaxhaul.constrained_normal_form (or jaxhaul.integrate)"

@@ -44,6 +44,12 @@ class AbstractLagrangianSystem(eqx.Module):
         to `Q = −(∂s/∂q)ᵀ F`.
         """
 
+    @property
+    def constrained(self) -> bool:
+        """Whether constraints act (`AbstractConstrainedSystem`): the vector field is then
+        `constrained_normal_form`, never `normal_form`, which would drop them."""
+        return False
+
     @abc.abstractmethod
     def has_constant_mass_matrix(self) -> bool:
         """Structural flag: True when T = ½ q̇ᵀ M q̇ with M independent of t and q.

@@ -21,6 +21,13 @@ class AbstractProfile(eqx.Module):
         """h(x) [m]."""
 
 
+class FlatProfile(AbstractProfile):
+    """h(x) = 0."""
+
+    def height(self, x: ScalarLike) -> Scalar:
+        return jnp.zeros_like(jnp.asarray(x, dtype=float))
+
+
 def slope(profile: AbstractProfile, x: ScalarLike) -> Scalar:
     """dh/dx [m/m] by forward-mode autodiff."""
     x = jnp.asarray(x, dtype=float)
@@ -61,8 +68,6 @@ def make_road(
     profile: AbstractProfile, *, grade: ScalarLike = 0.0, track: str = "both"
 ) -> Road:
     """A road with `profile` on `track` ("both", "left" or "right") and a flat other track."""
-    from .profiles import FlatProfile
-
     if track == "both":
         return Road(profile, profile, grade)
     if track == "left":

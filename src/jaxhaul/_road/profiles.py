@@ -1,4 +1,4 @@
-"""Deterministic profiles: flat, cosine bump, harmonic, tabulated, and sums of them."""
+"""Deterministic profiles (the flat one is in `base`): cosine bump, harmonic, tabulated, sums."""
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -10,13 +10,6 @@ from .base import AbstractProfile
 
 def _scalar(x):
     return jnp.asarray(x, dtype=float)
-
-
-class FlatProfile(AbstractProfile):
-    """h(x) = 0."""
-
-    def height(self, x: ScalarLike) -> Scalar:
-        return jnp.zeros_like(jnp.asarray(x, dtype=float))
 
 
 class CosineBump(AbstractProfile):

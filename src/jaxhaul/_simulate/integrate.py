@@ -1,5 +1,6 @@
-"""diffrax integration of a Lagrangian system's normal form: one system, or a batch of designs
-integrated as one system with shared steps."""
+"""diffrax integration, the one module that calls it: a Lagrangian system's normal form (one
+system, or a batch of designs integrated as one system with shared steps), and end states of
+small auxiliary fields (`solve_end_state`)."""
 
 from collections.abc import Callable
 
@@ -15,7 +16,7 @@ from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
 from .contact_events import WrappedController, contact_event_parts, has_contact_events
 from .fused_rk import FusedERK
-from .settings import IMPLICIT_METHODS, SolverSettings
+from .settings import IMPLICIT_METHODS, METHODS, SolverSettings
 
 
 class Trajectory(eqx.Module):
@@ -249,3 +250,21 @@ def integrate_shared(
     return Trajectory(
         ts, ys[..., :n], ys[..., n:], solution.result, solution.stats["num_accepted_steps"]
     )
+
+
+def solve_end_state(field: Callable[[Array, Array], Array], t0, t1, y0, *, rtol: float,
+                    atol: float, max_steps: int, method: str = "tsit5", jump_ts=None,
+                    checkpoints: int | None = None, throw: bool = False):
+    """(y(t1), diffrax result) of y' = `field`(t, y) from y0 at t0, only the end state saved:
+    the solve behind the fleet's stops and accelerations (the speed as the independent
+    variable, `jump_ts` at the phase boundaries or gear shifts) and the energy balance's
+    interval works (`jaxhaul.testing`). PID steps at `rtol`, `atol`; reverse-mode gradients
+    through diffrax's checkpointed adjoint (`checkpoints`: None, diffrax's choice)."""
+    solution = dfx.diffeqsolve(
+        dfx.ODETerm(lambda t, y, args: field(t, y)), METHODS[method](), t0=t0, t1=t1, dt0=None,
+        y0=y0, saveat=dfx.SaveAt(t1=True),
+        stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol, jump_ts=jump_ts),
+        max_steps=max_steps, throw=throw,
+        adjoint=dfx.RecursiveCheckpointAdjoint(checkpoints=checkpoints),
+    )  # fmt: skip
+    return solution.ys[-1], solution.result

@@ -21,6 +21,7 @@ import numpy as np
 
 from .._config import _check_keys, _choice, ConfigError, parse_config, read_toml, RunConfig
 from .._models import parameter_defaults, resolve_model
+from .plan import ParamSpec, SweepSpec, plan_designs
 
 PLANS = ("grid", "lhs", "sobol")
 SPACINGS = ("linear", "log")
@@ -28,34 +29,6 @@ HISTORY_VARIABLES = ("q", "qd", "qdd", "tire_force", "tire_compression", "road_h
                      "suspension_compression", "suspension_power", "tire_damper_power")  # fmt: skip
 DEFAULT_HISTORIES = ("q", "tire_force")
 SWEEP_KEYS = ("plan", "samples", "seed", "params", "save_histories")
-
-
-@dataclasses.dataclass(frozen=True)
-class ParamSpec:
-    """One swept parameter: `kind` "range" ([lo, hi] absolute) or "scale" (factors on the base
-    value), `spacing` "linear" or "log", `points` (grid plans only)."""
-
-    name: str
-    kind: str
-    lo: float
-    hi: float
-    spacing: str = "linear"
-    points: int | None = None
-
-
-@dataclasses.dataclass(frozen=True)
-class SweepSpec:
-    """A parsed [sweep] table: the plan, its parameters (in table order) and what to save."""
-
-    plan: str
-    params: tuple[ParamSpec, ...]
-    samples: int | None = None
-    seed: int | None = None
-    save_histories: tuple[str, ...] = ()
-
-    def as_dict(self) -> dict:
-        """Plain values, for the result file's identity and attributes."""
-        return dataclasses.asdict(self)
 
 
 @dataclasses.dataclass
@@ -183,8 +156,6 @@ def base_parameters(config: RunConfig) -> dict[str, float]:
 
 def parse_sweep_config(raw: dict, base_dir: Path = Path(".")) -> SweepConfig:
     """Validate a full config dict with a [sweep] table and build its design table."""
-    from .plan import plan_designs
-
     run = parse_config(raw, base_dir)
     if run.n_designs is not None:
         listed = [k for k, v in raw["vehicle"].get("params", {}).items() if isinstance(v, list)]

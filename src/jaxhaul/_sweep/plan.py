@@ -8,10 +8,39 @@ product, the last parameter varying fastest (C order); LHS and Sobol draw `sampl
 the unit cube from `seed`.
 """
 
+import dataclasses
+
 import numpy as np
 from scipy.stats import qmc
 
-from .config import ParamSpec, SweepSpec
+
+@dataclasses.dataclass(frozen=True)
+class ParamSpec:
+    """One swept parameter: `kind` "range" ([lo, hi] absolute) or "scale" (factors on the base
+    value), `spacing` "linear" or "log", `points` (grid plans only)."""
+
+    name: str
+    kind: str
+    lo: float
+    hi: float
+    spacing: str = "linear"
+    points: int | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """A [sweep] table, parsed (`jaxhaul._sweep.config`): the plan, its parameters (in table
+    order) and what to save."""
+
+    plan: str
+    params: tuple[ParamSpec, ...]
+    samples: int | None = None
+    seed: int | None = None
+    save_histories: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict:
+        """Plain values, for the result file's identity and attributes."""
+        return dataclasses.asdict(self)
 
 
 def map_unit(u: np.ndarray, lo: float, hi: float, spacing: str) -> np.ndarray:

@@ -14,7 +14,7 @@ from .._mechanics.suspend import SuspendedSystem
 from .._mechanics.system import AbstractLagrangianSystem
 from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
 from .._road.base import Road
-from .._road.profiles import FlatProfile
+from .._road.base import FlatProfile
 from .base import AIR_DENSITY, AbstractRideVehicle, AbstractTruck
 
 ROLLING_SIGN_WIDTH = 0.01  # [m/s]: rolling resistance reverses smoothly through |X'| < 1 cm/s

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .._config import ConfigError, _check_keys, _number, read_toml
-from .._family_config import add_family_parser, emit_family_report, json_ready, sweep_values
-from .rail_models import build_rail_vehicle
-from .stability import stability_over_speeds
+from . import ConfigError, _check_keys, _number, read_toml
+from .family import json_ready, sweep_values
+from .._rail.rail_models import build_rail_vehicle
+from .._rail.stability import stability_over_speeds
 
 
 def parse_stability_config(raw: dict, base_dir: Path = Path(".")):
@@ -51,30 +51,3 @@ def run_stability(config) -> dict:
     report["units"] = {"critical_speed_m_s": "m/s", "frequency_hz": "Hz",
                        "max_real_part": "1/s"}  # fmt: skip
     return json_ready(report)
-
-
-def format_stability_table(report: dict) -> str:
-    crit = report["critical_speed_m_s"]
-    lines = [f"  {'speed [m/s]':>11s}  {'max Re(lambda) [1/s]':>20s}"]
-    lines += [f"  {v:11.3f}  {g:20.6g}" for v, g in
-              zip(report["speeds_m_s"], report["max_real_part"], strict=True)]  # fmt: skip
-    lines.append(f"  critical speed: {crit:.6g} m/s at {report['frequency_hz']:.4g} Hz"
-                 if crit is not None else "  stable over the whole range")  # fmt: skip
-    return "\n".join(lines)
-
-
-def cmd_stability(args) -> int:
-    from ..plotting import plot_stability
-
-    report = run_stability(args.config)
-    # one report over the speed grid, never squeezed to scalars (n_members != 1)
-    emit_family_report(args, report, 0, format_stability_table, plot_stability)
-    return 0
-
-
-def add_stability_parser(subparsers):
-    return add_family_parser(
-        subparsers, "stability", cmd_stability,
-        help="linear stability over speed and the critical (hunting) speed of a rail vehicle",
-        config="[vehicle] model, [scenario] speeds",
-        plot="largest real part against speed; root locus")  # fmt: skip

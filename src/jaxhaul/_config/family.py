@@ -1,14 +1,11 @@
 """Config lists and reports shared by the family commands (`stop`, `turn`, `ramp`,
 `stability`): numbers or lists of numbers, sweep grids, and the JSON report they print."""
 
-import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 
-from ._config import ConfigError, _check_keys, _choice, _number
+from .ride import ConfigError, _check_keys, _choice, _number
 
 
 MAX_MEMBERS = 100_000  # members of one family command's run: all in one batch, in memory
@@ -77,37 +74,3 @@ def json_ready(x):
     if isinstance(x, float) and not math.isfinite(x):
         return None
     return x
-
-
-def single_member(report: dict) -> dict:
-    """A one-member report with scalars instead of one-element lists."""
-    return {k: (v[0] if isinstance(v, list) and len(v) == 1 else
-                single_member(v) if isinstance(v, dict) and k == "members" else v)
-            for k, v in report.items()}  # fmt: skip
-
-
-def emit_family_report(args, report: dict, n_members: int, table, plot) -> None:
-    """The family commands' output: the JSON object (`--json`; one member: scalars) or
-    `table(report)`, the results file (`--out`), and the figures (`--plot DIR`, `plot(report,
-    DIR)` returning the paths written)."""
-    shown = single_member(report) if n_members == 1 else report
-    print(json.dumps(shown) if args.json else table(report))
-    if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(shown, indent=1))
-    if args.plot:
-        paths = plot(report, Path(args.plot))
-        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
-
-
-def add_family_parser(subparsers, name: str, func, *, help: str, config: str, plot: str):
-    """The parser of a family command: `jaxhaul NAME CONFIG.toml [--json] [--out RESULT.json]
-    [--plot DIR]` (`config`, `plot`: what the config holds and what the figures show)."""
-    parser = subparsers.add_parser(name, help=help)
-    parser.add_argument("config", help=f"CONFIG.toml ({config})")
-    parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
-    parser.add_argument("--out", metavar="RESULT.json", help="also write the JSON to a file")
-    parser.add_argument("--plot", metavar="DIR", help=plot)
-    parser.set_defaults(func=func)
-    return parser

@@ -33,16 +33,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .._config import ConfigError, _check_keys, _choice, read_toml
-from .._family_config import (
-    add_family_parser, check_family_size, emit_family_report, json_ready, number_value,
+from . import ConfigError, _check_keys, _choice, read_toml
+from .family import (
+    check_family_size, json_ready, number_value,
     sweep_values, values,
 )  # fmt: skip
-from .stopping import (
+from .._fleet.stopping import (
     MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
     msha_response_time_s, split_brake_force, stop_batch, time_to_close,
 )  # fmt: skip
-from .vehicle import expand_preset_names, fleet_vehicle
+from .._fleet.vehicle import expand_preset_names, fleet_vehicle
 
 LOADS = ("loaded", "empty")
 MAX_GRADE = 1.0  # rise over run (45 deg): a grade beyond it is percent written for a fraction
@@ -255,37 +255,3 @@ def run_stop_config(config: StopConfig) -> dict:
                        "axle_load_front_N": "N", "speed": "m/s", "grade": "rise over run",
                        "delay": "s", "m": "kg"}  # fmt: skip
     return json_ready(report)
-
-
-def format_stop_table(report: dict) -> str:
-    mem = report["members"]
-    lines = ["  preset                               load    v [m/s] grade  delay  stop [m]  "
-             "time [s]  dead [m]  limit [m]  ok"]  # fmt: skip
-    for i, name in enumerate(mem["preset"]):
-        d = report["distance_m"][i]
-        ok = report["msha_within_limit"][i]
-        dist = f"{d:8.2f}" if d is not None else "    none"
-        t = f"{report['time_s'][i]:8.2f}" if report["time_s"][i] is not None else "    none"
-        flag = {True: "yes", False: "NO", None: report["reason"][i]}[ok]
-        lines.append(f"  {name:36s} {mem['load'][i]:7s} {mem['speed'][i]:7.3f} "
-                     f"{mem['grade'][i]:6.3f} "
-                     f"{mem['delay'][i]:5.2f}  {dist}  {t}  {report['dead_travel_m'][i]:8.2f}  "
-                     f"{report['msha_limit_m'][i]:9.2f}  {flag}")  # fmt: skip
-    return "\n".join(lines)
-
-
-def cmd_stop(args) -> int:
-    from ..plotting import plot_stop
-
-    config = load_stop_config(args.config)
-    report = run_stop_config(config)
-    emit_family_report(args, report, len(config.members), format_stop_table, plot_stop)
-    return 0 if all(s == 0 for s in report["status"]) else 3
-
-
-def add_stop_parser(subparsers):
-    return add_family_parser(
-        subparsers, "stop", cmd_stop,
-        help="straight-line stopping distance and time of the underground fleet presets",
-        config="[vehicle] preset, [scenario] speed, [brake]",
-        plot="stopping distance vs speed per grade")  # fmt: skip

@@ -27,17 +27,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .._config import ConfigError, _check_keys, read_toml
-from .derived import ramp_speed
-from .powertrain import (
+from . import ConfigError, _check_keys, read_toml
+from .._fleet.derived import ramp_speed
+from .._fleet.powertrain import (
     AIR_DENSITY, DERIVED_POWERTRAIN, POWERTRAIN_ASSUMPTIONS, RPM, drivetrain, powertrain_parameters,
     ramp_speed_model, stack_drivetrains,
 )  # fmt: skip
-from .stop_cli import _vehicles
-from .._family_config import (
-    add_family_parser, check_family_size, emit_family_report, json_ready, number_value, values,
+from .stop import _vehicles
+from .family import (
+    check_family_size, json_ready, number_value, values,
 )  # fmt: skip
-from .vehicle import fleet_vehicle
+from .._fleet.vehicle import fleet_vehicle
 
 BATCH_GEARS = 5  # gears padded to at least this (the presets' most): fewer compiled programs
 POWERTRAIN_KEYS = (*POWERTRAIN_ASSUMPTIONS, *DERIVED_POWERTRAIN, "drag_area", "air_density")
@@ -149,37 +149,3 @@ def run_ramp_config(config: RampConfig) -> dict:
                        "grade": "rise over run", "m": "kg", "gear": "1 = first gear",
                        "rated_torque": "N m", "r": "m", "I_e": "kg m^2"}  # fmt: skip
     return json_ready(report)
-
-
-def format_ramp_table(report: dict) -> str:
-    mem = report["members"]
-    lines = ["  preset                               load    grade   f_r   model [m/s] gear "
-             " engine [rpm]  rule [m/s]"]  # fmt: skip
-    for i, name in enumerate(mem["preset"]):
-        v = report["ramp_speed_m_s"][i]
-        rule = report["rule_ramp_speed_m_s"][i]
-        if v is None:
-            model = "   cannot climb            "
-        else:
-            model = (f"{v:11.3f} {report['gear'][i]:4d}  {report['engine_speed_rpm'][i]:12.0f}")
-        rule_text = f"{rule:10.3f}" if rule is not None else "      none"
-        lines.append(f"  {name:36s} {mem['load'][i]:7s} {mem['grade'][i]:6.3f} "
-                     f"{mem['rolling_resistance'][i]:5.3f} {model}  {rule_text}")  # fmt: skip
-    return "\n".join(lines)
-
-
-def cmd_ramp(args) -> int:
-    from ..plotting import plot_ramp
-
-    config = load_ramp_config(args.config)
-    report = run_ramp_config(config)
-    emit_family_report(args, report, len(config.members), format_ramp_table, plot_ramp)
-    return 0 if all(report["can_climb"]) else 3
-
-
-def add_ramp_parser(subparsers):
-    return add_family_parser(
-        subparsers, "ramp", cmd_ramp,
-        help="steady full-throttle ramp speed of the underground fleet presets (engine, gears, "
-        "rotating inertias)", config="[vehicle] preset, [road] grade, [powertrain]",
-        plot="ramp speed vs grade, model and rule")  # fmt: skip

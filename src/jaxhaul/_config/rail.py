@@ -28,14 +28,14 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .._config import (
+from . import (
     ConfigError, _check_keys, _integer, _number, _text, build_solver, read_toml,
 )  # fmt: skip
-from .._family_config import sweep_values
+from .family import sweep_values
 from .._simulate.settings import SolverSettings
-from .rail_models import RAIL_MODELS, build_rail_vehicle, model_parameters, rail_model_class
-from .simulate import rail_dataset, rail_vehicle_of, simulate_rail
-from .track import PerfectTrack, read_track_csv
+from .._rail.rail_models import RAIL_MODELS, build_rail_vehicle, model_parameters, rail_model_class
+from .._rail.simulate import rail_dataset, rail_vehicle_of, simulate_rail
+from .._rail.track import PerfectTrack, read_track_csv
 
 
 def is_rail_config(raw: dict) -> bool:

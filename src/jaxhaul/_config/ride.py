@@ -11,18 +11,19 @@ import jax.numpy as jnp
 import jax.random as jr
 import numpy as np
 
-from ._files import read_text
-from ._force.suspension import DAMPER_LAWS
-from ._models import BENCH_MODELS, parameter_defaults, resolve_model
-from ._road.base import make_road, Road
-from ._road.iso8608 import ISO8608_GD_N0, iso8608_profile
-from ._road.profiles import CosineBump, FlatProfile, Harmonic, SumProfile
-from ._road.table import read_profile_table
-from ._simulate.settings import BATCH_STEPS, DRIVES, METHODS, Scenario, SolverSettings
-from ._vehicle.adaptive_car import AdaptiveCar
-from ._vehicle.kinds import AnyVehicle
-from ._vehicle.quarter_bench import bench_speed, bench_support
-from .presets import load_preset
+from .._files import read_text
+from .._force.suspension import DAMPER_LAWS
+from .._models import BENCH_MODELS, parameter_defaults, resolve_model
+from .._road.base import make_road, Road
+from .._road.iso8608 import ISO8608_GD_N0, iso8608_profile
+from .._road.base import FlatProfile
+from .._road.profiles import CosineBump, Harmonic, SumProfile
+from .._road.table import read_profile_table
+from .._simulate.settings import BATCH_STEPS, DRIVES, METHODS, Scenario, SolverSettings
+from .._vehicle.adaptive_car import AdaptiveCar
+from .._vehicle.kinds import AnyVehicle
+from .._vehicle.quarter_bench import bench_speed, bench_support
+from ..presets import load_preset
 
 
 MAX_SAVES = 10**6  # saved samples of one run: 1e4 s at 10 ms (a planar truck: ~0.3 GB)
@@ -106,7 +107,7 @@ def single_ride_run(raw: dict, where: str, base_dir: Path, *, required: str, des
     design of a ride model (`jaxhaul lipschitz`, `bound`, `tune`, `calibrate`): the table must
     be there (`required`: what to put in it), the vehicle must be one design (`designs`: what
     to do instead) and not the constrained car."""
-    from ._models import CAR_MODELS
+    from .._models import CAR_MODELS
 
     if where not in raw:
         raise ConfigError(f"[{where}] table is required ({required})")
@@ -117,22 +118,6 @@ def single_ride_run(raw: dict, where: str, base_dir: Path, *, required: str, des
         raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul {where}` analyses the ride "
                           f"models; the constrained car is not supported")  # fmt: skip
     return raw[where], run
-
-
-def emit_report(report: dict, args, suffix: str, table) -> Path:
-    """Write `report` to the results file (`args.out`, default CONFIG`suffix` beside the config)
-    and print it: the JSON object with `--json`, else `table(report)` and the file's path."""
-    import json
-
-    out = Path(args.out) if args.out else Path(args.config).with_suffix(suffix)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1))
-    if args.json:
-        print(json.dumps(report))
-    else:
-        print(table(report))
-        print(f"wrote {out}")
-    return out
 
 
 def read_toml(path: str | Path) -> dict:

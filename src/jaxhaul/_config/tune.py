@@ -31,18 +31,17 @@ penalty = 100.0
 
 import dataclasses
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from .._config import (
-    _check_keys, _integer, _number, _text, build_road, ConfigError, emit_report, read_toml,
+from . import (
+    _check_keys, _integer, _number, _text, build_road, ConfigError, read_toml,
     single_ride_run,
 )  # fmt: skip
 from .._models import parameter_defaults, STRUCTURAL_FIELDS
-from .metrics import check_differentiable_metric
-from .tune import AGGREGATES, CONSTRAINTS, TuneProblem
+from .._analysis.metrics import check_differentiable_metric
+from .._analysis.tune import AGGREGATES, CONSTRAINTS, TuneProblem
 
 TUNE_KEYS = ("params", "log", "objective", "aggregate", "cvar_fraction", "temperature",
              "members", "held_out", "constraints", "iterations", "learning_rate", "penalty",
@@ -92,7 +91,6 @@ def _grid(table, where, allowed):
             raise ConfigError(f"[{where}] speed must be >= 0 m/s; got {values!r}")
         out[name] = [float(v) for v in values]
     return out
-
 
 
 def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
@@ -160,7 +158,7 @@ def load_tune_config(path: str | Path) -> TuneConfig:
 
 
 def run_tune_config(config: TuneConfig, callback=None):
-    from .tune import tune
+    from .._analysis.tune import tune
 
     return tune(config.problem, iterations=config.iterations,
                 learning_rate=config.learning_rate, callback=callback)  # fmt: skip
@@ -190,52 +188,3 @@ def tune_response_runs(problem: TuneProblem, report: dict) -> dict:
     label = member_label(rows[worst], [k for k in rows[worst] if k in problem.members])
     return {"title": f"member with the largest baseline {obj}: {label}",
             "heave": vehicle.body_heave, "sides": sides}  # fmt: skip
-
-
-def format_tune_table(report: dict) -> str:
-    obj = report["objective"]
-    b, t = report["baseline"], report["tuned"]
-    fmt = lambda v: "n/a" if v is None else f"{v:.6g}"  # noqa: E731
-    lines = [f"tuning {', '.join(report['params'])}: {report['aggregate']} {obj} over "
-             f"{len(b['members'])} member(s), best at iteration {report['best_iteration']}", ""]
-    lines.append(f"  {'':10s} {'objective':>12s}  feasible  design")
-    for name, side in (("baseline", b), ("tuned", t)):
-        design = ", ".join(f"{k}={v:.6g}" for k, v in side["design"].items())
-        lines.append(f"  {name:10s} {fmt(side['objective']):>12s}  {str(side['feasible']):8s}  {design}")
-    if report["improvement"] is not None:
-        lines.append(f"  improvement {100 * report['improvement']:.2f} %")
-    if report["held_out"]:
-        hb, ht = report["held_out"]["baseline"], report["held_out"]["tuned"]
-        lines += ["", f"held out ({len(hb['members'])} member(s)): baseline {fmt(hb['objective'])}"
-                      f" -> tuned {fmt(ht['objective'])} (feasible: {hb['feasible']} -> "
-                      f"{ht['feasible']})"]  # fmt: skip
-    return "\n".join(lines)
-
-
-def cmd_tune(args) -> int:
-    config = load_tune_config(args.config)
-    result = run_tune_config(config)
-    report = result.report()
-    emit_report(report, args, ".tune.json", format_tune_table)
-    if args.plot:
-        from ..plotting import plot_tune, plot_tune_response
-
-        paths = plot_tune(report, Path(args.plot))
-        paths.append(plot_tune_response(tune_response_runs(config.problem, report), Path(args.plot)))
-        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr if args.json else sys.stdout)
-    if report["tuned"]["objective"] is None:
-        return 3
-    return 0
-
-
-def add_tune_parser(subparsers):
-    parser = subparsers.add_parser(
-        "tune", help="gradient-based tuning of design parameters over a family of members"
-    )
-    parser.add_argument("config", help="CONFIG.toml with a [tune] table")
-    parser.add_argument("--json", action="store_true", help="print the results JSON object")
-    parser.add_argument("--out", metavar="RESULT.json",
-                        help="results file (default: CONFIG.tune.json beside the config)")  # fmt: skip
-    parser.add_argument("--plot", metavar="DIR", help="write the history and per-member plots")
-    parser.set_defaults(func=cmd_tune)
-    return parser

@@ -29,18 +29,17 @@ safety = 1.5       # L = safety x the designs' largest gradient norm
 
 import dataclasses
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 
-from .._config import (
-    _check_keys, _integer, _number, ConfigError, emit_report, read_toml, single_ride_run,
+from . import (
+    _check_keys, _integer, _number, ConfigError, read_toml, single_ride_run,
 )  # fmt: skip
 from .._models import parameter_defaults, STRUCTURAL_FIELDS
-from .lipschitz_cli import _interval
-from .metrics import METRIC_UNITS
-from .tune_cli import metric_key
+from .lipschitz import _interval
+from .._analysis.metrics import METRIC_UNITS
+from .tune import metric_key
 
 CHUNK = 8  # designs per compiled batch (the last one padded); added designs reuse it
 
@@ -66,7 +65,6 @@ class BoundConfig:
     tolerance: float | None
     budget: int
     seed: int
-
 
 
 def parse_bound_config(raw: dict, base_dir: Path = Path(".")) -> BoundConfig:
@@ -104,8 +102,8 @@ def load_bound_config(path: str | Path) -> BoundConfig:
 
 def bound_metric(config: BoundConfig):
     """p (n_p,) in SI, `param_box` order -> the metric of that design (NaN for a failed run)."""
-    from .gradient import settings_for_gradient
-    from .tune import family_metrics
+    from .._analysis.gradient import settings_for_gradient
+    from .._analysis.tune import family_metrics
 
     names = list(config.param_box)
     # forward-mode runs for a few parameters: `run_bound_config` differentiates by forward mode
@@ -129,8 +127,8 @@ def _sobol(n, lo, hi, seed):
 
 def run_bound_config(config: BoundConfig) -> dict:
     """Compute the bound (and the check, and adaptive designs) and return the results dict."""
-    from .generalize import adapt_designs, check_bound, designs_evaluator, local_bounds, metric_bound
-    from .gradient import uses_forward_mode
+    from .._analysis.generalize import adapt_designs, check_bound, designs_evaluator, local_bounds, metric_bound
+    from .._analysis.gradient import uses_forward_mode
 
     lo = np.array([b[0] for b in config.param_box.values()])
     hi = np.array([b[1] for b in config.param_box.values()])
@@ -203,44 +201,3 @@ def statement(report: dict) -> str:
                         f"FAILS at {c['violations']} of {c['points']} independent points "
                         f"(worst excess {c['worst_excess']:.3g} {u})")  # fmt: skip
     return head + ("; " + "; ".join(verdicts) if verdicts else "")
-
-
-def format_bound_table(report: dict) -> str:
-    lines = [report["statement"], ""]
-    lines.append(f"  sampled at the designs: [{report['sampled_min']:.6g}, "
-                 f"{report['sampled_max']:.6g}] {report['units']}; largest gap {report['gap']:.4g}")
-    if report["adaptive"]:
-        a = report["adaptive"]
-        lines.append(f"  adaptive: {a['added']} design(s) added, gap "
-                     + " -> ".join(f"{g:.4g}" for g in a["gap_history"]))
-    c = report["check"]
-    if c is not None:
-        lines.append(f"  independent points: range [{c['min']:.6g}, {c['max']:.6g}], "
-                     f"{c['violations']} outside the bound")
-    return "\n".join(lines)
-
-
-def cmd_bound(args) -> int:
-    config = load_bound_config(args.config)
-    report = run_bound_config(config)
-    emit_report(report, args, ".bound.json", format_bound_table)
-    if args.plot:
-        from ..plotting import plot_bound
-
-        paths = plot_bound(report, Path(args.plot))
-        print(f"wrote {len(paths)} plot(s) to {args.plot}",
-              file=sys.stderr if args.json else sys.stdout)  # fmt: skip
-    return 0 if report["finite"] else 3
-
-
-def add_bound_parser(subparsers):
-    parser = subparsers.add_parser(
-        "bound", help="bound a ride metric over a box of designs from N computed designs"
-    )
-    parser.add_argument("config", help="CONFIG.toml with a [bound] table")
-    parser.add_argument("--json", action="store_true", help="print the results JSON object")
-    parser.add_argument("--out", metavar="RESULT.json",
-                        help="results file (default: CONFIG.bound.json beside the config)")  # fmt: skip
-    parser.add_argument("--plot", metavar="DIR", help="write the check and adaptive-gap plots")
-    parser.set_defaults(func=cmd_bound)
-    return parser

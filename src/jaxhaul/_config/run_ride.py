@@ -8,13 +8,13 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from ._analysis.metrics import (dissipated_energy, metric_attributes, ride_metrics,
+from .._analysis.metrics import (dissipated_energy, metric_attributes, ride_metrics,
                                 separation_intervals)
-from ._config import RunConfig
-from ._simulate.car import car_ride_solution, simulate_car
-from ._simulate.dataset import to_dataset
-from ._vehicle.adaptive_car import AdaptiveCar
-from ._simulate.ride import simulate_ride, simulate_ride_batch
+from .ride import RunConfig
+from .._simulate.car import car_ride_solution, simulate_car
+from .._simulate.dataset import to_dataset
+from .._vehicle.adaptive_car import AdaptiveCar
+from .._simulate.ride import simulate_ride, simulate_ride_batch
 
 
 def run_config(config: RunConfig, *, throw: bool = False) -> xr.Dataset:

@@ -30,18 +30,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._config import ConfigError, _check_keys, _choice, read_toml
-from .articulated import ArticulatedVehicle
-from .rigid import RIGID_STEERING, RigidVehicle
-from .stop_cli import LOADS
-from .._family_config import (
-    add_family_parser, check_family_size, emit_family_report, json_ready, sweep_values, values,
+from . import ConfigError, _check_keys, _choice, read_toml
+from .._fleet.articulated import ArticulatedVehicle
+from .._fleet.rigid import RIGID_STEERING, RigidVehicle
+from .stop import LOADS
+from .family import (
+    check_family_size, json_ready, sweep_values, values,
 )  # fmt: skip
-from .turning import (
+from .._fleet.turning import (
     TURN_REASONS, characteristic_speeds, kinematic_radii, offtracking_exact, radii_report,
     rigid_swept_path, steady_turn_batch, understeer_gradient_formula,
 )  # fmt: skip
-from .vehicle import expand_preset_names, fleet_vehicle
+from .._fleet.vehicle import expand_preset_names, fleet_vehicle
 
 TURN_MODELS = ("rigid-vehicle", "articulated-vehicle")
 RIGID_FIELDS = tuple(f.name for f in dataclasses.fields(RigidVehicle)
@@ -91,7 +91,7 @@ def preset_body(v: dict) -> dict:
 
 def fleet_model_listing() -> list[str]:
     """Lines for `jaxhaul list`: the turn models, their coordinates and parameter defaults."""
-    from .articulated import ArticulatedNoSlip, ArticulatedVehicle
+    from .._fleet.articulated import ArticulatedNoSlip, ArticulatedVehicle
 
     lines = []
     for name, cls, fields in (("rigid-vehicle", RigidVehicle, RIGID_FIELDS),
@@ -229,7 +229,7 @@ def _members(model, names, presets, loads, params, body, axes, static) -> list[d
             if model == "rigid-vehicle":
                 base, shape = rigid_params_from_preset(v, load), preset_body(v)
             else:
-                from .articulated_turn import articulated_params_from_preset
+                from .._fleet.articulated_turn import articulated_params_from_preset
 
                 base, shape = articulated_params_from_preset(v, load)
             bases.append((name, load, base, body or shape))
@@ -339,7 +339,7 @@ def run_turn_config(config: TurnConfig) -> dict:
     if config.model == "rigid-vehicle":
         rows = run_rigid(config.members)
     else:
-        from .articulated_turn import run_articulated
+        from .._fleet.articulated_turn import run_articulated
 
         rows = run_articulated(config.members)
     keys = list(dict.fromkeys(k for row in rows for k in row))
@@ -356,45 +356,3 @@ def run_turn_config(config: TurnConfig) -> dict:
                        angle: "deg", "understeer_gradient_deg_per_g": "deg/g",
                        "characteristic_speed_m_s": "m/s", "swept_width_m": "m"}  # fmt: skip
     return json_ready(report)
-
-
-def format_turn_table(report: dict) -> str:
-    mem = report["members"]
-    angle = "steer_deg" if report["model"] == "rigid-vehicle" else "articulation_deg"
-    lines = [f"  {'preset':32s} load    v [m/s] {angle[:5]:>6s}  R_front  R_rear  offtrack  "
-             f"swept [m]  K [deg/g]"]  # fmt: skip
-
-    def num(x, fmt):
-        return format(x, fmt) if isinstance(x, float | int) and x is not None else "    -"
-
-    for i, name in enumerate(mem["preset"]):
-        if report["status"][i] != 0:
-            lines.append(f"  {name or report['model']:32s} {mem['load'][i]:7s} "
-                         f"{mem['speed'][i]:7.3f} {mem[angle][i]:6.1f}  {report['reason'][i]}")
-            continue
-        swept = report.get("swept_width_m", [None] * len(mem["preset"]))[i]
-        k = report.get("understeer_gradient_deg_per_g", [None] * len(mem["preset"]))[i]
-        lines.append(f"  {name or report['model']:32s} {mem['load'][i]:7s} {mem['speed'][i]:7.3f} "
-                     f"{mem[angle][i]:6.1f}  {report['front_axle_radius_m'][i]:7.3f} "
-                     f"{report['rear_axle_radius_m'][i]:7.3f}  "
-                     f"{report['offtracking_m'][i]:8.4f}  {num(swept, '9.3f')}  "
-                     f"{num(k, '9.3f')}")  # fmt: skip
-    return "\n".join(lines)
-
-
-def cmd_turn(args) -> int:
-    from ..plotting import plot_turn
-
-    config = load_turn_config(args.config)
-    report = run_turn_config(config)
-    emit_family_report(args, report, len(config.members), format_turn_table, plot_turn)
-    return 0 if all(s == 0 for s in report["status"]) else 3
-
-
-def add_turn_parser(subparsers):
-    return add_family_parser(
-        subparsers, "turn", cmd_turn,
-        help="steady turning radii, off-tracking, understeer and swept path of the rigid and "
-        "articulated vehicles",
-        config="[vehicle], [scenario] speed and steer_deg or articulation_deg",
-        plot="radii and off-tracking against the steering input; swept paths")  # fmt: skip

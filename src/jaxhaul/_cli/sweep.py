@@ -1,7 +1,7 @@
 """`jaxhaul sweep CONFIG.toml --out RESULT.nc [--quiet] [--chunk-size N] [--restart]`.
 
-`add_sweep_parser(subparsers)` adds the command to the `jaxhaul` parser; `main(argv)` runs the
-same command on its own (`python -m jaxhaul._sweep.cli CONFIG.toml --out RESULT.nc`).
+`add_sweep_parser(subparsers)` adds the command to the `jaxhaul` parser (`python -m jaxhaul sweep`
+runs it without the console script).
 Exit status: 0 when the sweep completed (failed designs are data, counted in the summary),
 2 for a config error (including a config change against an existing --out), 130 if interrupted
 (run the same command again to resume).
@@ -38,9 +38,9 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
 def cmd_sweep(args) -> int:
     """Run the sweep of `args.config` into `args.out`, resuming it if the file exists."""
     from .._config import read_toml
-    from .._rail.simulate_cli import is_rail_config
-    from .config import load_sweep
-    from .run import run_sweep
+    from .._config.rail import is_rail_config
+    from .._sweep.config import load_sweep
+    from .._sweep.run import run_sweep
 
     raw = read_toml(args.config)
     if is_rail_config(raw):
@@ -73,7 +73,7 @@ def _rail_family(args, raw: dict) -> int:
     """A rail family ([sweep.params] on a rail config): its designs in one vmapped batch, the
     file `jaxhaul simulate` writes for it (no chunks, resume or cluster yet)."""
     from .._config import ConfigError
-    from .._rail.simulate_cli import run_rail_simulation
+    from .._config.rail import run_rail_simulation
     from .._simulate.dataset import write_dataset
 
     if "sweep" not in raw:
@@ -102,14 +102,3 @@ def _kind(status: int, reason: str) -> str:
         return "invalid parameters (the reason of each design names them)"
     return f"status {status}: {reason}"
 
-
-def main(argv: list[str] | None = None) -> int:
-    """The `jaxhaul sweep` command on its own: the jaxhaul CLI with `sweep` prepended."""
-    from .._cli import main as jaxhaul_main
-
-    return jaxhaul_main(["sweep", *(sys.argv[1:] if argv is None else argv)],
-                        process=argv is None)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

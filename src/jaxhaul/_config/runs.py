@@ -3,10 +3,10 @@ command's report (JSON-ready dict of per-member lists) out."""
 
 from pathlib import Path
 
-from .._config import read_toml
-from .ramp_cli import parse_ramp_config, run_ramp_config
-from .stop_cli import parse_stop_config, run_stop_config
-from .turn_cli import parse_turn_config, run_turn_config
+from .ride import read_toml
+from .ramp import parse_ramp_config, run_ramp_config
+from .stop import parse_stop_config, run_stop_config
+from .turn import parse_turn_config, run_turn_config
 
 
 def _raw(config: str | Path | dict) -> dict:

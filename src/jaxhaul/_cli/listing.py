@@ -1,0 +1,51 @@
+"""`jaxhaul list`: the models, road types and presets, with their parameters."""
+
+
+def cmd_list(args) -> int:
+    from .._models import MODELS, parameter_defaults
+    from ..presets import load_preset, preset_names
+
+    print("Models (parameter defaults in SI; see docs/models.md):")
+    for name, cls in MODELS.items():
+        v = cls()
+        print(f"\n  {name}  ({cls.__name__})")
+        print(f"    coordinates: {', '.join(v.coordinate_names)}")
+        print(f"    tires:       {', '.join(v.tire_names)}")
+        params = ", ".join(f"{k}={val:g}" for k, val in parameter_defaults(cls).items())
+        print(f"    parameters:  {params}")
+    from .._config import ROAD_TYPES
+
+    print("\nRoad types ([road] type; grade = rise over run, track = both | left | right):")
+    for name, text in ROAD_TYPES.items():
+        print(f"  {name:10s} {text}")
+    print("\nPresets:")
+    for name in preset_names():
+        preset = load_preset(name)
+        print(f"  {name:28s} {preset['model']:20s} {preset.get('description', '')}")
+    from .._fleet import fleet_listing
+    from .._config.turn import fleet_model_listing
+
+    print("\nUnderground fleet presets (seed 003 Tables 1-7 in SI; operating weight, gross power, "
+          "weight basis assumed, flags; derived values: docs/underground_fleet.md):")  # fmt: skip
+    print("\n".join(fleet_listing()))
+    print("\nUnderground models (jaxhaul turn, with [vehicle] model or a preset; "
+          "docs/underground_handling.md):")  # fmt: skip
+    for line in fleet_model_listing():
+        print(line)
+    from .._rail.rail_models import RAIL_MODELS, model_parameters, rail_model_class
+    from .._config.traction import TRACTION_MODELS
+
+    print("\nRail models (jaxhaul stability and simulate; docs/rail.md, "
+          "docs/general_vehicle.md):")  # fmt: skip
+    for name, text in RAIL_MODELS.items():
+        cls = rail_model_class(name)
+        v = cls()
+        params = ", ".join(f"{k}={float(getattr(v, k)):g}" for k in model_parameters(cls))
+        names = v.coordinate_names
+        shown = ", ".join(names) if len(names) <= 12 else f"{', '.join(names[:8])}, ... " \
+            f"({len(names)} in all)"  # fmt: skip
+        print(f"\n  {name}  ({cls.__name__}): {text}\n    coordinates: {shown}"
+              f"\n    parameters:  {params}")
+    print("\nTraction models (jaxhaul traction; docs/rail_traction.md): "
+          + ", ".join(TRACTION_MODELS))
+    return 0

@@ -1,0 +1,31 @@
+"""`jaxhaul modes CONFIG.toml [--json]`: natural frequencies, damping and mode labels."""
+
+import json
+import sys
+
+
+def cmd_modes(args) -> int:
+    from .._analysis.modes import format_modes_table, ride_modes
+    from .._config import ConfigError, load_config
+    from .._models import CAR_MODELS
+
+    config = load_config(args.config)
+    if config.n_designs is not None:
+        raise ConfigError(
+            "[vehicle.params] lists several designs; `jaxhaul modes` analyses one design "
+            "(give single values, or use `jaxhaul sweep`)"
+        )
+    if config.model in CAR_MODELS:
+        raise ConfigError(
+            f"[vehicle] model {config.model!r}: `jaxhaul modes` linearizes ride models; the "
+            f"car's constrained linearization is not built yet (simulate and sweep run it)"
+        )
+    result = ride_modes(config.vehicle, config.road, config.scenario)
+    if args.json:
+        print(json.dumps(result.report()))
+        for note in result.equilibrium.notes:
+            print(f"note: {note}", file=sys.stderr)
+    else:
+        print(format_modes_table(result.report(), result.equilibrium.notes,
+                                 result.coordinate_units))  # fmt: skip
+    return 0

@@ -1,0 +1,55 @@
+"""How commands print and write their reports: the JSON object, a table, a results file."""
+
+import json
+import sys
+from pathlib import Path
+
+
+def emit_report(report: dict, args, suffix: str, table) -> Path:
+    """Write `report` to the results file (`args.out`, default CONFIG`suffix` beside the config)
+    and print it: the JSON object with `--json`, else `table(report)` and the file's path."""
+    import json
+
+    out = Path(args.out) if args.out else Path(args.config).with_suffix(suffix)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1))
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(table(report))
+        print(f"wrote {out}")
+    return out
+
+
+def single_member(report: dict) -> dict:
+    """A one-member report with scalars instead of one-element lists."""
+    return {k: (v[0] if isinstance(v, list) and len(v) == 1 else
+                single_member(v) if isinstance(v, dict) and k == "members" else v)
+            for k, v in report.items()}  # fmt: skip
+
+
+def emit_family_report(args, report: dict, n_members: int, table, plot) -> None:
+    """The family commands' output: the JSON object (`--json`; one member: scalars) or
+    `table(report)`, the results file (`--out`), and the figures (`--plot DIR`, `plot(report,
+    DIR)` returning the paths written)."""
+    shown = single_member(report) if n_members == 1 else report
+    print(json.dumps(shown) if args.json else table(report))
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(shown, indent=1))
+    if args.plot:
+        paths = plot(report, Path(args.plot))
+        print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
+
+
+def add_family_parser(subparsers, name: str, func, *, help: str, config: str, plot: str):
+    """The parser of a family command: `jaxhaul NAME CONFIG.toml [--json] [--out RESULT.json]
+    [--plot DIR]` (`config`, `plot`: what the config holds and what the figures show)."""
+    parser = subparsers.add_parser(name, help=help)
+    parser.add_argument("config", help=f"CONFIG.toml ({config})")
+    parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    parser.add_argument("--out", metavar="RESULT.json", help="also write the JSON to a file")
+    parser.add_argument("--plot", metavar="DIR", help=plot)
+    parser.set_defaults(func=func)
+    return parser
