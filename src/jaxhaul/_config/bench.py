@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from . import (
-    _check_keys, _choice, _integer, _number, build_solver, build_vehicle, ConfigError, read_toml,
+    check_keys, table_choice, table_integer, table_number, build_solver, build_vehicle,
+    ConfigError, read_toml,
 )  # fmt: skip
 from .._models import BENCH_MODELS
 
@@ -52,7 +53,7 @@ def _frequencies(table) -> np.ndarray:
     if not isinstance(spec, dict):
         raise ConfigError(f"[scenario] frequencies must be a table {{ range = [lo, hi], points = "
                           f"N, spacing = \"log\" }}; got {spec!r}")  # fmt: skip
-    _check_keys(spec, ("range", "points", "spacing"), where)
+    check_keys(spec, ("range", "points", "spacing"), where)
     bounds = spec.get("range")
     if (not isinstance(bounds, list) or len(bounds) != 2
             or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)):
@@ -60,14 +61,14 @@ def _frequencies(table) -> np.ndarray:
     lo, hi = float(bounds[0]), float(bounds[1])
     if not 0 < lo < hi:
         raise ConfigError(f"[{where}] range must satisfy 0 < lo < hi (Hz); got [{lo}, {hi}]")
-    points = _integer(spec, "points", where, 32, 2)
-    spacing = _choice(spec, "spacing", where, ("log", "linear"), "log")
+    points = table_integer(spec, "points", where, 32, 2)
+    spacing = table_choice(spec, "spacing", where, ("log", "linear"), "log")
     return np.geomspace(lo, hi, points) if spacing == "log" else np.linspace(lo, hi, points)
 
 
 def parse_bench_config(raw: dict) -> BenchConfig:
     """Validate a bench config dict (see the module docstring)."""
-    _check_keys(raw, ("vehicle", "scenario", "solver", "road"), "top level")
+    check_keys(raw, ("vehicle", "scenario", "solver", "road"), "top level")
     if "road" in raw:
         raise ConfigError("[road]: the bench support is the road (h = amplitude sin(2 pi f t)); "
                           "remove the [road] table and set [scenario] amplitude and frequencies")
@@ -81,15 +82,15 @@ def parse_bench_config(raw: dict) -> BenchConfig:
         raise ConfigError("[vehicle.params] lists several designs; the bench runs one design "
                           "over a frequency range (give single values)")  # fmt: skip
     table = raw.get("scenario", {})
-    _check_keys(table, SCENARIO_KEYS, "scenario")
+    check_keys(table, SCENARIO_KEYS, "scenario")
     settle = table.get("settle")
     return BenchConfig(
         vehicle=vehicle,
-        amplitude=_number(table, "amplitude", "scenario", 0.05, positive=True),
+        amplitude=table_number(table, "amplitude", "scenario", 0.05, positive=True),
         frequencies=_frequencies(table),
-        settle=None if settle is None else _number(table, "settle", "scenario", positive=True),
-        periods=_integer(table, "periods", "scenario", 5, 1),
-        samples_per_period=_integer(table, "samples_per_period", "scenario", 200, 8),
+        settle=None if settle is None else table_number(table, "settle", "scenario", positive=True),
+        periods=table_integer(table, "periods", "scenario", 5, 1),
+        samples_per_period=table_integer(table, "samples_per_period", "scenario", 200, 8),
         settings=build_solver(raw.get("solver", {}), contact_events=True),
     )
 

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from . import (
-    _check_keys, _integer, _number, ConfigError, read_toml, single_ride_run,
+    check_keys, table_integer, table_number, ConfigError, read_toml, single_ride_run,
 )  # fmt: skip
 from .._models import parameter_defaults, STRUCTURAL_FIELDS
 from .lipschitz import _interval
@@ -73,26 +73,26 @@ def parse_bound_config(raw: dict, base_dir: Path = Path(".")) -> BoundConfig:
                                  required="metric = ..., param_box = { c_s = [lo, hi] }",
                                  designs="chooses its designs in [bound] param_box (give "
                                          "single values)")  # fmt: skip
-    _check_keys(table, BOUND_KEYS, "bound")
+    check_keys(table, BOUND_KEYS, "bound")
     metric = metric_key(table, "metric", "bound", "body_acc_rms")
     names = [k for k in parameter_defaults(type(run.vehicle)) if k not in STRUCTURAL_FIELDS]
     box = table.get("param_box", {})
-    _check_keys(box, names, "bound.param_box")
+    check_keys(box, names, "bound.param_box")
     if not box:
         raise ConfigError("[bound] param_box must name at least one parameter: { k_s = [lo, hi] }")
     tolerance = table.get("tolerance")
     if tolerance is not None:
-        tolerance = _number(table, "tolerance", "bound", nonnegative=True)
+        tolerance = table_number(table, "tolerance", "bound", nonnegative=True)
     return BoundConfig(
         model=run.model, vehicle=run.vehicle, road=run.road, scenario=run.scenario,
         settings=run.settings, metric=metric,
         param_box={k: _interval(v, "bound.param_box", k) for k, v in box.items()},
-        designs=_integer(table, "designs", "bound", 16, 2),
-        check=_integer(table, "check", "bound", 64, 0),
-        dense=_integer(table, "dense", "bound", 4096, 16),
-        safety=_number(table, "safety", "bound", 1.5, positive=True), tolerance=tolerance,
-        budget=_integer(table, "budget", "bound", 0, 0),
-        seed=_integer(table, "seed", "bound", 0, 0),
+        designs=table_integer(table, "designs", "bound", 16, 2),
+        check=table_integer(table, "check", "bound", 64, 0),
+        dense=table_integer(table, "dense", "bound", 4096, 16),
+        safety=table_number(table, "safety", "bound", 1.5, positive=True), tolerance=tolerance,
+        budget=table_integer(table, "budget", "bound", 0, 0),
+        seed=table_integer(table, "seed", "bound", 0, 0),
     )  # fmt: skip
 
 
@@ -127,7 +127,9 @@ def _sobol(n, lo, hi, seed):
 
 def run_bound_config(config: BoundConfig) -> dict:
     """Compute the bound (and the check, and adaptive designs) and return the results dict."""
-    from .._analysis.generalize import adapt_designs, check_bound, designs_evaluator, local_bounds, metric_bound
+    from .._analysis.generalize import (
+        adapt_designs, check_bound, designs_evaluator, local_bounds, metric_bound,
+    )  # fmt: skip
     from .._analysis.gradient import uses_forward_mode
 
     lo = np.array([b[0] for b in config.param_box.values()])

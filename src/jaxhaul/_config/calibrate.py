@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from . import (
-    _check_keys, _number, ConfigError, read_toml, single_ride_run,
+    check_keys, table_number, ConfigError, read_toml, single_ride_run,
 )  # fmt: skip
 from .._models import parameter_defaults
 from .._analysis.calibrate import CalibrationProblem, output_names, TIME_SHIFT
@@ -94,17 +94,17 @@ def parse_calibrate_config(raw: dict, columns: dict, base_dir: Path = Path("."),
     table, run = single_ride_run(raw, where, base_dir, required='params = ["c_s", ...]',
                                  designs="fits one design (give single values; the start "
                                          "values go in [calibrate] initial)")  # fmt: skip
-    _check_keys(table, CALIBRATE_KEYS, where)
+    check_keys(table, CALIBRATE_KEYS, where)
     allowed = list(parameter_defaults(type(run.vehicle))) + [TIME_SHIFT]
     params = table.get("params")
     if not isinstance(params, list) or not params or not all(isinstance(p, str) for p in params):
         raise ConfigError(f'[calibrate] params must be a non-empty list of names, e.g. ["c_s"]; got {params!r}')
-    _check_keys({p: None for p in params}, allowed, "calibrate.params")
+    check_keys({p: None for p in params}, allowed, "calibrate.params")
     if len(set(params)) != len(params):
         raise ConfigError(f"[calibrate] params lists a name twice: {params}")
     initial = table.get("initial", {})
-    _check_keys(initial, params, "calibrate.initial")
-    initial = {k: _number(initial, k, "calibrate.initial") for k in initial}
+    check_keys(initial, params, "calibrate.initial")
+    initial = {k: table_number(initial, k, "calibrate.initial") for k in initial}
     if "time" not in columns:
         raise ConfigError(f"{data_name}: no 'time' column (header: {', '.join(columns)})")
     times = columns["time"]
@@ -125,8 +125,8 @@ def parse_calibrate_config(raw: dict, columns: dict, base_dir: Path = Path("."),
             raise ConfigError(f"[calibrate] outputs: {o!r} is not an output of {run.model} "
                               f"(known: {', '.join(known)})")  # fmt: skip
     noise = table.get("noise", {})
-    _check_keys(noise, outputs, "calibrate.noise")
-    noise = {k: _number(noise, k, "calibrate.noise", positive=True) for k in noise}
+    check_keys(noise, outputs, "calibrate.noise")
+    noise = {k: table_number(noise, k, "calibrate.noise", positive=True) for k in noise}
     max_steps = table.get("max_steps", 64)
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise ConfigError(f"[calibrate] max_steps must be an integer >= 1; got {max_steps!r}")

@@ -5,9 +5,10 @@ import math
 
 import numpy as np
 
-from .ride import ConfigError, _check_keys, _choice, _number
+from .ride import ConfigError, check_keys, table_choice, table_number
 
 
+LOADS = ("loaded", "empty")  # a fleet preset's two weights
 MAX_MEMBERS = 100_000  # members of one family command's run: all in one batch, in memory
 
 
@@ -23,8 +24,8 @@ def check_family_size(sizes: dict) -> None:
 
 
 def number_value(value, where: str, key: str, *, positive=False, nonnegative=False) -> float:
-    """`value` (of `key` in [where]) as a finite float, checked as `_config._number` does."""
-    return _number({key: value}, key, where, positive=positive, nonnegative=nonnegative)
+    """`value` (of `key` in [where]) as a finite float, checked as `_config.table_number` does."""
+    return table_number({key: value}, key, where, positive=positive, nonnegative=nonnegative)
 
 
 def values(table: dict, key: str, where: str, default, **checks) -> list:
@@ -47,7 +48,7 @@ def sweep_values(spec, key: str) -> list[float]:
     if not isinstance(spec, dict):
         raise ConfigError(f"[{where}] must be a table {{ range = [lo, hi], points = N }} or "
                           f"{{ values = [...] }}; got {spec!r}")  # fmt: skip
-    _check_keys(spec, ("range", "points", "spacing", "values"), where)
+    check_keys(spec, ("range", "points", "spacing", "values"), where)
     if "values" in spec:
         return values(spec, "values", where, None)
     bounds = spec.get("range")
@@ -57,7 +58,7 @@ def sweep_values(spec, key: str) -> list[float]:
     points = spec.get("points", 5)
     if isinstance(points, bool) or not isinstance(points, int) or points < 1:
         raise ConfigError(f"[{where}] points must be an integer >= 1; got {points!r}")
-    spacing = _choice(spec, "spacing", where, ("linear", "log"), "linear")
+    spacing = table_choice(spec, "spacing", where, ("linear", "log"), "linear")
     if spacing == "log":
         if not 0 < lo <= hi:
             raise ConfigError(f"[{where}] a log spacing needs 0 < lo <= hi; got [{lo}, {hi}]")
@@ -74,3 +75,17 @@ def json_ready(x):
     if isinstance(x, float) and not math.isfinite(x):
         return None
     return x
+
+
+def vehicle_loads(table: dict) -> list[str]:
+    """[vehicle] load: "loaded" (default), "empty", or a non-empty list of them."""
+    loads = table.get("load", "loaded")
+    loads = loads if isinstance(loads, list) else [loads]
+    if not loads:
+        raise ConfigError(f"[vehicle] load is an empty list: give one of {list(LOADS)} or a "
+                          f"list of them")  # fmt: skip
+    for load in loads:
+        if load not in LOADS:
+            raise ConfigError(f"[vehicle] load must be one of {list(LOADS)} or a list of them; "
+                              f"got {load!r}")  # fmt: skip
+    return loads

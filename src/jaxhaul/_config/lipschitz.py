@@ -21,7 +21,7 @@ param_box = { k_s = [1.5e4, 3.0e4], c_s = [1000.0, 3000.0] }
 import dataclasses
 from pathlib import Path
 
-from . import _check_keys, _integer, ConfigError, parse_config, read_toml
+from . import check_keys, table_integer, ConfigError, parse_config, read_toml
 from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
 
 LIPSCHITZ_KEYS = ("samples", "state_box", "param_box", "ascent_steps", "seed", "bootstrap")
@@ -65,25 +65,25 @@ def parse_lipschitz_config(raw: dict, base_dir: Path = Path(".")) -> LipschitzCo
         raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul lipschitz` analyses the ride "
                           f"models' normal form; the constrained car is not supported")  # fmt: skip
     table = raw.get("lipschitz", {})
-    _check_keys(table, LIPSCHITZ_KEYS, "lipschitz")
+    check_keys(table, LIPSCHITZ_KEYS, "lipschitz")
     names = ride_system(run.vehicle, run.road, run.scenario).coordinate_names
     allowed = list(names) + [f"{n}_dot" for n in names]
     state_box = {}
     sb = table.get("state_box", {})
-    _check_keys(sb, allowed, "lipschitz.state_box")
+    check_keys(sb, allowed, "lipschitz.state_box")
     for name, value in sb.items():
         state_box[name] = _interval(value, "lipschitz.state_box", name)
     params = [k for k in parameter_defaults(type(run.vehicle)) if k not in STRUCTURAL_FIELDS]
     pb = table.get("param_box", {})
-    _check_keys(pb, params, "lipschitz.param_box")
+    check_keys(pb, params, "lipschitz.param_box")
     param_box = {k: _interval(v, "lipschitz.param_box", k) for k, v in pb.items()}
     return LipschitzConfig(
         model=run.model, vehicle=run.vehicle, road=run.road, scenario=run.scenario,
         state_box=state_box, param_box=param_box,
-        samples=_integer(table, "samples", "lipschitz", 2048, 1),
-        ascent_steps=_integer(table, "ascent_steps", "lipschitz", 200, 0),
-        seed=_integer(table, "seed", "lipschitz", 0, 0),
-        bootstrap=_integer(table, "bootstrap", "lipschitz", 200, 1),
+        samples=table_integer(table, "samples", "lipschitz", 2048, 1),
+        ascent_steps=table_integer(table, "ascent_steps", "lipschitz", 200, 0),
+        seed=table_integer(table, "seed", "lipschitz", 0, 0),
+        bootstrap=table_integer(table, "bootstrap", "lipschitz", 200, 1),
     )  # fmt: skip
 
 

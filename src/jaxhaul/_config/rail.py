@@ -29,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from . import (
-    ConfigError, _check_keys, _integer, _number, _text, build_solver, read_toml,
+    ConfigError, check_keys, table_integer, table_number, table_text, build_solver, read_toml,
 )  # fmt: skip
 from .family import sweep_values
 from .._simulate.settings import SolverSettings
@@ -46,10 +46,10 @@ def is_rail_config(raw: dict) -> bool:
 
 def _track(raw: dict, base_dir: Path):
     table = raw.get("track", {})
-    _check_keys(table, ("file",), "track")
+    check_keys(table, ("file",), "track")
     if "file" not in table:
         return PerfectTrack()
-    path = Path(_text(table, "file", "track", "a CSV path"))
+    path = Path(table_text(table, "file", "track", "a CSV path"))
     try:
         return read_track_csv(path if path.is_absolute() else base_dir / path)
     except ValueError as e:
@@ -58,11 +58,11 @@ def _track(raw: dict, base_dir: Path):
 
 def _designs(raw: dict, vehicle: dict, base_dir: Path):
     sweep = raw.get("sweep", {})
-    _check_keys(sweep, ("params",), "sweep")
+    check_keys(sweep, ("params",), "sweep")
     params = sweep.get("params", {})
     if not params:
         return None
-    _check_keys(params, model_parameters(rail_model_class(vehicle["model"], base_dir,
+    check_keys(params, model_parameters(rail_model_class(vehicle["model"], base_dir,
                                                           described=True)), "sweep.params")
     grids = {k: sweep_values(v, k) for k, v in params.items()}
     rows = list(itertools.product(*grids.values()))
@@ -71,16 +71,16 @@ def _designs(raw: dict, vehicle: dict, base_dir: Path):
 
 def parse_rail_run(raw: dict, base_dir: Path = Path(".")):
     """(system, duration, samples, initial, settings, design_params or None)."""
-    _check_keys(raw, ("vehicle", "track", "scenario", "solver", "sweep", "output"), "top level")
+    check_keys(raw, ("vehicle", "track", "scenario", "solver", "sweep", "output"), "top level")
     scenario = raw.get("scenario", {})
-    _check_keys(scenario, ("speed", "duration", "samples", "initial"), "scenario")
-    speed = _number(scenario, "speed", "scenario", 5.0, positive=True)
-    duration = _number(scenario, "duration", "scenario", 2.0, positive=True)
-    samples = _integer(scenario, "samples", "scenario", 201, 2)
+    check_keys(scenario, ("speed", "duration", "samples", "initial"), "scenario")
+    speed = table_number(scenario, "speed", "scenario", 5.0, positive=True)
+    duration = table_number(scenario, "duration", "scenario", 2.0, positive=True)
+    samples = table_integer(scenario, "samples", "scenario", 201, 2)
     initial = scenario.get("initial", {})
     if not isinstance(initial, dict):
         raise ConfigError("[scenario] initial must be a table { coordinate = value }")
-    initial = {k: _number(initial, k, "scenario.initial") for k in initial}
+    initial = {k: table_number(initial, k, "scenario.initial") for k in initial}
     track = _track(raw, base_dir)
     vehicle = raw.get("vehicle")
     system, _ = build_rail_vehicle(vehicle, base_dir, speed=speed, track=track)  # checks model

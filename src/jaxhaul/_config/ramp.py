@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ConfigError, _check_keys, read_toml
+from . import ConfigError, check_keys, read_toml
 from .._fleet.derived import ramp_speed
 from .._fleet.powertrain import (
     AIR_DENSITY, DERIVED_POWERTRAIN, POWERTRAIN_ASSUMPTIONS, RPM, drivetrain, powertrain_parameters,
@@ -58,7 +58,7 @@ class RampConfig:
 
 def parse_ramp_config(raw: dict) -> RampConfig:
     """Validate a ramp config dict (see the module docstring); ConfigError names the field."""
-    _check_keys(raw, ("vehicle", "road", "powertrain"), "top level")
+    check_keys(raw, ("vehicle", "road", "powertrain"), "top level")
     if "vehicle" not in raw:
         raise ConfigError("[vehicle] table is required (preset = \"<category>/<model>\")")
     if "params" in raw["vehicle"]:
@@ -66,12 +66,12 @@ def parse_ramp_config(raw: dict) -> RampConfig:
                           "come from the powertrain; override them in [powertrain])")
     names, loads, overrides, _ = _vehicles(raw["vehicle"])
     road = raw.get("road", {})
-    _check_keys(road, ("grade", "rolling_resistance"), "road")
+    check_keys(road, ("grade", "rolling_resistance"), "road")
     grades = values(road, "grade", "road", None)
     rolling = (values(road, "rolling_resistance", "road", None, nonnegative=True)
                if "rolling_resistance" in road else [None])  # fmt: skip
     table = raw.get("powertrain", {})
-    _check_keys(table, POWERTRAIN_KEYS, "powertrain")
+    check_keys(table, POWERTRAIN_KEYS, "powertrain")
     powertrain = {k: v for k, v in table.items() if k not in ("drag_area", "air_density")}
     drag_area = number_value(table.get("drag_area", 0.0), "powertrain", "drag_area",
                               nonnegative=True)  # fmt: skip

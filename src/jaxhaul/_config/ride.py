@@ -1,9 +1,7 @@
 """TOML run configs (interface contract): parse, validate with clear errors, build objects."""
 
 import dataclasses
-import difflib
 import sys
-import tomllib
 from pathlib import Path
 
 import equinox as eqx
@@ -11,7 +9,6 @@ import jax.numpy as jnp
 import jax.random as jr
 import numpy as np
 
-from .._files import read_text
 from .._force.suspension import DAMPER_LAWS
 from .._models import BENCH_MODELS, parameter_defaults, resolve_model
 from .._road.base import make_road, Road
@@ -24,13 +21,10 @@ from .._vehicle.adaptive_car import AdaptiveCar
 from .._vehicle.kinds import AnyVehicle
 from .._vehicle.quarter_bench import bench_speed, bench_support
 from ..presets import load_preset
+from .base import ConfigError, check_keys, read_toml, table_choice, table_number, table_text
 
 
 MAX_SAVES = 10**6  # saved samples of one run: 1e4 s at 10 ms (a planar truck: ~0.3 GB)
-
-
-class ConfigError(ValueError):
-    """A config value is missing, unknown or invalid; the message names the field and the fix."""
 
 
 @dataclasses.dataclass
@@ -45,61 +39,6 @@ class RunConfig:
     settings: SolverSettings
     raw: dict
     n_designs: int | None  # None: a single run
-
-
-def _check_keys(table: dict, allowed, where: str) -> None:
-    if not isinstance(table, dict):
-        raise ConfigError(f"[{where}] must be a table (key = value lines); got {table!r}")
-    for key in table:
-        if key not in allowed:
-            hint = difflib.get_close_matches(key, list(allowed), n=1)
-            fix = f" (did you mean {hint[0]!r}?)" if hint else f"; allowed: {', '.join(allowed)}"
-            raise ConfigError(f"[{where}] unknown key {key!r}{fix}")
-
-
-def _number(table, key, where, default=None, *, positive=False, nonnegative=False):
-    if key not in table:
-        if default is None:
-            raise ConfigError(f"[{where}] {key} is required")
-        return default
-    value = table[key]
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"[{where}] {key} must be a number; got {value!r}")
-    try:
-        number = float(value)  # an integer written out past float's range overflows here
-    except OverflowError as e:
-        raise ConfigError(f"[{where}] {key} is beyond the range of a float (1.8e308); got an "
-                          f"integer of {len(str(value))} digits") from e  # fmt: skip
-    if not np.isfinite(number):
-        raise ConfigError(f"[{where}] {key} must be finite; got {value!r}")
-    if positive and number <= 0:
-        raise ConfigError(f"[{where}] {key} must be > 0; got {value!r}")
-    if nonnegative and number < 0:
-        raise ConfigError(f"[{where}] {key} must be >= 0; got {value!r}")
-    return number
-
-
-def _text(table, key, where, what="a name"):
-    """table[key] as text (`what` it names), or a ConfigError naming the field."""
-    value = table[key]
-    if not isinstance(value, str):
-        raise ConfigError(f"[{where}] {key} must be text ({what}); got {value!r}")
-    return value
-
-
-def _choice(table, key, where, choices, default):
-    value = table.get(key, default)
-    if value not in choices:
-        raise ConfigError(f"[{where}] {key} must be one of {list(choices)}; got {value!r}")
-    return value
-
-
-def _integer(table, key, where, default, minimum):
-    """table[key] (or `default`) as an integer >= `minimum`, or a ConfigError naming the field."""
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"[{where}] {key} must be an integer >= {minimum}; got {value!r}")
-    return value
 
 
 def single_ride_run(raw: dict, where: str, base_dir: Path, *, required: str, designs: str):
@@ -120,38 +59,6 @@ def single_ride_run(raw: dict, where: str, base_dir: Path, *, required: str, des
     return raw[where], run
 
 
-def read_toml(path: str | Path) -> dict:
-    """The TOML file's tables, or a ConfigError naming the file and what is wrong."""
-    path = Path(path)
-    try:
-        text = read_text(path, "config file")
-    except ValueError as e:
-        raise ConfigError(str(e)) from e
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML: {e}") from e
-    check_toml_integers(raw)
-    return raw
-
-
-def check_toml_integers(tree, where: str = "top level") -> None:
-    """A ConfigError for any integer outside TOML's 64-bit range (which a TOML reader must
-    refuse, and Python's reads anyway): every command reads its config through `read_toml`,
-    so no number past a float's or a seed's range gets further."""
-    items = tree.items() if isinstance(tree, dict) else enumerate(tree)
-    for key, value in items:
-        if isinstance(value, dict | list):
-            inner = where if isinstance(tree, list) else (
-                key if where == "top level" else f"{where}.{key}")  # fmt: skip
-            check_toml_integers(value, inner)
-        elif isinstance(value, int) and not isinstance(value, bool) and \
-                not -(2**63) <= value < 2**63:  # fmt: skip
-            name = f"item {key}" if isinstance(tree, list) else key
-            raise ConfigError(f"[{where}] {name}: an integer of {len(str(abs(value)))} digits, "
-                              f"beyond TOML's 64-bit range; write it as a float (e.g. 1e30)")
-
-
 def load_config(path: str | Path) -> RunConfig:
     """Read and validate a TOML config file."""
     return parse_config(read_toml(path), base_dir=Path(path).parent)
@@ -159,7 +66,7 @@ def load_config(path: str | Path) -> RunConfig:
 
 def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
     """Validate a config dict and build vehicle, road, scenario and solver settings."""
-    _check_keys(raw, ("vehicle", "road", "scenario", "solver", "sweep", "lipschitz", "output"),
+    check_keys(raw, ("vehicle", "road", "scenario", "solver", "sweep", "lipschitz", "output"),
                 "top level")  # fmt: skip
     if "vehicle" not in raw:
         raise ConfigError("[vehicle] table is required (model = \"quarter-car\" or preset = \"...\")")
@@ -191,20 +98,21 @@ def _bench_support(raw: dict, table: dict):
         if clash in raw or clash in table:
             raise ConfigError(f"[scenario] amplitude and frequency set the bench support, which "
                               f"is the road and its speed: {fix}")  # fmt: skip
-    amplitude = _number(table, "amplitude", where, nonnegative=True)
-    frequency = _number(table, "frequency", where, positive=True)
+    amplitude = table_number(table, "amplitude", where, nonnegative=True)
+    frequency = table_number(table, "frequency", where, positive=True)
     rest = {k: v for k, v in table.items() if k not in ("amplitude", "frequency")}
     return bench_support(amplitude), {**rest, "speed": bench_speed(frequency)}
 
 
 def vehicle_parameters(table: dict) -> tuple[str, dict]:
     """(model name, parameter name -> value or list of values) after preset and overrides."""
-    _check_keys(table, ("model", "preset", "params", "tire_contact", "kinematics", "damper_law"),
+    check_keys(table, ("model", "preset", "params", "tire_contact", "kinematics", "damper_law"),
                 "vehicle")  # fmt: skip
     params = {}
     if "preset" in table:
         try:
-            preset = load_preset(_text(table, "preset", "vehicle", "a preset, see `jaxhaul list`"))
+            preset = load_preset(table_text(table, "preset", "vehicle",
+                                            "a preset, see `jaxhaul list`"))  # fmt: skip
         except ValueError as e:
             raise ConfigError(f"[vehicle] preset: {e}") from e
         model = preset["model"]
@@ -215,7 +123,7 @@ def vehicle_parameters(table: dict) -> tuple[str, dict]:
             )
         params.update(preset.get("params", {}))
     elif "model" in table:
-        model = _text(table, "model", "vehicle", "a model name or 'package.module:ClassName'")
+        model = table_text(table, "model", "vehicle", "a model name or 'package.module:ClassName'")
     else:
         raise ConfigError("[vehicle] needs model = \"...\" or preset = \"...\"")
     try:
@@ -236,7 +144,7 @@ def build_vehicle(table: dict):
     defaults = parameter_defaults(cls)
     if "alpha" in params:
         raise ConfigError("[vehicle.params] alpha: the grade belongs to the road; set [road] grade")
-    _check_keys(params, defaults, "vehicle.params")
+    check_keys(params, defaults, "vehicle.params")
     lengths = {k: len(v) for k, v in params.items() if isinstance(v, list)}
     for key, length in lengths.items():
         if length == 0:
@@ -251,14 +159,14 @@ def build_vehicle(table: dict):
         raw = params.get(name, default)
         items = raw if isinstance(raw, list) else [raw]
         for item in items:
-            _number({name: item}, name, "vehicle.params", positive=name in positive,
+            table_number({name: item}, name, "vehicle.params", positive=name in positive,
                     nonnegative=True)  # fmt: skip
         values[name] = np.asarray(raw, dtype=float)
     fields = {f.name for f in dataclasses.fields(cls)}
     structure = {
-        "tire_contact": _choice(table, "tire_contact", "vehicle", ("unilateral", "bilateral"),
+        "tire_contact": table_choice(table, "tire_contact", "vehicle", ("unilateral", "bilateral"),
                                 "unilateral"),
-        "kinematics": _choice(table, "kinematics", "vehicle", ("small-angle", "exact"),
+        "kinematics": table_choice(table, "kinematics", "vehicle", ("small-angle", "exact"),
                               "small-angle"),
     }  # fmt: skip
     if "kinematics" not in fields:
@@ -270,7 +178,8 @@ def build_vehicle(table: dict):
         if "damper_law" not in fields:
             raise ConfigError(f"[vehicle] damper_law: model {model!r} has linear dampers only "
                               f"(adaptive dampers: quarter-bench, adaptive-car)")  # fmt: skip
-        structure["damper_law"] = _choice(table, "damper_law", "vehicle", DAMPER_LAWS, "passive")
+        structure["damper_law"] = table_choice(table, "damper_law", "vehicle", DAMPER_LAWS,
+                                               "passive")  # fmt: skip
     if n is None:
         vehicle = cls(**values, **structure)
         return model, vehicle, {}, None
@@ -295,36 +204,36 @@ def build_profile(table: dict, base_dir: Path, where: str = "road"):
     kind = table.get("type", "flat")
     common = ("type", "grade", "track")
     if kind == "flat":
-        _check_keys(table, common, where)
+        check_keys(table, common, where)
         return FlatProfile()
     if kind == "bump":
-        _check_keys(table, common + ("height", "length", "position"), where)
+        check_keys(table, common + ("height", "length", "position"), where)
         return CosineBump(
-            _number(table, "height", where),
-            _number(table, "length", where, positive=True),
-            _number(table, "position", where, 0.0),
+            table_number(table, "height", where),
+            table_number(table, "length", where, positive=True),
+            table_number(table, "position", where, 0.0),
         )
     if kind == "harmonic":
-        _check_keys(table, common + ("amplitude", "wavelength", "phase"), where)
+        check_keys(table, common + ("amplitude", "wavelength", "phase"), where)
         return Harmonic(
-            _number(table, "amplitude", where),
-            _number(table, "wavelength", where, positive=True),
-            _number(table, "phase", where, 0.0),
+            table_number(table, "amplitude", where),
+            table_number(table, "wavelength", where, positive=True),
+            table_number(table, "phase", where, 0.0),
         )
     if kind == "iso8608":
-        _check_keys(table, common + ("class", "seed", "scale", "components"), where)
-        road_class = _choice(table, "class", where, tuple(ISO8608_GD_N0), "C")
+        check_keys(table, common + ("class", "seed", "scale", "components"), where)
+        road_class = table_choice(table, "class", where, tuple(ISO8608_GD_N0), "C")
         seed = table.get("seed", 0)
         if not isinstance(seed, int):
             raise ConfigError(f"[{where}] seed must be an integer; got {seed!r}")
         return iso8608_profile(
             road_class,
             key=jr.PRNGKey(seed),
-            scale=_number(table, "scale", where, 1.0, nonnegative=True),
-            n_components=int(_number(table, "components", where, 256, positive=True)),
+            scale=table_number(table, "scale", where, 1.0, nonnegative=True),
+            n_components=int(table_number(table, "components", where, 256, positive=True)),
         )
     if kind == "table":
-        _check_keys(table, common + ("file",), where)
+        check_keys(table, common + ("file",), where)
         if "file" not in table:
             raise ConfigError(f"[{where}] type = \"table\" needs file = \"profile.csv\" (x, h in m)")
         try:
@@ -344,26 +253,26 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
     "right"; default: the [road] table's), so a random surface on both tracks and an obstacle
     under one side's wheels can be combined.
     """
-    grade = _number(table, "grade", "road", 0.0)
+    grade = table_number(table, "grade", "road", 0.0)
     if abs(grade) > 1.0:
         raise ConfigError(
             f"[road] grade is rise over run (0.07 for 7 %); {grade!r} is over 100 %: "
             f"did you mean {grade / 100:g}?"
         )
-    track = _choice(table, "track", "road", ("both", "left", "right"), "both")
+    track = table_choice(table, "track", "road", ("both", "left", "right"), "both")
     if table.get("type") != "sum":
         return make_road(build_profile(table, base_dir), grade=grade, track=track)
-    _check_keys(table, ("type", "grade", "track", "parts"), "road")
+    check_keys(table, ("type", "grade", "track", "parts"), "road")
     parts = table.get("parts")
     if not parts or not isinstance(parts, list):
         raise ConfigError("[road] type = \"sum\" needs [[road.parts]] tables")
     sides = {"left": [], "right": []}
     for i, part in enumerate(parts):
         where = f"road.parts[{i}]"
-        _check_keys(part, tuple(part) if isinstance(part, dict) else (), where)
+        check_keys(part, tuple(part) if isinstance(part, dict) else (), where)
         if part.get("type") == "sum":
             raise ConfigError(f"[{where}] a part cannot itself be a sum; list its parts instead")
-        part_track = _choice(part, "track", where, ("both", "left", "right"), track)
+        part_track = table_choice(part, "track", where, ("both", "left", "right"), track)
         profile = build_profile({k: v for k, v in part.items() if k != "track"}, base_dir, where)
         for side in sides:
             if part_track in ("both", side):
@@ -375,7 +284,7 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
 def build_scenario(table: dict, vehicle=None) -> Scenario:
     """A Scenario from a [scenario] table."""
     where = "scenario"
-    _check_keys(table, ("speed", "x0", "duration", "save_every", "start", "drive", "drive_torque",
+    check_keys(table, ("speed", "x0", "duration", "save_every", "start", "drive", "drive_torque",
                         "throttle"), where)  # fmt: skip
     car = isinstance(vehicle, AdaptiveCar)
     if "throttle" in table and not car:
@@ -386,18 +295,19 @@ def build_scenario(table: dict, vehicle=None) -> Scenario:
             if key in table:
                 raise ConfigError(f"[scenario] {key}: the adaptive-car starts at X = 0 rolling at "
                                   f"speed and is driven by its engine at throttle; remove it")  # fmt: skip
-        throttle = _number(table, "throttle", where, 0.0, nonnegative=True)
+        throttle = table_number(table, "throttle", where, 0.0, nonnegative=True)
         if throttle > 1.0:
             raise ConfigError(f"[scenario] throttle must be in [0, 1]; got {throttle}")
-    _choice(table, "start", where, ("equilibrium",), "equilibrium")
-    drive = _choice(table, "drive", where, DRIVES, "torque" if "drive_torque" in table else "speed")
+    table_choice(table, "start", where, ("equilibrium",), "equilibrium")
+    drive = table_choice(table, "drive", where, DRIVES,
+                         "torque" if "drive_torque" in table else "speed")  # fmt: skip
     if drive == "torque" and vehicle is not None and vehicle.longitudinal is None:
         raise ConfigError(
             f"[scenario] drive = \"torque\" needs a vehicle with a longitudinal coordinate X; "
             f"{type(vehicle).__name__} moves at the scenario speed"
         )
-    duration = _number(table, "duration", where, 10.0, positive=True)
-    save_every = _number(table, "save_every", where, 0.01, positive=True)
+    duration = table_number(table, "duration", where, 10.0, positive=True)
+    save_every = table_number(table, "save_every", where, 0.01, positive=True)
     if save_every > duration:
         raise ConfigError(f"[scenario] save_every ({save_every} s) must not exceed duration "
                           f"({duration} s)")  # fmt: skip
@@ -406,13 +316,14 @@ def build_scenario(table: dict, vehicle=None) -> Scenario:
                           f"samples; a run keeps at most {MAX_SAVES:.0e} (every state, rate and "
                           f"output at each): raise save_every or shorten duration")  # fmt: skip
     return Scenario(
-        speed=_number(table, "speed", where, 10.0 if drive == "speed" else 0.0, nonnegative=True),
-        x0=_number(table, "x0", where, 0.0),
+        speed=table_number(table, "speed", where, 10.0 if drive == "speed" else 0.0,
+                           nonnegative=True),
+        x0=table_number(table, "x0", where, 0.0),
         duration=duration,
         save_every=save_every,
         drive=drive,
-        drive_torque=_number(table, "drive_torque", where, 0.0),
-        throttle=_number(table, "throttle", where, 0.0),
+        drive_torque=table_number(table, "drive_torque", where, 0.0),
+        throttle=table_number(table, "throttle", where, 0.0),
     )
 
 
@@ -427,21 +338,21 @@ def build_solver(table: dict, *, contact_events: bool | None = None) -> SolverSe
     """SolverSettings from a [solver] table (`contact_events`: the default of that key; None:
     on wherever a contact can switch, `SolverSettings`)."""
     where = "solver"
-    _check_keys(table, ("rtol", "atol", "method", "dtmax", "max_steps", "batch_steps",
+    check_keys(table, ("rtol", "atol", "method", "dtmax", "max_steps", "batch_steps",
                         "contact_events", "checkpoints"), where)  # fmt: skip
     dtmax = table.get("dtmax")
     checkpoints = table.get("checkpoints")
     try:
         return SolverSettings(
-            rtol=_number(table, "rtol", where, 1e-8, positive=True),
-            atol=_number(table, "atol", where, 1e-9, positive=True),
-            method=_choice(table, "method", where, tuple(METHODS), "tsit5"),
-            dtmax=None if dtmax is None else _number(table, "dtmax", where, positive=True),
-            max_steps=int(_number(table, "max_steps", where, 200_000, positive=True)),
-            batch_steps=_choice(table, "batch_steps", where, BATCH_STEPS, "independent"),
+            rtol=table_number(table, "rtol", where, 1e-8, positive=True),
+            atol=table_number(table, "atol", where, 1e-9, positive=True),
+            method=table_choice(table, "method", where, tuple(METHODS), "tsit5"),
+            dtmax=None if dtmax is None else table_number(table, "dtmax", where, positive=True),
+            max_steps=int(table_number(table, "max_steps", where, 200_000, positive=True)),
+            batch_steps=table_choice(table, "batch_steps", where, BATCH_STEPS, "independent"),
             contact_events=_flag(table, "contact_events", where, contact_events),
             checkpoints=None if checkpoints is None else int(
-                _number(table, "checkpoints", where, positive=True)),
+                table_number(table, "checkpoints", where, positive=True)),
         )
     except ConfigError:
         raise

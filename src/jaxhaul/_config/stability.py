@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ConfigError, _check_keys, _number, read_toml
+from . import ConfigError, check_keys, table_number, read_toml
 from .family import json_ready, sweep_values
 from .._rail.rail_models import build_rail_vehicle
 from .._rail.stability import stability_over_speeds
@@ -25,15 +25,15 @@ from .._rail.stability import stability_over_speeds
 
 def parse_stability_config(raw: dict, base_dir: Path = Path(".")):
     """(system, speeds) from a stability config; ConfigError names the field."""
-    _check_keys(raw, ("vehicle", "scenario"), "top level")
+    check_keys(raw, ("vehicle", "scenario"), "top level")
     system, _ = build_rail_vehicle(raw.get("vehicle"), base_dir)
     scenario = raw.get("scenario", {})
-    _check_keys(scenario, ("speeds",), "scenario")
+    check_keys(scenario, ("speeds",), "scenario")
     if "speeds" not in scenario:
         raise ConfigError("[scenario] speeds is required: { range = [lo, hi], points = N } or a "
                           "list [m/s]")  # fmt: skip
     spec = scenario["speeds"]
-    speeds = [_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
+    speeds = [table_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
         if isinstance(spec, list) else sweep_values(spec, "speeds")  # fmt: skip
     speeds = np.asarray(speeds, dtype=float)
     if speeds.size < 2 or np.any(speeds <= 0) or np.any(np.diff(speeds) <= 0):

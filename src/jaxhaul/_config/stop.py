@@ -33,10 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ConfigError, _check_keys, _choice, read_toml
+from . import ConfigError, check_keys, table_choice, read_toml
 from .family import (
-    check_family_size, json_ready, number_value,
-    sweep_values, values,
+    check_family_size, json_ready, number_value, sweep_values, values, vehicle_loads,
 )  # fmt: skip
 from .._fleet.stopping import (
     MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
@@ -44,7 +43,6 @@ from .._fleet.stopping import (
 )  # fmt: skip
 from .._fleet.vehicle import expand_preset_names, fleet_vehicle
 
-LOADS = ("loaded", "empty")
 MAX_GRADE = 1.0  # rise over run (45 deg): a grade beyond it is percent written for a fraction
 SWEEPABLE = ("speed", "grade", "delay", "mu", "deceleration", "rolling_resistance", "m_r",
              "split_front")  # fmt: skip
@@ -62,7 +60,7 @@ class StopConfig:
 
 
 def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
-    _check_keys(table, ("preset", "presets", "load", "overrides", "params"), "vehicle")
+    check_keys(table, ("preset", "presets", "load", "overrides", "params"), "vehicle")
     if ("preset" in table) == ("presets" in table):
         raise ConfigError("[vehicle] give exactly one of preset = \"<category>/<model>\" or "
                           "presets = [...] (see `jaxhaul list`)")  # fmt: skip
@@ -79,34 +77,26 @@ def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
         names = expand_preset_names(names)
     except ValueError as e:
         raise ConfigError(f"[vehicle] {key}: {e}") from e
-    loads = table.get("load", "loaded")
-    loads = loads if isinstance(loads, list) else [loads]
-    if not loads:
-        raise ConfigError(f"[vehicle] load is an empty list: give one of {list(LOADS)} or a "
-                          f"list of them")  # fmt: skip
-    for load in loads:
-        if load not in LOADS:
-            raise ConfigError(f"[vehicle] load must be one of {list(LOADS)} or a list of them; "
-                              f"got {load!r}")  # fmt: skip
+    loads = vehicle_loads(table)
     overrides = table.get("overrides", {})
     if not isinstance(overrides, dict):
         raise ConfigError(f"[vehicle.overrides] must be a table; got {overrides!r}")
     params = table.get("params", {})
-    _check_keys(params, ("m_r",), "vehicle.params")
+    check_keys(params, ("m_r",), "vehicle.params")
     m_r = values(params, "m_r", "vehicle.params", 0.0, nonnegative=True)
     return names, loads, overrides, m_r
 
 
 def parse_stop_config(raw: dict) -> StopConfig:
     """Validate a stop config dict (see the module docstring); ConfigError names the field."""
-    _check_keys(raw, ("vehicle", "scenario", "road", "brake", "proximity", "sweep"), "top level")
+    check_keys(raw, ("vehicle", "scenario", "road", "brake", "proximity", "sweep"), "top level")
     if "vehicle" not in raw:
         raise ConfigError("[vehicle] table is required (preset = \"<category>/<model>\")")
     names, loads, overrides, m_r = _vehicles(raw["vehicle"])
     scenario = raw.get("scenario", {})
-    _check_keys(scenario, ("speed", "grade"), "scenario")
+    check_keys(scenario, ("speed", "grade"), "scenario")
     road = raw.get("road", {})
-    _check_keys(road, ("grade", "type"), "road")
+    check_keys(road, ("grade", "type"), "road")
     if road.get("type", "flat") != "flat":
         raise ConfigError(f"[road] type must be \"flat\" for `jaxhaul stop` (a straight graded "
                           f"road); got {road.get('type')!r}")  # fmt: skip
@@ -119,7 +109,7 @@ def parse_stop_config(raw: dict) -> StopConfig:
         "m_r": m_r,
     }
     brake = raw.get("brake", {})
-    _check_keys(brake, ("delay", "mu", "deceleration", "rolling_resistance", "split_front"),
+    check_keys(brake, ("delay", "mu", "deceleration", "rolling_resistance", "split_front"),
                 "brake")
     if "mu" in brake and "deceleration" in brake:
         raise ConfigError("[brake] give either mu (friction-limited braking) or deceleration "
@@ -151,10 +141,10 @@ def parse_stop_config(raw: dict) -> StopConfig:
         if "rolling_resistance" in brake else [None]
     )  # fmt: skip
     sweep = raw.get("sweep", {})
-    _check_keys(sweep, ("plan", "params"), "sweep")
-    _choice(sweep, "plan", "sweep", ("grid",), "grid")
+    check_keys(sweep, ("plan", "params"), "sweep")
+    table_choice(sweep, "plan", "sweep", ("grid",), "grid")
     sweep_params = sweep.get("params", {})
-    _check_keys(sweep_params, SWEEPABLE, "sweep.params")
+    check_keys(sweep_params, SWEEPABLE, "sweep.params")
     for key, spec in sweep_params.items():
         if (key, braking) in (("mu", "deceleration"), ("split_front", "deceleration"),
                               ("deceleration", "friction")):  # fmt: skip
@@ -167,7 +157,7 @@ def parse_stop_config(raw: dict) -> StopConfig:
                               f"({100 * grade:g} %): give it as a fraction within "
                               f"+-{MAX_GRADE:g} (45 deg), e.g. 0.1 for 10 %")  # fmt: skip
     proximity = raw.get("proximity", {})
-    _check_keys(proximity, ("detection_distance",), "proximity")
+    check_keys(proximity, ("detection_distance",), "proximity")
     detection = proximity.get("detection_distance")
     if detection is not None:
         detection = number_value(detection, "proximity", "detection_distance", positive=True)

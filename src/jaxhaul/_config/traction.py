@@ -36,7 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.optimize import brentq
 
-from . import ConfigError, _check_keys, _choice, _integer, _number, read_toml
+from . import ConfigError, check_keys, table_choice, table_integer, table_number, read_toml
 from .family import json_ready, sweep_values
 from .._rail.adhesion import parse_adhesion
 from .._rail.traction import (
@@ -66,39 +66,39 @@ UNITS = {
 
 def _motor(table: dict, n_axles: int) -> DCSeriesMotor:
     where = "vehicle.motor"
-    _check_keys(table, _MOTOR, where)
-    eta = _number(table, "gear_efficiency", where, 1.0, positive=True)
+    check_keys(table, _MOTOR, where)
+    eta = table_number(table, "gear_efficiency", where, 1.0, positive=True)
     if eta > 1.0:
         raise ConfigError(f"[{where}] gear_efficiency must be in (0, 1]; got {eta!r}")
-    n_m = _integer(table, "n_motors", where, n_axles, 1)
+    n_m = table_integer(table, "n_motors", where, n_axles, 1)
     line = table.get("line_voltage")
     return DCSeriesMotor(
-        flux_constant=_number(table, "flux_constant", where, positive=True),
-        resistance=_number(table, "resistance", where, nonnegative=True),
-        gear_ratio=_number(table, "gear_ratio", where, positive=True), gear_efficiency=eta,
+        flux_constant=table_number(table, "flux_constant", where, positive=True),
+        resistance=table_number(table, "resistance", where, nonnegative=True),
+        gear_ratio=table_number(table, "gear_ratio", where, positive=True), gear_efficiency=eta,
         n_motors=float(n_m),
-        line_voltage=None if line is None else _number(table, "line_voltage", where,
+        line_voltage=None if line is None else table_number(table, "line_voltage", where,
                                                        positive=True),
     )  # fmt: skip
 
 
 def _creep(table: dict) -> dict:
     where = "vehicle.creep"
-    _check_keys(table, _CREEP, where)
-    ratio = _number(table, "ratio", where, 0.4, positive=True)
+    check_keys(table, _CREEP, where)
+    ratio = table_number(table, "ratio", where, 0.4, positive=True)
     if ratio > 1.0:
         raise ConfigError(f"[{where}] ratio (mu_inf / mu_0) must be in (0, 1]; got {ratio!r}")
-    return {"slip_velocity": _number(table, "slip_velocity", where, nonnegative=True),
-            "ratio": ratio, "decay": _number(table, "decay", where, 0.6, nonnegative=True)}
+    return {"slip_velocity": table_number(table, "slip_velocity", where, nonnegative=True),
+            "ratio": ratio, "decay": table_number(table, "decay", where, 0.6, nonnegative=True)}
 
 
 def _speeds(scenario: dict) -> np.ndarray:
-    _check_keys(scenario, ("speeds",), "scenario")
+    check_keys(scenario, ("speeds",), "scenario")
     if "speeds" not in scenario:
         raise ConfigError("[scenario] speeds is required: { range = [lo, hi], points = N } or a "
                           "list [m/s]")  # fmt: skip
     spec = scenario["speeds"]
-    speeds = [_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
+    speeds = [table_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
         if isinstance(spec, list) else sweep_values(spec, "speeds")  # fmt: skip
     speeds = np.asarray(speeds, dtype=float)
     if speeds.size < 2 or np.any(speeds <= 0) or np.any(np.diff(speeds) <= 0):
@@ -108,12 +108,12 @@ def _speeds(scenario: dict) -> np.ndarray:
 
 def _braking(table: dict, loco: LocomotiveTraction):
     where = "braking"
-    _check_keys(table, _BRAKING, where)
-    fraction = _number(table, "braked_trailing_fraction", where, 0.0, nonnegative=True)
+    check_keys(table, _BRAKING, where)
+    fraction = table_number(table, "braked_trailing_fraction", where, 0.0, nonnegative=True)
     if fraction > 1.0:
         raise ConfigError(f"[{where}] braked_trailing_fraction must be in [0, 1]; got "
                           f"{fraction!r}")  # fmt: skip
-    k = _number(table, "rotating_mass_factor", where, 1.0, positive=True)
+    k = table_number(table, "rotating_mass_factor", where, 1.0, positive=True)
     if k < 1.0:
         raise ConfigError(f"[{where}] rotating_mass_factor (equivalent / actual mass) must be "
                           f">= 1; got {k!r}")  # fmt: skip
@@ -121,43 +121,43 @@ def _braking(table: dict, loco: LocomotiveTraction):
         if "braking_adhesion" in table else loco.adhesion  # fmt: skip
     train = TrainBraking(
         locomotive_mass=loco.adhesive_mass,
-        trailing_mass=_number(table, "trailing_mass", where, nonnegative=True),
+        trailing_mass=table_number(table, "trailing_mass", where, nonnegative=True),
         braked_trailing_fraction=fraction, braking_adhesion=law,
-        grade=_number(table, "grade", where, 0.0),
-        rolling_resistance=_number(table, "rolling_resistance", where, 0.0, nonnegative=True),
+        grade=table_number(table, "grade", where, 0.0),
+        rolling_resistance=table_number(table, "rolling_resistance", where, 0.0, nonnegative=True),
         rotating_mass_factor=k,
-        reaction_time=_number(table, "reaction_time", where, nonnegative=True),
+        reaction_time=table_number(table, "reaction_time", where, nonnegative=True),
     )  # fmt: skip
-    cargo = _choice(table, "cargo", where, tuple(BRAKING_LIMITS_M), "goods")
-    return train, _number(table, "speed", where, positive=True), cargo
+    cargo = table_choice(table, "cargo", where, tuple(BRAKING_LIMITS_M), "goods")
+    return train, table_number(table, "speed", where, positive=True), cargo
 
 
 def parse_traction_config(raw: dict):
     """(locomotive, speeds, creep settings or None, (train, speed, cargo) or None) from a
     traction config; ConfigError names the field and the fix."""
-    _check_keys(raw, ("vehicle", "scenario", "braking"), "top level")
+    check_keys(raw, ("vehicle", "scenario", "braking"), "top level")
     vehicle = raw.get("vehicle")
     if not isinstance(vehicle, dict) or "model" not in vehicle:
         raise ConfigError(f"[vehicle] model is required: one of {list(TRACTION_MODELS)}")
-    _check_keys(vehicle, ("model", "params", "motor", "creep"), "vehicle")
+    check_keys(vehicle, ("model", "params", "motor", "creep"), "vehicle")
     if not isinstance(vehicle["model"], str) or vehicle["model"] not in TRACTION_MODELS:
         raise ConfigError(f"[vehicle] model must be one of {list(TRACTION_MODELS)} for `jaxhaul "
                           f"traction`; got {vehicle['model']!r}")  # fmt: skip
     params = vehicle.get("params", {})
-    _check_keys(params, _PARAMS, "vehicle.params")
+    check_keys(params, _PARAMS, "vehicle.params")
     where = "vehicle.params"
     if "n_axles" not in params:
         raise ConfigError(f"[{where}] n_axles is required (an integer >= 1)")
     if "adhesion" not in params:
         raise ConfigError(f"[{where}] adhesion is required: a number (e.g. 0.17) or "
                           "\"curtius-kniffler\"")  # fmt: skip
-    n_axles = _integer(params, "n_axles", where, None, 1)
+    n_axles = table_integer(params, "n_axles", where, None, 1)
     motor = _motor(vehicle["motor"], n_axles) if "motor" in vehicle else None
     loco = TRACTION_MODELS[vehicle["model"]](
-        adhesive_mass=_number(params, "adhesive_mass", where, positive=True),
+        adhesive_mass=table_number(params, "adhesive_mass", where, positive=True),
         n_axles=float(n_axles),
-        wheel_radius=_number(params, "wheel_radius", where, positive=True),
-        wheel_power=_number(params, "wheel_power", where, positive=True),
+        wheel_radius=table_number(params, "wheel_radius", where, positive=True),
+        wheel_power=table_number(params, "wheel_power", where, positive=True),
         adhesion=parse_adhesion(params["adhesion"], where), motor=motor,
     )  # fmt: skip
     creep = _creep(vehicle["creep"]) if "creep" in vehicle else None

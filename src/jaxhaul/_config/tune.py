@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from . import (
-    _check_keys, _integer, _number, _text, build_road, ConfigError, read_toml,
+    check_keys, table_integer, table_number, table_text, build_road, ConfigError, read_toml,
     single_ride_run,
 )  # fmt: skip
 from .._models import parameter_defaults, STRUCTURAL_FIELDS
@@ -50,7 +50,7 @@ TUNE_KEYS = ("params", "log", "objective", "aggregate", "cvar_fraction", "temper
 def metric_key(table: dict, key: str, where: str, default: str) -> str:
     """A ride metric named by `table[key]` that has a gradient to follow (tune's objective,
     bound's metric): a ConfigError naming `[where] key` otherwise."""
-    name = _text(table, key, where, "a ride metric") if key in table else default
+    name = table_text(table, key, where, "a ride metric") if key in table else default
     try:
         check_differentiable_metric(name, f"[{where}] {key}")
     except ValueError as e:
@@ -80,7 +80,7 @@ def _bounds(value, name):
 
 
 def _grid(table, where, allowed):
-    _check_keys(table, allowed, where)
+    check_keys(table, allowed, where)
     out = {}
     for name, values in table.items():
         values = values if isinstance(values, list) else [values]
@@ -99,11 +99,11 @@ def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
                                  required="params = { c_s = [lo, hi] }, ...",
                                  designs="starts from one design (give single values; vary "
                                          "variants in [tune] members)")  # fmt: skip
-    _check_keys(table, TUNE_KEYS, "tune")
+    check_keys(table, TUNE_KEYS, "tune")
     names = [k for k in parameter_defaults(type(run.vehicle)) if k not in STRUCTURAL_FIELDS]
     if "params" not in table:
         raise ConfigError("[tune] params is required: { name = [lo, hi], ... }")
-    _check_keys(table["params"], names, "tune.params")
+    check_keys(table["params"], names, "tune.params")
     if not table["params"]:
         raise ConfigError("[tune] params must name at least one design parameter")
     params = {k: _bounds(v, k) for k, v in table["params"].items()}
@@ -119,10 +119,10 @@ def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
     agg = table.get("aggregate", "mean")
     if agg not in AGGREGATES:
         raise ConfigError(f"[tune] aggregate must be one of {list(AGGREGATES)}; got {agg!r}")
-    cvar = _number(table, "cvar_fraction", "tune", 0.25, positive=True)
+    cvar = table_number(table, "cvar_fraction", "tune", 0.25, positive=True)
     if cvar > 1:
         raise ConfigError(f"[tune] cvar_fraction must be in (0, 1]; got {cvar!r}")
-    temperature = _number(table, "temperature", "tune", 0.05, positive=True)
+    temperature = table_number(table, "temperature", "tune", 0.05, positive=True)
     member_keys = ["speed", *names]
     members = _grid(table.get("members", {}), "tune.members", member_keys)
     held = _grid(table.get("held_out", {}), "tune.held_out", member_keys)
@@ -132,8 +132,8 @@ def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
                 raise ConfigError(f"[tune] {where}.{name}: {name} is a design parameter "
                                   f"(in params); it cannot also vary over the family")  # fmt: skip
     constraints = table.get("constraints", {})
-    _check_keys(constraints, tuple(CONSTRAINTS), "tune.constraints")
-    constraints = {k: _number(constraints, k, "tune.constraints") for k in constraints}
+    check_keys(constraints, tuple(CONSTRAINTS), "tune.constraints")
+    constraints = {k: table_number(constraints, k, "tune.constraints") for k in constraints}
     roads = [run.road]
     if "roads" in table:
         if "road" in raw:
@@ -146,11 +146,13 @@ def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
         vehicle=run.vehicle, roads=roads, params=params, scenario=run.scenario,
         settings=run.settings, log=tuple(log), objective=objective, aggregate=agg,
         cvar_fraction=cvar, temperature=temperature, members=members, held_out=held,
-        constraints=constraints, penalty=_number(table, "penalty", "tune", 100.0, nonnegative=True),
+        constraints=constraints,
+        penalty=table_number(table, "penalty", "tune", 100.0, nonnegative=True),
     )  # fmt: skip
     return TuneConfig(model=run.model, problem=problem,
-                      iterations=_integer(table, "iterations", "tune", 100, 0),
-                      learning_rate=_number(table, "learning_rate", "tune", 0.1, positive=True))  # fmt: skip
+                      iterations=table_integer(table, "iterations", "tune", 100, 0),
+                      learning_rate=table_number(table, "learning_rate", "tune", 0.1,
+                                                 positive=True))  # fmt: skip
 
 
 def load_tune_config(path: str | Path) -> TuneConfig:

@@ -30,13 +30,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import ConfigError, _check_keys, _choice, read_toml
+from . import ConfigError, check_keys, table_choice, read_toml
 from .._fleet.articulated import ArticulatedVehicle
 from .._fleet.rigid import RIGID_STEERING, RigidVehicle
-from .stop import LOADS
-from .family import (
-    check_family_size, json_ready, sweep_values, values,
-)  # fmt: skip
+from .family import check_family_size, json_ready, sweep_values, values, vehicle_loads
 from .._fleet.turning import (
     TURN_REASONS, characteristic_speeds, kinematic_radii, offtracking_exact, radii_report,
     rigid_swept_path, steady_turn_batch, understeer_gradient_formula,
@@ -109,7 +106,7 @@ def fleet_model_listing() -> list[str]:
 
 
 def _params(table: dict, fields: tuple[str, ...], static: tuple[str, ...]) -> dict:
-    _check_keys(table, fields, "vehicle.params")
+    check_keys(table, fields, "vehicle.params")
     out = {}
     for key, value in table.items():
         if key in static:
@@ -123,12 +120,12 @@ def _params(table: dict, fields: tuple[str, ...], static: tuple[str, ...]) -> di
 
 def parse_turn_config(raw: dict) -> TurnConfig:
     """Validate a turn config dict (see the module docstring); ConfigError names the field."""
-    _check_keys(raw, ("vehicle", "scenario", "body", "sweep"), "top level")
+    check_keys(raw, ("vehicle", "scenario", "body", "sweep"), "top level")
     vehicle = raw.get("vehicle")
     if not isinstance(vehicle, dict):
         raise ConfigError("[vehicle] table is required (preset = \"<category>/<model>\" or "
                           "model = \"rigid-vehicle\" | \"articulated-vehicle\")")  # fmt: skip
-    _check_keys(vehicle, ("preset", "presets", "model", "load", "overrides", "params"), "vehicle")
+    check_keys(vehicle, ("preset", "presets", "model", "load", "overrides", "params"), "vehicle")
     names = vehicle.get("presets", vehicle.get("preset"))
     if "preset" in vehicle and "presets" in vehicle:
         raise ConfigError("[vehicle] give preset or presets, not both")
@@ -166,22 +163,14 @@ def parse_turn_config(raw: dict) -> TurnConfig:
     if models and models != {model}:
         raise ConfigError(f"[vehicle] model {model!r} does not fit the presets' model "
                           f"{sorted(models)}")  # fmt: skip
-    loads = vehicle.get("load", "loaded")
-    loads = loads if isinstance(loads, list) else [loads]
-    if not loads:
-        raise ConfigError(f"[vehicle] load is an empty list: give one of {list(LOADS)} or a "
-                          f"list of them")  # fmt: skip
-    for load in loads:
-        if load not in LOADS:
-            raise ConfigError(f"[vehicle] load must be one of {list(LOADS)} or a list of them; "
-                              f"got {load!r}")  # fmt: skip
+    loads = vehicle_loads(vehicle)
     if model == "rigid-vehicle":
         fields, static, angle = RIGID_FIELDS, RIGID_STATIC, "steer_deg"
     else:
         fields, static, angle = ARTICULATED_FIELDS, ARTICULATED_STATIC, "articulation_deg"
     params = _params(vehicle.get("params", {}), fields, static)
     scenario = raw.get("scenario", {})
-    _check_keys(scenario, ("speed", "steer_deg", "articulation_deg"), "scenario")
+    check_keys(scenario, ("speed", "steer_deg", "articulation_deg"), "scenario")
     other = "articulation_deg" if angle == "steer_deg" else "steer_deg"
     if other in scenario:
         raise ConfigError(f"[scenario] {other} is for the "
@@ -194,16 +183,16 @@ def parse_turn_config(raw: dict) -> TurnConfig:
             raise ConfigError(f"[scenario] {angle} must be nonzero and within +-90 deg; "
                               f"got {value!r}")  # fmt: skip
     body = raw.get("body", {})
-    _check_keys(body, BODY_KEYS, "body")
+    check_keys(body, BODY_KEYS, "body")
     body = {k: values(body, k, "body", None, nonnegative=True)[0] for k in body}
     if body and set(body) != set(BODY_KEYS):
         raise ConfigError(f"[body] needs all of {list(BODY_KEYS)} (m) for the swept path")
     sweep = raw.get("sweep", {})
-    _check_keys(sweep, ("plan", "params"), "sweep")
-    _choice(sweep, "plan", "sweep", ("grid",), "grid")
+    check_keys(sweep, ("plan", "params"), "sweep")
+    table_choice(sweep, "plan", "sweep", ("grid",), "grid")
     sweep_params = sweep.get("params", {})
     numeric = tuple(f for f in fields if f not in static)
-    _check_keys(sweep_params, ("speed", angle, *numeric), "sweep.params")
+    check_keys(sweep_params, ("speed", angle, *numeric), "sweep.params")
     for key, spec in sweep_params.items():
         if key in ("speed", angle):
             axes[key] = sweep_values(spec, key)

@@ -15,7 +15,7 @@ import dataclasses
 import functools
 from pathlib import Path
 
-from .._config import ConfigError, _check_keys, _number, _text
+from .._config import ConfigError, check_keys, table_number, table_text
 from .._general.description import DescriptionError
 from .._general.rail_vehicle import AbstractDescribedRailVehicle, described_rail_vehicle
 from .._general.submodels import SUBMODELS, submodel, submodel_coordinates
@@ -73,13 +73,13 @@ def build_rail_vehicle(vehicle, base_dir: Path = Path("."), **fixed):
     if not isinstance(vehicle, dict) or "model" not in vehicle:
         raise ConfigError(f"[vehicle] model is required: one of {list(RAIL_MODELS)} or a "
                           f"description file")  # fmt: skip
-    _check_keys(vehicle, ("model", "params", "submodel"), "vehicle")
-    model = _text(vehicle, "model", "vehicle", "a rail model or a description file")
+    check_keys(vehicle, ("model", "params", "submodel"), "vehicle")
+    model = table_text(vehicle, "model", "vehicle", "a rail model or a description file")
     cls = rail_model_class(model, base_dir, described="track" in fixed)
     params = vehicle.get("params", {})
-    _check_keys(params, model_parameters(cls), "vehicle.params")
+    check_keys(params, model_parameters(cls), "vehicle.params")
     defaults = {f.name: f.default for f in dataclasses.fields(cls)}
-    values = {k: _number(params, k, "vehicle.params", positive=float(defaults[k]) > 0)
+    values = {k: table_number(params, k, "vehicle.params", positive=float(defaults[k]) > 0)
               for k in params}  # fmt: skip
     name = vehicle.get("submodel", "full")
     if name != "full" and not issubclass(cls, AbstractDescribedRailVehicle):

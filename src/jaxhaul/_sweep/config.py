@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._config import _check_keys, _choice, ConfigError, parse_config, read_toml, RunConfig
+from .._config import check_keys, table_choice, ConfigError, parse_config, read_toml, RunConfig
 from .._models import parameter_defaults, resolve_model
 from .plan import ParamSpec, SweepSpec, plan_designs
 
@@ -81,14 +81,14 @@ def parse_param(name: str, entry, plan: str, base: dict[str, float]) -> ParamSpe
     if not isinstance(entry, dict):
         raise ConfigError(f"[{where}] must be a table such as {{ range = [lo, hi] }} or "
                           f"{{ scale = [lo, hi] }}; got {entry!r}")  # fmt: skip
-    _check_keys(entry, ("range", "scale", "spacing", "points"), where)
+    check_keys(entry, ("range", "scale", "spacing", "points"), where)
     kinds = [k for k in ("range", "scale") if k in entry]
     if len(kinds) != 1:
         raise ConfigError(f"[{where}] needs exactly one of range = [lo, hi] (absolute) or "
                           f"scale = [lo, hi] (factors on the base value)")  # fmt: skip
     kind = kinds[0]
     lo, hi = _bounds(entry, kind, where)
-    spacing = _choice(entry, "spacing", where, SPACINGS, "linear")
+    spacing = table_choice(entry, "spacing", where, SPACINGS, "linear")
     if spacing == "log" and lo <= 0:
         raise ConfigError(f"[{where}] spacing = \"log\" needs {kind} lo > 0; got {lo!r}")
     if kind == "scale" and base[name] == 0:
@@ -120,10 +120,10 @@ def _histories(value) -> tuple[str, ...]:
 
 def parse_sweep(table, base: dict[str, float]) -> SweepSpec:
     """A SweepSpec from a [sweep] table; `base` maps the model's parameters to the base design."""
-    _check_keys(table, SWEEP_KEYS, "sweep")
+    check_keys(table, SWEEP_KEYS, "sweep")
     if "plan" not in table:
         raise ConfigError(f"[sweep] plan is required: one of {list(PLANS)}")
-    plan = _choice(table, "plan", "sweep", PLANS, None)
+    plan = table_choice(table, "plan", "sweep", PLANS, None)
     samples = seed = None
     if plan == "grid":
         for key in ("samples", "seed"):
