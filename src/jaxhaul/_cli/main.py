@@ -22,6 +22,10 @@ from .tune import add_tune_parser
 from .turn import add_turn_parser
 
 
+# commands whose --out is a JSON report only (the family commands also write netCDF)
+JSON_REPORTS = ("lipschitz", "bound", "tune", "calibrate")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="jaxhaul", description="Differentiable, batched vehicle dynamics in JAX."
@@ -104,7 +108,11 @@ def main(argv: list[str] | None = None, *, process: bool | None = None) -> int:
     `process` (default: `argv is None`) says that this call owns the process, which lets the
     CLI switch equinox's runtime checks to NaN for the compilation cache (`_cli_runtime`).
     """
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command in JSON_REPORTS and str(getattr(args, "out", None) or "").endswith(".nc"):
+        parser.error(f"argument --out: `jaxhaul {args.command}` writes its report as JSON "
+                     f"(--out RESULT.json); its netCDF form is not built yet")  # fmt: skip
     process = argv is None if process is None else process
     from .._analysis.loads import EquilibriumError
     from .._config import ConfigError

@@ -8,8 +8,6 @@ from pathlib import Path
 def emit_report(report: dict, args, suffix: str, table) -> Path:
     """Write `report` to the results file (`args.out`, default CONFIG`suffix` beside the config)
     and print it: the JSON object with `--json`, else `table(report)` and the file's path."""
-    import json
-
     out = Path(args.out) if args.out else Path(args.config).with_suffix(suffix)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=1))
@@ -30,26 +28,35 @@ def single_member(report: dict) -> dict:
 
 def emit_family_report(args, report: dict, n_members: int, table, plot) -> None:
     """The family commands' output: the JSON object (`--json`; one member: scalars) or
-    `table(report)`, the results file (`--out`), and the figures (`--plot DIR`, `plot(report,
-    DIR)` returning the paths written)."""
+    `table(report)`, the results file (`--out`: RESULT.nc, netCDF with the family as a dim,
+    `family_dataset`; else JSON), and the figures (`--plot DIR`, `plot(report, DIR)` returning
+    the paths written)."""
     shown = single_member(report) if n_members == 1 else report
     print(json.dumps(shown) if args.json else table(report))
     if args.out:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(shown, indent=1))
+        if out.suffix == ".nc":
+            from .._simulate.dataset import write_dataset
+            from .._simulate.report_dataset import family_dataset
+
+            write_dataset(family_dataset(report), out)
+        else:
+            out.write_text(json.dumps(shown, indent=1))
     if args.plot:
         paths = plot(report, Path(args.plot))
         print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
 
 
 def add_family_parser(subparsers, name: str, func, *, help: str, config: str, plot: str):
-    """The parser of a family command: `jaxhaul NAME CONFIG.toml [--json] [--out RESULT.json]
+    """The parser of a family command: `jaxhaul NAME CONFIG.toml [--json] [--out RESULT.json|nc]
     [--plot DIR]` (`config`, `plot`: what the config holds and what the figures show)."""
     parser = subparsers.add_parser(name, help=help)
     parser.add_argument("config", help=f"CONFIG.toml ({config})")
     parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
-    parser.add_argument("--out", metavar="RESULT.json", help="also write the JSON to a file")
+    parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
+                        help="also write the results: JSON, or netCDF (.nc) with the family "
+                             "as a dim")  # fmt: skip
     parser.add_argument("--plot", metavar="DIR", help=plot)
     parser.set_defaults(func=func)
     return parser

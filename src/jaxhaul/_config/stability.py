@@ -49,5 +49,5 @@ def run_stability(config) -> dict:
     report = stability_over_speeds(system, speeds)
     report["model"] = raw["vehicle"]["model"]
     report["units"] = {"critical_speed_m_s": "m/s", "frequency_hz": "Hz",
-                       "max_real_part": "1/s"}  # fmt: skip
+                       "max_real_part": "1/s", "eigenvalues": "1/s"}  # fmt: skip
     return json_ready(report)

@@ -61,6 +61,7 @@ UNITS = {
     "adhesion_coefficient": "-", "torque_per_axle_limit_nm": "N m", "motor_voltage_v": "V",
     "motor_current_a": "A", "motor_torque_nm": "N m", "motor_speed_rad_s": "rad/s",
     "line_voltage_speed_m_s": "m/s", "braking_distance_m": "m", "braking_limit_m": "m",
+    "line_voltage_v": "V",
 }  # fmt: skip
 
 

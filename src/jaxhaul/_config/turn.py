@@ -343,5 +343,6 @@ def run_turn_config(config: TurnConfig) -> dict:
     report["model"] = config.model
     report["units"] = {"front_axle_radius_m": "m", "offtracking_m": "m", "speed": "m/s",
                        angle: "deg", "understeer_gradient_deg_per_g": "deg/g",
-                       "characteristic_speed_m_s": "m/s", "swept_width_m": "m"}  # fmt: skip
+                       "characteristic_speed_m_s": "m/s", "swept_width_m": "m",
+                       "lateral_acceleration_g": "g"}  # fmt: skip
     return json_ready(report)

@@ -1,0 +1,90 @@
+"""The family commands' reports as netCDF (`--out RESULT.nc`): the family is a dim, every
+variable and coordinate has units and a long_name, and the numbers are the JSON report's,
+exactly (the file is written from the same report)."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from jaxhaul._cli import main
+from jaxhaul._simulate.report_dataset import family_dataset
+
+STOP = """
+[vehicle]
+presets = ["lhd/cat-cl215", "haul-truck/cat-ad30"]
+load = ["loaded", "empty"]
+[scenario]
+speed = [3.0, 5.0]
+[road]
+grade = [0.0, -0.1]
+[brake]
+delay = 1.5
+mu = 0.5
+"""
+
+
+def _both(command, config, tmp_path, capsys):
+    """The JSON report and the netCDF file of one command line."""
+    assert main([command, str(config), "--out", str(tmp_path / "r.json")]) in (0, 3)
+    assert main([command, str(config), "--out", str(tmp_path / "r.nc")]) in (0, 3)
+    capsys.readouterr()
+    return json.loads((tmp_path / "r.json").read_text()), xr.open_dataset(tmp_path / "r.nc")
+
+
+def _labelled(ds):
+    return [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)]
+
+
+def test_a_stop_family_as_netcdf_is_its_json_report(tmp_path, capsys):
+    config = tmp_path / "stop.toml"
+    config.write_text(STOP)
+    report, ds = _both("stop", config, tmp_path, capsys)
+    with ds:
+        assert ds.sizes["member"] == 16 == len(report["status"])  # 2 x 2 x 2 x 2
+        assert ds.attrs["Conventions"] == "CF-1.10" and _labelled(ds) == []
+        assert list(ds.preset.values) == report["members"]["preset"]
+        assert list(ds["load"].values) == report["members"]["load"]
+        distance = np.array([np.nan if d is None else d for d in report["distance_m"]])
+        np.testing.assert_array_equal(ds.distance_m.values, distance)  # the same floats
+        assert ds.distance_m.attrs["units"] == "m" and ds.speed.attrs["units"] == "m s-1"
+        assert list(ds.status.values) == report["status"]
+        assert list(ds.reason.values) == [r or "" for r in report["reason"]]
+        within = [-1 if w is None else int(w) for w in report["msha_within_limit"]]
+        assert list(ds.msha_within_limit.values) == within
+
+
+def test_a_traction_run_over_speeds_has_speed_as_its_dim(tmp_path, capsys):
+    from pathlib import Path
+
+    config = Path(__file__).parents[1] / "experiments" / "configs" / "traction_mine_locomotive.toml"
+    report, ds = _both("traction", config, tmp_path, capsys)
+    with ds:
+        assert _labelled(ds) == []
+        np.testing.assert_array_equal(ds.speed.values, report["speeds_m_s"])
+        np.testing.assert_array_equal(ds.tractive_force_n.values, report["tractive_force_n"])
+        assert ds.tractive_force_n.dims == ("speed",)
+        assert ds.tractive_force_n.attrs["units"] == "N"
+        assert float(ds.critical_speed_m_s) == report["critical_speed_m_s"]
+        assert ds.braking__braking_distance_m.attrs["units"] == "m"
+
+
+def test_no_value_is_written_without_its_unit():
+    report = {"members": {"preset": ["a"], "speed": [1.0]}, "status": [0],
+              "distance_m": [2.0], "mystery": [3.0], "units": {}}  # fmt: skip
+    with pytest.raises(ValueError, match="'mystery'"):
+        family_dataset(report)
+    # a member's design parameter is never read by its name's suffix (c_s is a damping)
+    report = {"members": {"c_s": [1000.0]}, "status": [0], "units": {}}
+    with pytest.raises(ValueError, match="'c_s'"):
+        family_dataset(report)
+    report["units"]["c_s"] = "N s/m"
+    assert family_dataset(report).c_s.attrs["units"] == "N s/m"
+
+
+def test_a_json_only_report_refuses_netcdf_before_it_runs(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["tune", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "t.nc")])
+    assert exit_.value.code == 2
+    assert "writes its report as JSON" in capsys.readouterr().err
