@@ -111,8 +111,9 @@ def test_cli_simulate_writes_the_contract_dataset(tmp_path, direct, capsys):
     assert f"  {'liftoff_count':28s} {float(ds.liftoff_count):.6g}\n" in printed
     assert set(ds.q.dims) == {"time", "coordinate"} and list(ds.coordinate.values) == ["z_s", "z_u"]
     assert list(ds.tire.values) == ["tire"] and ds.tire_force.dims == ("time", "tire")
-    for name in ("q", "qd", "qdd", "tire_force"):
-        assert "units" in ds[name].attrs
+    # every variable and coordinate labelled (the contract's result files), CF conventions
+    assert [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)] == []
+    assert ds.attrs["Conventions"] == "CF-1.10" and ds.body_acc_rms.attrs["units"] == "m/s^2"
     np.testing.assert_allclose(ds.time.values[[0, -1]], [0.0, 0.5], rtol=0, atol=1e-15)
     assert int(ds.status) == 0 and float(ds.tire_force.min()) == 0.0
     # the same solve at the same settings, written as float64: equal but for the rounding of
@@ -128,6 +129,8 @@ def test_cli_batch_from_listed_parameters(tmp_path):
     ds = xr.open_dataset(out)
     assert ds.q.dims == ("design", "time", "coordinate") and ds.sizes["design"] == 3
     np.testing.assert_array_equal(ds.c_s.values, [1000.0, 1500.0, 2500.0])
+    assert ds.c_s.attrs["units"] == "N s/m"  # the parameter's unit (`jaxhaul list --json`)
+    assert [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)] == []
     assert list(ds.status.values) == [0, 0, 0]
     rms = np.sqrt((ds.body_acc**2).mean("time")).values
     assert len(set(np.round(rms, 6))) == 3  # the designs really differ
@@ -251,3 +254,32 @@ def test_in_process_main_leaves_library_error_checks_raising(tmp_path, direct):
                                 "ts": solution.ts.at[5].add(1e-3)})  # fmt: skip
     with pytest.raises(Exception, match="uniformly spaced save times"):
         ride_metrics(uneven, jh.QuarterCar())
+
+
+def test_list_json_gives_every_model_with_its_commands_and_parameters(capsys):
+    import json
+    import re
+
+    from jaxhaul._config.traction import TRACTION_MODELS
+    from jaxhaul._config.turn import TURN_MODELS
+    from jaxhaul._models import MODELS, parameter_defaults
+    from jaxhaul._rail.rail_models import RAIL_MODELS
+
+    assert main(["list", "--json"]) == 0
+    catalog = json.loads(capsys.readouterr().out)
+    kinds = {(m["name"], m["kind"]) for m in catalog["models"]}
+    for names, kind in ((RAIL_MODELS, "rail"), (TURN_MODELS, "fleet"),
+                        (TRACTION_MODELS, "traction")):  # fmt: skip
+        assert {(n, kind) for n in names} <= kinds
+    base = r"(kg|m|s|N|rad)(\^\d)?"  # SI: "1", or products of these over at most one of them
+    units = re.compile(rf"^(1|{base}( {base})*(/{base})?)$")
+    for m in catalog["models"]:
+        assert m["commands"], m["name"]
+        if m["name"] in MODELS:  # the ride models, the bench and the car: every parameter described
+            cls = MODELS[m["name"]]
+            assert [p["name"] for p in m["parameters"]] == list(parameter_defaults(cls))
+            for p in m["parameters"]:
+                assert p["default"] == parameter_defaults(cls)[p["name"]]
+                assert units.match(p["unit"]) and p["description"], (m["name"], p)
+    assert {r for r in catalog["road_types"]} >= {"flat", "bump", "harmonic", "iso8608"}
+    assert any(p["name"] == "seed000-spatial-truck" for p in catalog["presets"])

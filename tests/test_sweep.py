@@ -181,6 +181,9 @@ def test_sweep_equals_single_runs_with_units_and_coordinates(batch_steps):
     assert set(CONTRACT_METRICS) <= set(ds.data_vars)
     for name in METRIC_UNITS:
         assert ds[name].attrs["units"] == METRIC_UNITS[name]
+    # every variable and coordinate labelled, the swept parameters with their units
+    assert [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)] == []
+    assert (ds["k_s"].attrs["units"], ds["c_s"].attrs["units"]) == ("N/m", "N s/m")
     assert list(ds.status.values) == [0] * 8 and list(ds.reason.values) == [""] * 8
     assert float(ds.liftoff_time.max()) > 0  # the family includes lift-off
     run = config.run

@@ -34,6 +34,23 @@ def parameter_defaults(cls: type[AnyVehicle]) -> dict[str, float]:
     }
 
 
+def parameter_info(cls: type[AnyVehicle]) -> dict[str, dict]:
+    """Design parameters of a vehicle class: name -> {"unit", "description", "default"} (SI),
+    from the class's `parameter_info` table; a parameter it does not describe (a user's class
+    without the table) has unit and description None."""
+    table = getattr(cls, "parameter_info", {})
+    return {name: {"unit": table.get(name, (None, None))[0],
+                   "description": table.get(name, (None, None))[1], "default": default}
+            for name, default in parameter_defaults(cls).items()}  # fmt: skip
+
+
+def parameter_labels(cls: type[AnyVehicle], name: str) -> dict[str, str]:
+    """A design parameter's netCDF `units` and `description` where its class describes it
+    (`parameter_info`), else nothing: no unit is guessed."""
+    unit, description = getattr(cls, "parameter_info", {}).get(name, (None, None))
+    return {} if unit is None else {"units": unit, "description": description}
+
+
 def resolve_model(name: str) -> type[AnyVehicle]:
     """The vehicle class of a registered model name, or of a user's model given by import path,
     "package.module:ClassName" (an `AbstractRideVehicle` subclass whose fields all have

@@ -148,6 +148,30 @@ METRIC_UNITS = {
     "power_dissipated_mean": "W", "liftoff_onset": "s", "separated_time_r0": "s",
 }  # fmt: skip
 
+METRIC_LONG_NAMES = {
+    "body_acc_rms": "RMS body centre-of-mass vertical acceleration",
+    "body_acc_peak": "peak |body centre-of-mass vertical acceleration|",
+    "iso2631_wk_rms": "ISO 2631-1 Wk-weighted RMS body vertical acceleration",
+    "iso2631_wk_vdv": "ISO 2631-1 Wk-weighted vibration dose value",
+    "tire_force_min": "smallest tire normal force (over tires and samples)",
+    "tire_force_max": "largest tire normal force (over tires and samples)",
+    "tire_force_ratio_min": "smallest tire force over its static value",
+    "dynamic_load_coefficient": "largest standard deviation of a tire force over its static value",
+    "liftoff_count": "contact-loss events, summed over the tires",
+    "liftoff_time": "time with at least one tire off the ground",
+    "liftoff_time_total": "time off the ground, summed over the tires",
+    "suspension_travel_max": "largest suspension travel from static",
+    "suspension_compression_max": "largest suspension compression from static",
+    "suspension_extension_max": "largest suspension extension from static",
+    "energy_dissipated": "energy dissipated in all dampers",
+    "energy_dissipated_suspension": "energy dissipated in the suspension",
+    "energy_dissipated_tire": "energy dissipated in the tire dampers",
+    "power_dissipated_mean": "mean power dissipated in all dampers",
+    "liftoff_onset": "first saved time with a tire off the ground (NaN: none)",
+    "separated_time_r0": "time with a wheel centre farther from the road than at rest",
+}  # fmt: skip
+assert set(METRIC_LONG_NAMES) == set(METRIC_UNITS)
+
 # metrics whose derivative in the design carries no information: name -> why
 _SAMPLED = "counted from the saved samples: piecewise constant in the design, gradient 0"
 NON_DIFFERENTIABLE_METRICS = {
@@ -163,9 +187,10 @@ DIFFERENTIABLE_METRICS = tuple(k for k in METRIC_UNITS if k not in NON_DIFFERENT
 
 
 def metric_attributes(name: str) -> dict:
-    """netCDF attributes of a ride metric: `units`, and `differentiable` ("true" or "false",
-    with `gradient_note` saying why not)."""
-    attrs = {"units": METRIC_UNITS[name], "differentiable": "true"}
+    """netCDF attributes of a ride metric: `units`, `long_name`, and `differentiable` ("true" or
+    "false", with `gradient_note` saying why not)."""
+    attrs = {"units": METRIC_UNITS[name], "long_name": METRIC_LONG_NAMES[name],
+             "differentiable": "true"}  # fmt: skip
     if name in NON_DIFFERENTIABLE_METRICS:
         attrs.update(differentiable="false", gradient_note=NON_DIFFERENTIABLE_METRICS[name])
     return attrs

@@ -1,18 +1,28 @@
-"""`jaxhaul list`: the models, road types and presets, with their parameters."""
+"""`jaxhaul list [--json]`: the models, road types and presets, with their parameters (the
+JSON object: `jaxhaul._config.catalog.model_catalog`)."""
 
 
 def cmd_list(args) -> int:
-    from .._models import MODELS, parameter_defaults
+    if args.json:
+        import json
+
+        from .._config.catalog import model_catalog
+
+        print(json.dumps(model_catalog()))
+        return 0
+    from .._models import MODELS, parameter_info
     from ..presets import load_preset, preset_names
 
-    print("Models (parameter defaults in SI; see docs/models.md):")
+    print("Models (parameter defaults in SI; see docs/models.md; `jaxhaul list --json`):")
     for name, cls in MODELS.items():
         v = cls()
         print(f"\n  {name}  ({cls.__name__})")
         print(f"    coordinates: {', '.join(v.coordinate_names)}")
         print(f"    tires:       {', '.join(v.tire_names)}")
-        params = ", ".join(f"{k}={val:g}" for k, val in parameter_defaults(cls).items())
-        print(f"    parameters:  {params}")
+        print("    parameters:")
+        for k, info in parameter_info(cls).items():
+            print(f"      {k:15s} {info['default']:<11g} {info['unit'] or '':9s} "
+                  f"{info['description'] or ''}".rstrip())
     from .._config import ROAD_TYPES
 
     print("\nRoad types ([road] type; grade = rise over run, track = both | left | right):")

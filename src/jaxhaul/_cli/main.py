@@ -33,7 +33,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version",
                         version=f"jaxhaul {importlib.metadata.version('jaxhaul')}")  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("list", help="the vehicles and presets").set_defaults(func=cmd_list)
+    listing = sub.add_parser("list", help="the vehicles and presets")
+    listing.add_argument("--json", action="store_true",
+                         help="one JSON object: every model with its commands and parameters "
+                              "(unit, description, default)")  # fmt: skip
+    listing.set_defaults(func=cmd_list)
     sim = sub.add_parser("simulate", help="one run (or a batch) from a TOML config")
     sim.add_argument("config", help="CONFIG.toml")
     sim.add_argument("--out", required=True, help="RESULT.nc (netCDF, xarray Dataset)")

@@ -12,7 +12,7 @@ from .._analysis.metrics import (dissipated_energy, metric_attributes, ride_metr
                                 separation_intervals)
 from .ride import RunConfig
 from .._simulate.car import car_ride_solution, simulate_car
-from .._simulate.dataset import to_dataset
+from .._simulate.dataset import LABELS, to_dataset
 from .._vehicle.adaptive_car import AdaptiveCar
 from .._simulate.ride import simulate_ride, simulate_ride_batch
 
@@ -60,8 +60,10 @@ def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Datas
     if not batched:
         intervals = separation_intervals(solution.ts, solution.tire_force)
         tires = [vehicle.tire_names[i] for i, _, _ in intervals]
-        ds = ds.assign_coords(separation=np.arange(len(intervals)))
-        ds["separation_tire"] = xr.Variable(("separation",), np.array(tires, dtype=str))
+        ds = ds.assign_coords(separation=("separation", np.arange(len(intervals)),
+                                          LABELS["separation"]))  # fmt: skip
+        ds["separation_tire"] = xr.Variable(("separation",), np.array(tires, dtype=str),
+                                            {"units": "1", "long_name": "tire off the ground"})
         for j, name in ((1, "separation_start"), (2, "separation_end")):
             ds[name] = xr.Variable(("separation",), np.array([iv[j] for iv in intervals]),
                                    {"units": "s", "long_name": "interval with the tire off the "
@@ -74,7 +76,9 @@ def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Datas
         ds[name] = xr.Variable(lead, value, metric_attributes(name))
     ds["suspension_energy"] = xr.Variable(lead + ("suspension",), e_susp,
                                           {"units": "J", "long_name": "energy dissipated per damper"})
-    ds["tire_damper_energy"] = xr.Variable(lead + ("tire",), e_tire, {"units": "J"})
+    ds["tire_damper_energy"] = xr.Variable(lead + ("tire",), e_tire,
+                                           {"units": "J", "long_name": "energy dissipated per "
+                                            "tire damper"})  # fmt: skip
     return ds
 
 

@@ -7,9 +7,27 @@ import numpy as np
 import xarray as xr
 from jaxtyping import ArrayLike
 
+from .._models import parameter_labels
 from .._vehicle.kinds import AnyVehicle
 from .ride import RideSolution
 from .status import reasons
+
+# units and long names of the labels and bookkeeping variables every result file has
+LABELS = {
+    "status": {"units": "1", "long_name": "0 = ok, else see reason"},
+    "reason": {"units": "1", "long_name": "why the run failed (empty: it did not)"},
+    "num_steps": {"units": "1", "long_name": "accepted solver steps"},
+    "time": {"units": "s", "long_name": "time"},
+    "coordinate": {"units": "1", "long_name": "generalized coordinate"},
+    "coordinate_unit": {"units": "1", "long_name": "unit of each coordinate"},
+    "coordinate_rate_unit": {"units": "1", "long_name": "unit of each coordinate's rate"},
+    "coordinate_acc_unit": {"units": "1", "long_name": "unit of each coordinate's acceleration"},
+    "tire": {"units": "1", "long_name": "tire"},
+    "suspension": {"units": "1", "long_name": "suspension"},
+    "constraint": {"units": "1", "long_name": "constraint"},
+    "design": {"units": "1", "long_name": "design index"},
+    "separation": {"units": "1", "long_name": "separation interval index"},
+}
 
 
 def to_dataset(
@@ -54,33 +72,37 @@ def to_dataset(
         "road_height": var(("time", "tire"), s.road_height, "m", "road irregularity under each tire"),
         "suspension_compression": var(("time", "suspension"), s.suspension_compression, "m",
                                       "suspension compression (> 0 compressed)"),
-        "suspension_power": var(("time", "suspension"), s.suspension_power, "W", "power dissipated per damper"),
+        "suspension_power": var(("time", "suspension"), s.suspension_power, "W",
+                                "power dissipated in each suspension (damper and dry friction)"),
         "tire_damper_power": var(("time", "tire"), s.tire_damper_power, "W", "power dissipated in tire damping"),
         "power_dissipated": var(("time",), s.suspension_power.sum(-1) + s.tire_damper_power.sum(-1), "W",
                                 "total power dissipated"),
         "body_acc": var(("time",), s.qdd[..., heave], "m/s^2", "body centre-of-mass vertical acceleration"),
-        "status": xr.Variable(lead, s.status.astype(np.int32), {"long_name": "0 = ok, else see reason"}),
-        "reason": xr.Variable(lead, reasons(s.status).astype(str)),
-        "num_steps": xr.Variable(lead, s.num_steps.astype(np.int64), {"long_name": "accepted solver steps"}),
+        "status": xr.Variable(lead, s.status.astype(np.int32), LABELS["status"]),
+        "reason": xr.Variable(lead, reasons(s.status).astype(str), LABELS["reason"]),
+        "num_steps": xr.Variable(lead, s.num_steps.astype(np.int64), LABELS["num_steps"]),
     }  # fmt: skip
     coords = {
-        "time": ("time", ts, {"units": "s"}),
-        "coordinate": list(vehicle.coordinate_names),
-        "coordinate_unit": ("coordinate", units),
-        "coordinate_rate_unit": ("coordinate", rate_units),
-        "coordinate_acc_unit": ("coordinate", acc_units),
-        "tire": list(vehicle.tire_names),
-        "suspension": list(vehicle.suspension_names),
+        "time": ("time", ts, LABELS["time"]),
+        "coordinate": ("coordinate", list(vehicle.coordinate_names), LABELS["coordinate"]),
+        "coordinate_unit": ("coordinate", units, LABELS["coordinate_unit"]),
+        "coordinate_rate_unit": ("coordinate", rate_units, LABELS["coordinate_rate_unit"]),
+        "coordinate_acc_unit": ("coordinate", acc_units, LABELS["coordinate_acc_unit"]),
+        "tire": ("tire", list(vehicle.tire_names), LABELS["tire"]),
+        "suspension": ("suspension", list(vehicle.suspension_names), LABELS["suspension"]),
     }
     for name, values in (design_params or {}).items():
-        coords[name] = ("design", np.asarray(values))
+        labels = {"long_name": f"design parameter {name}"} | parameter_labels(type(vehicle), name)
+        coords[name] = ("design", np.asarray(values), labels)
     if s.multipliers is not None:  # a constrained vehicle: its constraint forces
-        coords["constraint"] = list(vehicle.constraint_names)
+        coords["constraint"] = ("constraint", list(vehicle.constraint_names),
+                                LABELS["constraint"])  # fmt: skip
         data["multipliers"] = var(("time", "constraint"), s.multipliers, "N or N m (by constraint)",
                                   "constraint forces λ along the rows of the constraint matrix")
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({"model": type(vehicle).__name__, "tire_contact": vehicle.tire_contact,
-                     "kinematics": vehicle.kinematics, "producer": "jaxhaul"})  # fmt: skip
+                     "kinematics": vehicle.kinematics, "producer": "jaxhaul",
+                     "Conventions": "CF-1.10"})  # fmt: skip
     ds.attrs.update(attrs or {})
     return ds
 

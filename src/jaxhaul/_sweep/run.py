@@ -17,7 +17,7 @@ import xarray as xr
 from tqdm import tqdm
 
 from .._config import ConfigError, RunConfig
-from .._models import resolve_model
+from .._models import parameter_labels, resolve_model
 from .chunks import solve_chunk
 from .config import (
     base_parameters,
@@ -153,6 +153,7 @@ def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_s
     table = _design_table(run, designs)
     identity = sweep_identity(run, base_parameters(run), sweep, histories)
     vehicle, n = run.vehicle, len(next(iter(table.values())))
+    param_attrs = {k: a | parameter_labels(type(vehicle), k) for k, a in param_attrs.items()}
     hashes = {"config_hash": config_hash(identity), "design_hash": design_hash(table)}
     path = None if out_path is None else Path(out_path)
     resume = path is not None and path.exists() and not restart
@@ -163,7 +164,8 @@ def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_s
                   len(vehicle.suspension_names))  # fmt: skip
         size = min(n, chunk_size or default_chunk_size(run.scenario.n_saves, *counts))
     file_attrs = {
-        "producer": "jaxhaul sweep", "model": type(vehicle).__name__, "model_name": run.model,
+        "producer": "jaxhaul sweep", "Conventions": "CF-1.10", "model": type(vehicle).__name__,
+        "model_name": run.model,
         "tire_contact": vehicle.tire_contact, "kinematics": vehicle.kinematics,
         "n_designs": n, "chunk_size": size, "sweep_config": canonical_json(identity),
     } | hashes | attrs  # fmt: skip

@@ -11,6 +11,7 @@ import dataclasses
 import numpy as np
 
 from .._analysis.metrics import METRIC_UNITS, metric_attributes
+from .._simulate.dataset import LABELS
 from .._vehicle.kinds import AnyVehicle
 
 PENDING = -1
@@ -73,9 +74,10 @@ def make_layout(
     """The result layout of a sweep of `vehicle`'s model saving `histories` at times `ts`."""
     fields = [
         Field("status", ("design",), "int32", PENDING,
-              {"long_name": "0 = ok, else see reason (-1: not run yet)"}),
-        Field("reason", ("design",), "str", PENDING_REASON, {"long_name": "why a design failed"}),
-        Field("num_steps", ("design",), "int64", 0, {"long_name": "accepted solver steps"}),
+              {"units": "1", "long_name": "0 = ok, else see reason (-1: not run yet)"}),
+        Field("reason", ("design",), "str", PENDING_REASON,
+              {"units": "1", "long_name": "why a design failed"}),
+        Field("num_steps", ("design",), "int64", 0, LABELS["num_steps"]),
     ]  # fmt: skip
     for name in METRIC_NAMES:
         fields.append(Field(name, ("design",), "float64", np.nan, metric_attributes(name)))
@@ -83,11 +85,11 @@ def make_layout(
     names = {"coordinate": vehicle.coordinate_names, "tire": vehicle.tire_names,
              "suspension": vehicle.suspension_names}  # fmt: skip
     if histories:
-        labels["time"] = (np.asarray(ts, dtype=np.float64), {"units": "s"})
+        labels["time"] = (np.asarray(ts, dtype=np.float64), LABELS["time"])
     for name in histories:
         dim, units, long_name = _HISTORY[name]
         if dim not in labels:
-            labels[dim] = (np.array(names[dim], dtype=object), {})
+            labels[dim] = (np.array(names[dim], dtype=object), LABELS[dim])
         attrs_ = {"units": units, "long_name": long_name}
         fields.append(Field(name, ("design", "time", dim), "float64", np.nan, attrs_))
     if "coordinate" in labels:  # the unit of each coordinate, in label order

@@ -16,6 +16,7 @@ import netCDF4
 import numpy as np
 import xarray as xr
 
+from .._simulate.dataset import LABELS
 from .schema import Field, Layout, PENDING
 
 
@@ -40,7 +41,8 @@ class MemoryStore:
     def dataset(self) -> xr.Dataset:
         layout = self.layout
         data = {f.name: xr.Variable(f.dims, self.arrays[f.name], f.attrs) for f in layout.fields}
-        coords = {"design": ("design", np.arange(layout.n_designs, dtype=np.int64))}
+        coords = {"design": ("design", np.arange(layout.n_designs, dtype=np.int64),
+                             LABELS["design"])}  # fmt: skip
         for name, values in layout.params.items():
             coords[name] = ("design", values, layout.param_attrs[name])
         for dim, (values, attrs) in layout.labels.items():
@@ -74,6 +76,7 @@ def _replace(tmp: Path, path: Path) -> None:
 def _define(nc, layout: Layout) -> None:
     nc.createDimension("design", layout.n_designs)
     v = nc.createVariable("design", "i8", ("design",))
+    v.setncatts(LABELS["design"])
     v[:] = np.arange(layout.n_designs, dtype=np.int64)
     for dim, (values, attrs) in layout.labels.items():
         nc.createDimension(dim, len(values))

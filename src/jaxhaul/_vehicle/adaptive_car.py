@@ -75,6 +75,49 @@ class AdaptiveCar(eqx.Module):
     [N m/rad, N m s/rad], `M_tr1`, `M_tr2` friction torques [N m]. `drag_area` C_d A [m²].
     """
 
+    # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        "M_p": ("kg", "sprung mass"), "J_theta": ("kg m^2", "sprung mass pitch inertia"),
+        "M1": ("kg", "front unsprung mass"), "M2": ("kg", "rear unsprung mass"),
+        "L1": ("m", "centre of mass to front axle"), "L2": ("m", "centre of mass to rear axle"),
+        "r": ("m", "wheel rolling radius"),
+        "k_s1": ("N/m", "front suspension spring rate"),
+        "k_s2": ("N/m", "rear suspension spring rate"),
+        "k_s31": ("N/m^3", "front spring progression"),
+        "k_s32": ("N/m^3", "rear spring progression"),
+        "bump_clearance": ("m", "compression from the spring-free length where the bump stops "
+                                "engage (10: none)"),
+        "bump_rate": ("N/m", "bump stop stiffness"),
+        "c_s1": ("N s/m", "front damping (the soft end of an adaptive damper)"),
+        "c_s2": ("N s/m", "rear damping (the soft end of an adaptive damper)"),
+        "c_max1": ("N s/m", "front adaptive damper's hard end"),
+        "c_max2": ("N s/m", "rear adaptive damper's hard end"),
+        "control_width": ("m/s", "velocity over which the adaptive dampers switch"),
+        "friction_1": ("N", "front suspension dry friction"),
+        "friction_2": ("N", "rear suspension dry friction"),
+        "k_t1": ("N/m", "front tire normal stiffness"),
+        "k_t2": ("N/m", "rear tire normal stiffness"),
+        "c_t1": ("N s/m", "front tire normal damping"),
+        "c_t2": ("N s/m", "rear tire normal damping"),
+        "C_phi1": ("N m/rad", "front tire angular stiffness (tread to rim)"),
+        "f_roll": ("1", "rolling-resistance coefficient"),
+        "J_dv": ("kg m^2", "engine flywheel inertia"),
+        "J_sts": ("kg m^2", "clutch disc and gearbox input inertia"),
+        "J_kp": ("kg m^2", "gearbox driven parts inertia"),
+        "J_g": ("kg m^2", "synchroniser-to-driven-wheels inertia"),
+        "J_k1": ("kg m^2", "driven (front) wheel rims inertia"),
+        "J_N1": ("kg m^2", "front tire tread and contact patch inertia"),
+        "J_k2": ("kg m^2", "rear (rolling) wheels inertia"),
+        "i_k": ("1", "overall gear ratio, engine side over wheel side"),
+        "C_TP1": ("N m/rad", "torsional stiffness, gearbox input to driven parts"),
+        "K_TP1": ("N m s/rad", "torsional damping, gearbox input to driven parts"),
+        "C_TP2": ("N m/rad", "torsional stiffness, synchroniser to front rims"),
+        "K_TP2": ("N m s/rad", "torsional damping, synchroniser to front rims"),
+        "M_tr1": ("N m", "transmission friction torque, engine side"),
+        "M_tr2": ("N m", "transmission friction torque, wheel side"),
+        "drag_area": ("m^2", "aerodynamic drag area C_d A"),
+    }  # fmt: skip
+
     M_p: Float[Array, ""] = eqx.field(converter=_f, default=1350.0)
     J_theta: Float[Array, ""] = eqx.field(converter=_f, default=2400.0)
     M1: Float[Array, ""] = eqx.field(converter=_f, default=90.0)

@@ -50,6 +50,31 @@ class PlanarDumpTruck(AbstractTruck):
       the Lagrangian. With exact kinematics M then depends on phi.
     """
 
+    # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        "m_B": ("kg", "body (sprung) mass"),
+        "J_YB": ("kg m^2", "body pitch inertia"),
+        "m1": ("kg", "front axle (unsprung) mass"),
+        "m2": ("kg", "rear axle (unsprung) mass"),
+        "a": ("m", "body centre of mass to front axle"),
+        "b": ("m", "body centre of mass to rear axle"),
+        "c_s1": ("N/m", "front suspension stiffness (per axle)"),
+        "c_s2": ("N/m", "rear suspension stiffness (per axle)"),
+        "mu_s1": ("N s/m", "front suspension damping (per axle)"),
+        "mu_s2": ("N s/m", "rear suspension damping (per axle)"),
+        "c_w1": ("N/m", "front tire stiffness (per axle)"),
+        "c_w2": ("N/m", "rear tire stiffness (per axle)"),
+        "mu_w1": ("N s/m", "front tire damping (per axle)"),
+        "mu_w2": ("N s/m", "rear tire damping (per axle)"),
+        "r": ("m", "wheel rolling radius"),
+        "J1": ("kg m^2", "front wheel spin inertia (per axle)"),
+        "J2": ("kg m^2", "rear wheel spin inertia (per axle)"),
+        "f_k1": ("1", "front rolling-resistance coefficient"),
+        "f_k2": ("1", "rear rolling-resistance coefficient"),
+        "drag_area": ("m^2", "aerodynamic drag area C_d A"),
+        "h_cg": ("m", "body centre-of-mass height over the road-level point X"),
+    }
+
     m_B: Float[Array, ""] = eqx.field(converter=_f, default=8.0e4)
     J_YB: Float[Array, ""] = eqx.field(converter=_f, default=4.0e5)
     m1: Float[Array, ""] = eqx.field(converter=_f, default=4.0e3)

@@ -1,5 +1,7 @@
 """The seed-002 bench stand: a quarter car standing on a support that moves up and down."""
 
+from typing import ClassVar
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -52,6 +54,21 @@ class QuarterBench(QuarterCar):
     The tire is unilateral by default: it cannot pull the wheel down, so the wheel separates from
     the support when the contact force would go negative (the seed's R > R0).
     """
+
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        **QuarterCar.parameter_info,
+        "k_s3": ("N/m^3", "spring progression, F = k_s s + k_s3 s^3"),
+        "bump_clearance": ("m", "compression from the spring-free length where the bump stop "
+                                "engages (10: none)"),
+        "bump_rate": ("N/m", "bump stop stiffness"),
+        "rebound_clearance": ("m", "extension from the spring-free length where the rebound stop "
+                                   "engages (10: none)"),
+        "rebound_rate": ("N/m", "rebound stop stiffness"),
+        "c_max": ("N s/m", "adaptive damper's hard end (the soft end is c_s)"),
+        "control_width": ("m/s", "velocity over which the adaptive damper switches"),
+        "friction": ("N", "suspension dry friction force P"),
+        "friction_width": ("m/s", "dry friction's regularisation velocity v_f"),
+    }  # fmt: skip
 
     k_s3: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     bump_clearance: Float[Array, ""] = eqx.field(converter=_f, default=NO_STOP)

@@ -37,6 +37,15 @@ class QuarterCar(AbstractRideVehicle):
     tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
     kinematics: str = eqx.field(static=True, default="small-angle", converter=check_kinematics)
 
+    # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        "m_s": ("kg", "sprung (body) mass carried by the corner"),
+        "m_u": ("kg", "unsprung mass (wheel, hub, brake, half the links)"),
+        "k_s": ("N/m", "suspension spring stiffness"),
+        "c_s": ("N s/m", "suspension damping"),
+        "k_t": ("N/m", "tire vertical stiffness"),
+        "c_t": ("N s/m", "tire vertical damping"),
+    }
     coordinate_names: ClassVar[tuple[str, ...]] = ("z_s", "z_u")
     coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m")
     tire_names: ClassVar[tuple[str, ...]] = ("tire",)

@@ -39,6 +39,35 @@ class SpatialDumpTruck(AbstractTruck):
       `PlanarDumpTruck` (pitch load transfer; roll is not coupled to it).
     """
 
+    # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        "m_B": ("kg", "body (sprung) mass"),
+        "J_YB": ("kg m^2", "body pitch inertia"),
+        "J_XB": ("kg m^2", "body roll inertia"),
+        "J_X1": ("kg m^2", "front axle roll inertia"),
+        "J_X2": ("kg m^2", "rear axle roll inertia"),
+        "d": ("m", "track width"),
+        "m1": ("kg", "front axle (unsprung) mass"),
+        "m2": ("kg", "rear axle (unsprung) mass"),
+        "a": ("m", "body centre of mass to front axle"),
+        "b": ("m", "body centre of mass to rear axle"),
+        "c_s1": ("N/m", "front suspension stiffness (per corner)"),
+        "c_s2": ("N/m", "rear suspension stiffness (per corner)"),
+        "mu_s1": ("N s/m", "front suspension damping (per corner)"),
+        "mu_s2": ("N s/m", "rear suspension damping (per corner)"),
+        "c_w1": ("N/m", "front tire stiffness (per corner)"),
+        "c_w2": ("N/m", "rear tire stiffness (per corner)"),
+        "mu_w1": ("N s/m", "front tire damping (per corner)"),
+        "mu_w2": ("N s/m", "rear tire damping (per corner)"),
+        "r": ("m", "wheel rolling radius"),
+        "J1": ("kg m^2", "front wheel spin inertia (per axle)"),
+        "J2": ("kg m^2", "rear wheel spin inertia (per axle)"),
+        "f_k1": ("1", "front rolling-resistance coefficient"),
+        "f_k2": ("1", "rear rolling-resistance coefficient"),
+        "drag_area": ("m^2", "aerodynamic drag area C_d A"),
+        "h_cg": ("m", "body centre-of-mass height over the road-level point X"),
+    }
+
     m_B: Float[Array, ""] = eqx.field(converter=_f, default=8.0e4)
     J_YB: Float[Array, ""] = eqx.field(converter=_f, default=4.0e5)
     J_XB: Float[Array, ""] = eqx.field(converter=_f, default=1.5e5)

@@ -1,0 +1,69 @@
+"""Every model a config can name, with the commands that take it and its parameters (name, unit,
+description, default, SI): `jaxhaul list --json`. A unit or description the model does not
+state is None, never guessed."""
+
+import dataclasses
+import importlib.metadata
+
+from .._models import BENCH_MODELS, CAR_MODELS, MODELS, parameter_info
+from .ride import ROAD_TYPES
+
+RIDE_COMMANDS = ("simulate", "sweep", "modes", "lipschitz", "bound", "tune", "calibrate")
+KIND_COMMANDS = {  # the commands each kind of model runs in (README, docs/models.md)
+    "ride": RIDE_COMMANDS,
+    "bench": ("bench", "simulate", "sweep"),
+    "car": ("simulate", "sweep"),
+    "fleet": ("turn",),
+    "rail": ("stability", "simulate", "sweep"),
+    "traction": ("traction",),
+}
+
+
+def _kind(name: str) -> str:
+    return "bench" if name in BENCH_MODELS else "car" if name in CAR_MODELS else "ride"
+
+
+def _entry(name, kind, cls, parameters, **extra) -> dict:
+    return {"name": name, "kind": kind, "class": cls.__name__,
+            "commands": list(KIND_COMMANDS[kind]), **extra, "parameters": parameters}  # fmt: skip
+
+
+def _described(cls, names) -> list[dict]:
+    """Parameters of a class without a `parameter_info` table: names and defaults only."""
+    v = cls()
+    return [{"name": k, "unit": None, "description": None, "default": float(getattr(v, k))}
+            for k in names]  # fmt: skip
+
+
+def model_catalog() -> dict:
+    """The models (ride, bench, car, fleet, rail, traction), road types and presets."""
+    from .._fleet.articulated import ArticulatedVehicle
+    from .._fleet.rigid import RigidVehicle
+    from .._rail.rail_models import RAIL_MODELS, model_parameters, rail_model_class
+    from ..presets import load_preset, preset_names
+    from .traction import TRACTION_MODELS
+    from .turn import ARTICULATED_FIELDS, RIGID_FIELDS
+
+    models = []
+    for name, cls in MODELS.items():
+        v = cls()
+        params = [{"name": k, **info} for k, info in parameter_info(cls).items()]
+        models.append(_entry(name, _kind(name), cls, params,
+                             coordinates=list(v.coordinate_names), tires=list(v.tire_names)))
+    for name, cls, fields in (("rigid-vehicle", RigidVehicle, RIGID_FIELDS),
+                              ("articulated-vehicle", ArticulatedVehicle, ARTICULATED_FIELDS)):
+        v = cls()
+        numeric = [k for k in fields if hasattr(v, k) and not isinstance(getattr(v, k), str)]
+        models.append(_entry(name, "fleet", cls, _described(cls, numeric),
+                             coordinates=list(v.coordinate_names)))  # fmt: skip
+    for name, text in RAIL_MODELS.items():
+        cls = rail_model_class(name)
+        models.append(_entry(name, "rail", cls, _described(cls, model_parameters(cls)),
+                             description=text, coordinates=list(cls().coordinate_names)))
+    for name, cls in TRACTION_MODELS.items():
+        fields = [f.name for f in dataclasses.fields(cls)]
+        models.append(_entry(name, "traction", cls, [], parameter_tables=fields))
+    presets = [{"name": n, "model": (p := load_preset(n))["model"],
+                "description": p.get("description", "")} for n in preset_names()]  # fmt: skip
+    return {"jaxhaul": importlib.metadata.version("jaxhaul"), "models": models,
+            "road_types": dict(ROAD_TYPES), "presets": presets}
