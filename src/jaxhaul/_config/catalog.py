@@ -1,6 +1,6 @@
 """Every model a config can name, with the commands that take it and its parameters (name, unit,
 description, default, SI): `jaxhaul list --json`. A unit or description the model does not
-state is None, never guessed."""
+state is None, never guessed (so far: the described mine locomotive's)."""
 
 import dataclasses
 import importlib.metadata
@@ -29,9 +29,11 @@ def _entry(name, kind, cls, parameters, **extra) -> dict:
 
 
 def _described(cls, names) -> list[dict]:
-    """Parameters of a class without a `parameter_info` table: names and defaults only."""
-    v = cls()
-    return [{"name": k, "unit": None, "description": None, "default": float(getattr(v, k))}
+    """Parameters `names` of a class with their defaults, and their unit and description where
+    its `parameter_info` table gives them (else None)."""
+    v, table = cls(), getattr(cls, "parameter_info", {})
+    return [{"name": k, "unit": table.get(k, (None, None))[0],
+             "description": table.get(k, (None, None))[1], "default": float(getattr(v, k))}
             for k in names]  # fmt: skip
 
 

@@ -35,6 +35,7 @@ rolling resistance, grade or aerodynamic drag.
 
 import abc
 import dataclasses
+from typing import ClassVar
 
 import equinox as eqx
 import jax
@@ -81,6 +82,22 @@ class AbstractArticulated(AbstractLagrangianSystem):
     - `speed_gain` [N s/m]: speed-hold gain `k_v` at each axle (0: constant drive only).
     - `target_speed` [m/s]: the speed hold's target.
     """
+
+    # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        "m_f": ("kg", "front body mass"), "m_r": ("kg", "rear body mass"),
+        "I_f": ("kg m^2", "front body yaw inertia about its centre of mass"),
+        "I_r": ("kg m^2", "rear body yaw inertia about its centre of mass"),
+        "L_f": ("m", "joint to front axle"), "L_r": ("m", "joint to rear axle"),
+        "d_f": ("m", "joint to front centre of mass (ahead of the joint)"),
+        "d_r": ("m", "joint to rear centre of mass (behind the joint)"),
+        "gamma_final": ("rad", "articulation angle after the ramp (positive: turn left)"),
+        "ramp_time": ("s", "duration of the articulation ramp"),
+        "drive_f": ("N", "drive force at the front axle"),
+        "drive_r": ("N", "drive force at the rear axle"),
+        "speed_gain": ("N s/m", "speed-hold gain at each axle (0: constant drive only)"),
+        "target_speed": ("m/s", "the speed hold's target"),
+    }  # fmt: skip
 
     m_f: Scalar = eqx.field(converter=_f, default=12_000.0)
     m_r: Scalar = eqx.field(converter=_f, default=16_000.0)
@@ -221,6 +238,13 @@ class ArticulatedVehicle(AbstractArticulated):
     With the `"linear"` model each axle's friction limit is a contact event (`contact_guards`):
     steps end where an axle reaches or leaves it, so gradients through saturation are right.
     """
+
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        **AbstractArticulated.parameter_info,
+        "C_f": ("N/rad", "front axle cornering stiffness (both tires)"),
+        "C_r": ("N/rad", "rear axle cornering stiffness (both tires)"),
+        "mu": ("1", "tire-road friction coefficient"),
+    }  # fmt: skip
 
     C_f: Scalar = eqx.field(converter=_f, default=7.0e5)
     C_r: Scalar = eqx.field(converter=_f, default=9.4e5)

@@ -96,6 +96,27 @@ class RigidVehicle(AbstractLagrangianSystem):
     - `tire_model`: "linear" (to the friction limit) or "fiala" (brush).
     """
 
+    # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        "m": ("kg", "mass"), "I_z": ("kg m^2", "yaw inertia about the centre of mass"),
+        "L": ("m", "wheelbase"), "a": ("m", "centre of mass to front axle"),
+        "h_cg": ("m", "centre-of-mass height"), "track": ("m", "track width"),
+        "C_alpha_f": ("N/rad", "front axle cornering stiffness (both wheels)"),
+        "C_alpha_r": ("N/rad", "rear axle cornering stiffness (both wheels)"),
+        "C_l_f": ("N", "front axle longitudinal slip stiffness (per unit slip)"),
+        "C_l_r": ("N", "rear axle longitudinal slip stiffness (per unit slip)"),
+        "mu": ("1", "tire-road friction coefficient"),
+        "rolling_resistance": ("1", "rolling-resistance coefficient"),
+        "R_w": ("m", "wheel rolling radius"),
+        "I_w_f": ("kg m^2", "front axle wheels' spin inertia"),
+        "I_w_r": ("kg m^2", "rear axle wheels' spin inertia"),
+        "grade": ("1", "grade, rise over run along +x"),
+        "steer": ("rad", "front steer angle held after steer_time (positive: turn left)"),
+        "steer_time": ("s", "time to reach the steer angle"),
+        "drive_torque": ("N m", "total wheel torque"),
+        "drive_split_front": ("1", "front share of the drive torque"),
+    }  # fmt: skip
+
     m: Float[Array, ""] = eqx.field(converter=_f, default=20000.0)
     I_z: Float[Array, ""] = eqx.field(converter=_f, default=1.0e5)
     L: Float[Array, ""] = eqx.field(converter=_f, default=3.5)

@@ -52,6 +52,18 @@ class Wheelset(AbstractLagrangianSystem):
     - `speed` [m/s]: forward speed V (> 0).
     """
 
+    # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        "m": ("kg", "wheelset mass"), "I": ("kg m^2", "wheelset yaw inertia"),
+        "r0": ("m", "centred rolling radius"),
+        "l0": ("m", "half the contact-point distance (about half the gauge)"),
+        "gamma": ("1", "equivalent conicity"),
+        "k_y": ("N/m", "lateral stiffness of the guidance"),
+        "k_psi": ("N m/rad", "yaw stiffness of the guidance"),
+        "f11": ("N", "Kalker longitudinal creep coefficient per wheel"),
+        "f22": ("N", "Kalker lateral creep coefficient per wheel"),
+    }  # fmt: skip
+
     m: Float[Array, ""] = eqx.field(converter=_f, default=1250.0)
     I: Float[Array, ""] = eqx.field(converter=_f, default=700.0)  # noqa: E741
     r0: Float[Array, ""] = eqx.field(converter=_f, default=0.34)
