@@ -114,6 +114,11 @@ def test_cli_simulate_writes_the_contract_dataset(tmp_path, direct, capsys):
     # every variable and coordinate labelled (the contract's result files), CF conventions
     assert [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)] == []
     assert ds.attrs["Conventions"] == "CF-1.10" and ds.body_acc_rms.attrs["units"] == "m/s^2"
+    # the resolved design: every parameter of the config's vehicle, with its unit
+    design = json.loads(ds.attrs["vehicle_parameters"])
+    assert design == {k: float(v) for k, v in jh.parameter_defaults(jh.QuarterCar).items()} | {
+        k: float(v) for k, v in config["vehicle"].get("params", {}).items()}
+    assert json.loads(ds.attrs["vehicle_parameter_units"])["c_s"] == "N s/m"
     np.testing.assert_allclose(ds.time.values[[0, -1]], [0.0, 0.5], rtol=0, atol=1e-15)
     assert int(ds.status) == 0 and float(ds.tire_force.min()) == 0.0
     # the same solve at the same settings, written as float64: equal but for the rounding of
@@ -130,6 +135,7 @@ def test_cli_batch_from_listed_parameters(tmp_path):
     assert ds.q.dims == ("design", "time", "coordinate") and ds.sizes["design"] == 3
     np.testing.assert_array_equal(ds.c_s.values, [1000.0, 1500.0, 2500.0])
     assert ds.c_s.attrs["units"] == "N s/m"  # the parameter's unit (`jaxhaul list --json`)
+    assert json.loads(ds.attrs["vehicle_parameters"])["c_s"] == [1000.0, 1500.0, 2500.0]
     assert [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)] == []
     assert list(ds.status.values) == [0, 0, 0]
     rms = np.sqrt((ds.body_acc**2).mean("time")).values

@@ -7,7 +7,7 @@ import numpy as np
 import xarray as xr
 from jaxtyping import ArrayLike
 
-from .._models import parameter_labels
+from .._models import parameter_defaults, parameter_labels
 from .._vehicle.kinds import AnyVehicle
 from .ride import RideSolution
 from .status import reasons
@@ -103,8 +103,21 @@ def to_dataset(
     ds.attrs.update({"model": type(vehicle).__name__, "tire_contact": vehicle.tire_contact,
                      "kinematics": vehicle.kinematics, "producer": "jaxhaul",
                      "Conventions": "CF-1.10"})  # fmt: skip
+    ds.attrs.update(design_attributes(vehicle))
     ds.attrs.update(attrs or {})
     return ds
+
+
+def design_attributes(vehicle: AnyVehicle) -> dict[str, str]:
+    """The resolved design as global attributes (JSON): `vehicle_parameters`, every design
+    parameter's value (a list per design for a batch), and `vehicle_parameter_units`, the
+    units its class states (`parameter_info`)."""
+    import json
+
+    names = parameter_defaults(type(vehicle))
+    values = {k: np.asarray(getattr(vehicle, k)).tolist() for k in names}
+    units = {k: u for k in names if (u := parameter_labels(type(vehicle), k).get("units"))}
+    return {"vehicle_parameters": json.dumps(values), "vehicle_parameter_units": json.dumps(units)}
 
 
 def write_dataset(ds: xr.Dataset, path) -> None:

@@ -18,6 +18,7 @@ from tqdm import tqdm
 
 from .._config import ConfigError, RunConfig
 from .._models import parameter_labels, resolve_model
+from .._simulate.dataset import design_attributes
 from .chunks import solve_chunk
 from .config import (
     base_parameters,
@@ -168,7 +169,7 @@ def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_s
         "model_name": run.model,
         "tire_contact": vehicle.tire_contact, "kinematics": vehicle.kinematics,
         "n_designs": n, "chunk_size": size, "sweep_config": canonical_json(identity),
-    } | hashes | attrs  # fmt: skip
+    } | hashes | design_attributes(vehicle) | attrs  # fmt: skip
     layout = make_layout(vehicle, np.asarray(run.scenario.save_times()), table, param_attrs,
                          histories, file_attrs)  # fmt: skip
     if path is None:
