@@ -277,7 +277,7 @@ def test_list_json_gives_every_model_with_its_commands_and_parameters(capsys):
     for names, kind in ((RAIL_MODELS, "rail"), (TURN_MODELS, "fleet"),
                         (TRACTION_MODELS, "traction")):  # fmt: skip
         assert {(n, kind) for n in names} <= kinds
-    base = r"(kg|m|s|N|rad)(\^\d)?"  # SI: "1", or products of these over at most one of them
+    base = r"(kg|m|s|N|W|rad)(\^\d)?"  # SI: "1", or products of these over at most one of them
     units = re.compile(rf"^(1|{base}( {base})*(/{base})?)$")
     for m in catalog["models"]:
         assert m["commands"], m["name"]
@@ -286,8 +286,8 @@ def test_list_json_gives_every_model_with_its_commands_and_parameters(capsys):
             assert [p["name"] for p in m["parameters"]] == list(parameter_defaults(cls))
             for p in m["parameters"]:
                 assert p["default"] == parameter_defaults(cls)[p["name"]]
-        if m["kind"] != "traction" and m["class"] != "MineLocomotive":  # its units: not yet
-            for p in m["parameters"]:  # every parameter described, in SI
-                assert units.match(p["unit"]) and p["description"], (m["name"], p)
+        assert m["parameters"], m["name"]
+        for p in m["parameters"]:  # every parameter described, in SI
+            assert units.match(p["unit"]) and p["description"], (m["name"], p)
     assert {r for r in catalog["road_types"]} >= {"flat", "bump", "harmonic", "iso8608"}
     assert any(p["name"] == "seed000-spatial-truck" for p in catalog["presets"])

@@ -1,6 +1,7 @@
 """Every model a config can name, with the commands that take it and its parameters (name, unit,
 description, default, SI): `jaxhaul list --json`. A unit or description the model does not
-state is None, never guessed (so far: the described mine locomotive's)."""
+state is None, never guessed; a parameter without a default (the traction model's) has
+default None."""
 
 import dataclasses
 import importlib.metadata
@@ -62,9 +63,11 @@ def model_catalog() -> dict:
         cls = rail_model_class(name)
         models.append(_entry(name, "rail", cls, _described(cls, model_parameters(cls)),
                              description=text, coordinates=list(cls().coordinate_names)))
-    for name, cls in TRACTION_MODELS.items():
-        fields = [f.name for f in dataclasses.fields(cls)]
-        models.append(_entry(name, "traction", cls, [], parameter_tables=fields))
+    for name, cls in TRACTION_MODELS.items():  # no defaults: a config gives every value
+        params = [{"name": k, "unit": u, "description": d, "default": None}
+                  for k, (u, d) in cls.parameter_info.items()]  # fmt: skip
+        tables = [f.name for f in dataclasses.fields(cls) if f.name not in cls.parameter_info]
+        models.append(_entry(name, "traction", cls, params, parameter_tables=tables))
     presets = [{"name": n, "model": (p := load_preset(n))["model"],
                 "description": p.get("description", "")} for n in preset_names()]  # fmt: skip
     return {"jaxhaul": importlib.metadata.version("jaxhaul"), "models": models,

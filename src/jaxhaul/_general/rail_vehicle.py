@@ -246,11 +246,12 @@ class AbstractDescribedRailVehicle(AbstractLagrangianSystem):
 
 
 def described_rail_vehicle(source, *, class_name: str | None = None, module: str | None = None,
-                           speed: float = 10.0):
+                           speed: float = 10.0, parameter_info: dict | None = None):
     """A rail vehicle class from a description (TOML path or dict) with `[[wheelsets]]`.
 
     Fields: the description's `[parameters]`, `speed` [m/s] (default `speed`) and `track`
-    (default the perfect track)."""
+    (default the perfect track). `parameter_info`: name -> (unit, description) of the
+    parameters, the class's `parameter_info` (`jaxhaul list --json`)."""
     description, _ = read_description(source)
     if not description.wheelsets:
         raise DescriptionError("a rail vehicle needs [[wheelsets]]")
@@ -263,7 +264,8 @@ def described_rail_vehicle(source, *, class_name: str | None = None, module: str
         "contact_mode": (Array | None, eqx.field(default=None)),
     }
     constants = {"coordinate_names": description.coordinate_names,
-                 "coordinate_units": description.coordinate_units}  # fmt: skip
+                 "coordinate_units": description.coordinate_units,
+                 "parameter_info": dict(parameter_info or {})}  # fmt: skip
     return class_from_description(description, AbstractDescribedRailVehicle,
                                   constants=constants, fields=fields, class_name=class_name,
                                   module=module)  # fmt: skip

@@ -39,8 +39,11 @@ def _described_wheelset_class():
 
 @functools.cache
 def _locomotive_class():
+    from .._general.locomotive import PARAMETER_INFO
+
     return described_rail_vehicle(DESCRIPTIONS / "mine_locomotive.toml",
-                                  class_name="MineLocomotive")  # fmt: skip
+                                  class_name="MineLocomotive",
+                                  parameter_info=PARAMETER_INFO)  # fmt: skip
 
 
 def rail_model_class(model: str, base_dir: Path = Path("."), *, described=False) -> type:

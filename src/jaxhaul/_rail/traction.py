@@ -30,6 +30,8 @@ force `F(v)` is
 Checks: `U I = F v / (n_m eta) + R I^2` (electrical power = shaft power + copper loss).
 """
 
+from typing import ClassVar
+
 import equinox as eqx
 import jax.numpy as jnp
 import optimistix as optx
@@ -84,6 +86,15 @@ class LocomotiveTraction(eqx.Module):
     - `adhesion`: the adhesion law (`ConstantAdhesion`, `CurtiusKniffler`).
     - `motor`: the traction motors, or None (no voltage results).
     """
+
+    # design parameter -> (unit, description): `jaxhaul list --json` (no defaults: a config gives
+    # each, with the adhesion law and the motors as tables of their own)
+    parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
+        "adhesive_mass": ("kg", "mass on the driven axles"),
+        "n_axles": ("1", "driven axles"),
+        "wheel_radius": ("m", "rolling radius of the driven wheels"),
+        "wheel_power": ("W", "power at the wheel rims (motor output less gear losses)"),
+    }
 
     adhesive_mass: Float[Array, ""] = eqx.field(converter=_f)
     n_axles: Float[Array, ""] = eqx.field(converter=_f)
