@@ -104,3 +104,26 @@ def test_table_profile_from_xlsx(tmp_path):
     book.save(tmp_path / "road.xlsx")
     profile = jh.read_profile_table(tmp_path / "road.xlsx")
     np.testing.assert_allclose(profile.height(3.0), 0.02, rtol=1e-14)
+
+
+def test_independent_tracks_draw_one_iso_profile_per_track():
+    from jaxhaul._config import ConfigError, build_road
+
+    x = jnp.linspace(0.0, 200.0, 41)
+    heights = jax.vmap(lambda p, x: p.height(x), in_axes=(None, 0))
+    road = build_road({"type": "iso8608", "class": "D", "seed": 4, "track": "independent"})
+    both = build_road({"type": "iso8608", "class": "D", "seed": 4})
+    # the left track is the seed's draw, as with track = "both"; the right one is the draw of
+    # the seed's key folded with 1, built here by hand: the same arithmetic, so exactly equal
+    np.testing.assert_array_equal(heights(road.left, x), heights(both.left, x))
+    other = jh.iso8608_profile("D", key=jr.fold_in(jr.PRNGKey(4), 1))
+    np.testing.assert_array_equal(heights(road.right, x), heights(other, x))
+    assert not np.allclose(heights(road.left, x), heights(road.right, x))  # roll input
+    # in a sum, beside an obstacle under one track
+    summed = build_road({"type": "sum", "parts": [
+        {"type": "iso8608", "class": "D", "seed": 4, "track": "independent"},
+        {"type": "bump", "height": 0.2, "length": 0.5, "position": 30.0, "track": "left"}]})
+    np.testing.assert_array_equal(heights(summed.right, x), heights(other, x))
+    assert len(summed.left.parts) == 2
+    with pytest.raises(ConfigError, match=r"track = \"independent\" draws a random profile"):
+        build_road({"type": "bump", "height": 0.1, "length": 1.0, "track": "independent"})

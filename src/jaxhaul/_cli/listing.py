@@ -25,7 +25,8 @@ def cmd_list(args) -> int:
                   f"{info['description'] or ''}".rstrip())
     from .._config import ROAD_TYPES
 
-    print("\nRoad types ([road] type; grade = rise over run, track = both | left | right):")
+    print("\nRoad types ([road] type; grade = rise over run; track = both | left | right | "
+          "independent: iso8608 drawn per track; docs/roads.md):")
     for name, text in ROAD_TYPES.items():
         print(f"  {name:10s} {text}")
     print("\nPresets:")

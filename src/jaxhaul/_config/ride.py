@@ -200,7 +200,12 @@ ROAD_TYPES = {
 }
 
 
-def build_profile(table: dict, base_dir: Path, where: str = "road"):
+TRACKS = ("both", "left", "right", "independent")  # independent: a random type drawn per track
+
+
+def build_profile(table: dict, base_dir: Path, where: str = "road", *, right_track=False):
+    """A profile from a road table; `right_track`: a random type's draw for the right track of
+    `track = "independent"` (the seed's key folded with 1; the left track's is the seed's)."""
     kind = table.get("type", "flat")
     common = ("type", "grade", "track")
     if kind == "flat":
@@ -226,9 +231,10 @@ def build_profile(table: dict, base_dir: Path, where: str = "road"):
         seed = table.get("seed", 0)
         if not isinstance(seed, int):
             raise ConfigError(f"[{where}] seed must be an integer; got {seed!r}")
+        key = jr.PRNGKey(seed)
         return iso8608_profile(
             road_class,
-            key=jr.PRNGKey(seed),
+            key=jr.fold_in(key, 1) if right_track else key,
             scale=table_number(table, "scale", where, 1.0, nonnegative=True),
             n_components=int(table_number(table, "components", where, 256, positive=True)),
         )
@@ -246,12 +252,22 @@ def build_profile(table: dict, base_dir: Path, where: str = "road"):
     )
 
 
+def _check_random(table: dict, where: str) -> None:
+    if table.get("type") != "iso8608":
+        raise ConfigError(f"[{where}] track = \"independent\" draws a random profile per track: "
+                          f"type = \"iso8608\" only (got {table.get('type', 'flat')!r}; give "
+                          f"the same profile with track = \"both\")")  # fmt: skip
+
+
 def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
     """A Road from a [road] table.
 
-    With type = "sum", each [[road.parts]] table may set its own `track` ("both", "left",
-    "right"; default: the [road] table's), so a random surface on both tracks and an obstacle
-    under one side's wheels can be combined.
+    `track`: "both" (one profile under both tracks), "left" or "right" (the other flat), or
+    "independent": an ISO 8608 profile drawn for each track (the left one the seed's, as with
+    "both"; the right one independent of it: zero coherence), so a two-track vehicle gets roll
+    input. With type = "sum", each [[road.parts]] table may set its own `track` (default: the
+    [road] table's), so a random surface on both tracks and an obstacle under one side's wheels
+    can be combined.
     """
     grade = table_number(table, "grade", "road", 0.0)
     if abs(grade) > 1.0:
@@ -259,8 +275,12 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
             f"[road] grade is rise over run (0.07 for 7 %); {grade!r} is over 100 %: "
             f"did you mean {grade / 100:g}?"
         )
-    track = table_choice(table, "track", "road", ("both", "left", "right"), "both")
+    track = table_choice(table, "track", "road", TRACKS, "both")
     if table.get("type") != "sum":
+        if track == "independent":
+            _check_random(table, "road")
+            return Road(build_profile(table, base_dir),
+                        build_profile(table, base_dir, right_track=True), grade)  # fmt: skip
         return make_road(build_profile(table, base_dir), grade=grade, track=track)
     check_keys(table, ("type", "grade", "track", "parts"), "road")
     parts = table.get("parts")
@@ -272,8 +292,14 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
         check_keys(part, tuple(part) if isinstance(part, dict) else (), where)
         if part.get("type") == "sum":
             raise ConfigError(f"[{where}] a part cannot itself be a sum; list its parts instead")
-        part_track = table_choice(part, "track", where, ("both", "left", "right"), track)
-        profile = build_profile({k: v for k, v in part.items() if k != "track"}, base_dir, where)
+        part_track = table_choice(part, "track", where, TRACKS, track)
+        values = {k: v for k, v in part.items() if k != "track"}
+        if part_track == "independent":
+            _check_random(part, where)
+            sides["left"].append(build_profile(values, base_dir, where))
+            sides["right"].append(build_profile(values, base_dir, where, right_track=True))
+            continue
+        profile = build_profile(values, base_dir, where)
         for side in sides:
             if part_track in ("both", side):
                 sides[side].append(profile)
