@@ -69,6 +69,10 @@ def test_plot_run_quarter_car(quarter_car_ds, tmp_path):
     assert ax.patches, "lift-off is not shaded"
     assert "lift-off" in " ".join(t.get_text() for t in ax.get_legend().get_texts())
     assert ax.get_xlabel() == "time [s]" and "[kN]" in ax.get_ylabel()
+    # the energy in the power plot's legend is the run's metric, as the summary prints it
+    ax = plotting.plot_power(ds)
+    label = " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    assert f"energy {float(ds.energy_dissipated) / 1e3:.4g} kJ" in label
 
 
 def test_plot_run_after_netcdf_round_trip(quarter_car_ds, tmp_path):
@@ -162,3 +166,21 @@ def test_plot_tune_labels_held_out_members_that_lack_a_grid_key(tmp_path):
     assert all(p.read_bytes()[:8] == PNG_SIGNATURE for p in paths)
     assert plotting.member_label(report["held_out"]["baseline"]["members"][0],
                                  ["speed", "m_s"]) == "speed=20"  # fmt: skip
+
+
+def test_a_one_speed_stop_figure_draws_the_m1_limit():
+    # a hand-made one-member report: the rule's curve must span speeds around the member's, and
+    # its limit is marked at the member's speed (the figure once drew the rule as a point)
+    from jaxhaul._fleet.stopping import MSHA_CLASS_LABELS
+    from jaxhaul.plotting._fleet import stop_figure
+
+    report = {"members": {"preset": ["lhd/x"], "load": ["loaded"], "speed": [4.4704],
+                          "grade": [0.0], "delay": [2.0]},
+              "distance_m": [9.0], "msha_limit_m": [12.5],
+              "msha_weight_class": [f"{MSHA_CLASS_LABELS[2]} lb"]}  # fmt: skip
+    (ax,) = stop_figure(report, [0]).axes
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    rule = next(line for label, line in lines.items() if "M-1 rule" in label)
+    assert np.ptp(rule.get_xdata()) > 4.0  # 0.5 to 1.5 times the speed
+    marker = lines["M-1 limit at the members' speeds"]
+    assert list(marker.get_xdata()) == [4.4704] and list(marker.get_ydata()) == [12.5]

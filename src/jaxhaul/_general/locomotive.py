@@ -51,7 +51,8 @@ PARAMETER_INFO = {
     "m_motor": ("kg", "axle-hung traction motor housing mass"),
     "I_motor_y": ("kg m^2", "motor housing pitch inertia"),
     "I_motor_z": ("kg m^2", "motor housing yaw inertia"),
-    "I_rotor": ("kg m^2", "motor rotor spin inertia"), "I_gear": ("kg m^2", "gear wheel spin inertia"),
+    "I_rotor": ("kg m^2", "motor rotor spin inertia"),
+    "I_gear": ("kg m^2", "gear wheel spin inertia"),
     "ratio": ("1", "gear ratio, motor speed over the axle's"),
     "m_seat": ("kg", "driver's seat with the driver"), "m_pole": ("kg", "trolley-pole head mass"),
     "m_rake": ("kg", "trailing rake mass"),
@@ -88,7 +89,8 @@ PARAMETER_INFO = {
     "axle_x": ("m", "bogie centre to each axle"),
     "b_p": ("m", "half the lateral spacing of the primary suspension (axle boxes)"),
     "b_s": ("m", "half the lateral spacing of the secondary suspension (side bearers)"),
-    "h_frame": ("m", "frame centre-of-mass height"), "h_bogie": ("m", "bogie centre-of-mass height"),
+    "h_frame": ("m", "frame centre-of-mass height"),
+    "h_bogie": ("m", "bogie centre-of-mass height"),
     "nose_x": ("m", "axle to the motor's nose spring"),
 }  # fmt: skip
 assert set(PARAMETER_INFO) == set(PARAMETERS)

@@ -377,11 +377,14 @@ def plot_tire_forces(ds: xr.Dataset, fig: Figure | None = None, *,
 
 
 def plot_power(ds: xr.Dataset, ax: Axes | None = None, *, max_designs: int = MAX_DESIGNS) -> Axes:
-    """Total power dissipated in suspension and tire dampers [kW]; the energy (J) in the legend."""
+    """Total power dissipated in suspension and tire dampers [kW]; the energy in the legend: the
+    run's `energy_dissipated` metric (Simpson over the samples, as in the summary), or the
+    trapezoid rule where the file has no metrics."""
     ax = _new_axes(ax)
     label = None
     if "design" not in ds.dims:
-        energy = np.trapezoid(ds.power_dissipated.values, ds.time.values)
+        energy = (float(ds.energy_dissipated) if "energy_dissipated" in ds else
+                  np.trapezoid(ds.power_dissipated.values, ds.time.values))  # fmt: skip
         label = f"power dissipated (energy {energy / 1e3:.4g} kJ)"
     _overlay(ax, ds, lambda s: s.power_dissipated.values / 1e3, label, max_designs, color=None)
     return _finish(ax, "power dissipated [kW]",
