@@ -184,3 +184,19 @@ def test_a_one_speed_stop_figure_draws_the_m1_limit():
     assert np.ptp(rule.get_xdata()) > 4.0  # 0.5 to 1.5 times the speed
     marker = lines["M-1 limit at the members' speeds"]
     assert list(marker.get_xdata()) == [4.4704] and list(marker.get_ydata()) == [12.5]
+
+
+def test_frequency_responses_of_many_designs_are_told_apart():
+    # 3 responses x 4 tires: 12 curves, each its own (colour, line style), the legend beside
+    # the axes (the figure once cycled 10 colours over 12 curves with the legend over them)
+    import types
+
+    f = np.geomspace(0.5, 20.0, 30)
+    responses = {f"design {k}": types.SimpleNamespace(
+        frequencies_hz=f, dynamic_tire_load=np.ones((30, 4)) * (k + 1),
+        tire_names=("FL", "FR", "RL", "RR")) for k in range(3)}  # fmt: skip
+    ax = plotting.plot_frequency_responses(responses, "dynamic_tire_load")
+    styles = {(line.get_color(), line.get_linestyle()) for line in ax.get_lines()}
+    assert len(ax.get_lines()) == 12 == len(styles)
+    anchor = ax.get_legend().get_bbox_to_anchor().transformed(ax.transAxes.inverted())
+    assert anchor.x0 > 1.0  # right of the axes

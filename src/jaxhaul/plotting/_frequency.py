@@ -2,10 +2,12 @@
 
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
 DPI = 120
+LINE_STYLES = ("-", "--", ":", "-.")  # per tire or suspension of one response
 
 # quantity -> (FrequencyResponse attribute, y label, title)
 QUANTITIES = {
@@ -44,19 +46,24 @@ def plot_frequency_responses(responses: dict, quantity: str, ax=None):
     """
     attribute, ylabel, title = QUANTITIES[quantity]
     if ax is None:
-        ax = Figure(figsize=(8, 4.2), dpi=DPI).add_subplot()
+        ax = Figure(figsize=(9.5, 4.2), dpi=DPI, layout="constrained").add_subplot()
     scale = 1e-3 if quantity == "dynamic_tire_load" else 1.0
-    for label, response in responses.items():
+    # one colour per response, one line style per tire or suspension: every curve distinct
+    cmap = matplotlib.colormaps["tab10" if len(responses) <= 10 else "viridis"]
+    n = max(len(responses) - 1, 1)
+    for k, (label, response) in enumerate(responses.items()):
         f = np.asarray(response.frequencies_hz)
-        for column, values in _columns(response, attribute):
+        color = cmap(k) if len(responses) <= 10 else cmap(k / n)
+        for j, (column, values) in enumerate(_columns(response, attribute)):
             name = f"{label} {column}".strip()
-            ax.loglog(f, scale * np.abs(values), label=name)
+            ax.loglog(f, scale * np.abs(values), label=name, color=color,
+                      linestyle=LINE_STYLES[j % len(LINE_STYLES)])  # fmt: skip
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # beside the axes, never over the curves
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return ax
 
 
@@ -69,7 +76,6 @@ def plot_frf_set(responses: dict, out_dir: str | Path, prefix: str = "frf") -> l
         if not any(getattr(r, attribute) is not None for r in responses.values()):
             continue
         ax = plot_frequency_responses(responses, quantity)
-        ax.figure.tight_layout()
         path = out_dir / f"{prefix}_{quantity}.png"
         ax.figure.savefig(path)
         paths.append(path)
