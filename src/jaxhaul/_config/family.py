@@ -89,3 +89,34 @@ def vehicle_loads(table: dict) -> list[str]:
             raise ConfigError(f"[vehicle] load must be one of {list(LOADS)} or a list of them; "
                               f"got {load!r}")  # fmt: skip
     return loads
+
+
+def scenario_speeds(scenario: dict) -> np.ndarray:
+    """[scenario] speeds of the rail commands: a list or a sweep grid of at least 2 increasing
+    positive speeds [m/s]."""
+    check_keys(scenario, ("speeds",), "scenario")
+    if "speeds" not in scenario:
+        raise ConfigError("[scenario] speeds is required: { range = [lo, hi], points = N } or a "
+                          "list [m/s]")  # fmt: skip
+    spec = scenario["speeds"]
+    speeds = [table_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
+        if isinstance(spec, list) else sweep_values(spec, "speeds")  # fmt: skip
+    speeds = np.asarray(speeds, dtype=float)
+    if speeds.size < 2 or np.any(speeds <= 0) or np.any(np.diff(speeds) <= 0):
+        raise ConfigError("[scenario] speeds must be at least 2 increasing positive speeds [m/s]")
+    return speeds
+
+
+def fleet_preset_names(names: list, key: str) -> list[str]:
+    """[vehicle] `key` (preset or presets): fleet preset names or patterns, expanded."""
+    from .._fleet.vehicle import expand_preset_names
+
+    for name in names:
+        if not isinstance(name, str):
+            raise ConfigError(f"[vehicle] presets must be preset names (text, see `jaxhaul "
+                              f"list`); got {name!r}")  # fmt: skip
+    try:
+        names = expand_preset_names(names)
+    except ValueError as e:
+        raise ConfigError(f"[vehicle] {key}: {e}") from e
+    return names

@@ -15,10 +15,8 @@ speeds = { range = [5.0, 120.0], points = 24 }   # m/s; or a list of speeds
 
 from pathlib import Path
 
-import numpy as np
-
-from . import ConfigError, check_keys, table_number, read_toml
-from .family import json_ready, sweep_values
+from . import check_keys, read_toml
+from .family import json_ready, scenario_speeds
 from .._rail.rail_models import build_rail_vehicle
 from .._rail.stability import stability_over_speeds
 
@@ -28,17 +26,7 @@ def parse_stability_config(raw: dict, base_dir: Path = Path(".")):
     check_keys(raw, ("vehicle", "scenario"), "top level")
     system, _ = build_rail_vehicle(raw.get("vehicle"), base_dir)
     scenario = raw.get("scenario", {})
-    check_keys(scenario, ("speeds",), "scenario")
-    if "speeds" not in scenario:
-        raise ConfigError("[scenario] speeds is required: { range = [lo, hi], points = N } or a "
-                          "list [m/s]")  # fmt: skip
-    spec = scenario["speeds"]
-    speeds = [table_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
-        if isinstance(spec, list) else sweep_values(spec, "speeds")  # fmt: skip
-    speeds = np.asarray(speeds, dtype=float)
-    if speeds.size < 2 or np.any(speeds <= 0) or np.any(np.diff(speeds) <= 0):
-        raise ConfigError("[scenario] speeds must be at least 2 increasing positive speeds [m/s]")
-    return system, speeds
+    return system, scenario_speeds(scenario)
 
 
 def run_stability(config) -> dict:

@@ -35,13 +35,14 @@ import numpy as np
 
 from . import ConfigError, check_keys, table_choice, read_toml
 from .family import (
-    check_family_size, json_ready, number_value, sweep_values, values, vehicle_loads,
+    check_family_size, fleet_preset_names, json_ready, number_value, sweep_values, values,
+    vehicle_loads,
 )  # fmt: skip
 from .._fleet.stopping import (
     MSHA_CLASS_LABELS, STOP_REASONS, friction_brake_force, gap_margin, msha_limit_m,
     msha_response_time_s, split_brake_force, stop_batch, time_to_close,
 )  # fmt: skip
-from .._fleet.vehicle import expand_preset_names, fleet_vehicle
+from .._fleet.vehicle import fleet_vehicle
 
 MAX_GRADE = 1.0  # rise over run (45 deg): a grade beyond it is percent written for a fraction
 SWEEPABLE = ("speed", "grade", "delay", "mu", "deceleration", "rolling_resistance", "m_r",
@@ -69,14 +70,7 @@ def _vehicles(table: dict) -> tuple[list[str], list[str], dict, float | list]:
     if not names:
         raise ConfigError(f"[vehicle] {key} is an empty list: name at least one preset "
                           f"(see `jaxhaul list`)")  # fmt: skip
-    for name in names:
-        if not isinstance(name, str):
-            raise ConfigError(f"[vehicle] presets must be preset names (text, see `jaxhaul "
-                              f"list`); got {name!r}")  # fmt: skip
-    try:
-        names = expand_preset_names(names)
-    except ValueError as e:
-        raise ConfigError(f"[vehicle] {key}: {e}") from e
+    names = fleet_preset_names(names, key)
     loads = vehicle_loads(table)
     overrides = table.get("overrides", {})
     if not isinstance(overrides, dict):

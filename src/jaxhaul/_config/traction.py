@@ -37,7 +37,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import ConfigError, check_keys, table_choice, table_integer, table_number, read_toml
-from .family import json_ready, sweep_values
+from .family import json_ready, scenario_speeds
 from .._rail.adhesion import parse_adhesion
 from .._rail.traction import (
     DCSeriesMotor,
@@ -91,20 +91,6 @@ def _creep(table: dict) -> dict:
         raise ConfigError(f"[{where}] ratio (mu_inf / mu_0) must be in (0, 1]; got {ratio!r}")
     return {"slip_velocity": table_number(table, "slip_velocity", where, nonnegative=True),
             "ratio": ratio, "decay": table_number(table, "decay", where, 0.6, nonnegative=True)}
-
-
-def _speeds(scenario: dict) -> np.ndarray:
-    check_keys(scenario, ("speeds",), "scenario")
-    if "speeds" not in scenario:
-        raise ConfigError("[scenario] speeds is required: { range = [lo, hi], points = N } or a "
-                          "list [m/s]")  # fmt: skip
-    spec = scenario["speeds"]
-    speeds = [table_number({"speeds": v}, "speeds", "scenario", positive=True) for v in spec] \
-        if isinstance(spec, list) else sweep_values(spec, "speeds")  # fmt: skip
-    speeds = np.asarray(speeds, dtype=float)
-    if speeds.size < 2 or np.any(speeds <= 0) or np.any(np.diff(speeds) <= 0):
-        raise ConfigError("[scenario] speeds must be at least 2 increasing positive speeds [m/s]")
-    return speeds
 
 
 def _braking(table: dict, loco: LocomotiveTraction):
@@ -162,7 +148,7 @@ def parse_traction_config(raw: dict):
         adhesion=parse_adhesion(params["adhesion"], where), motor=motor,
     )  # fmt: skip
     creep = _creep(vehicle["creep"]) if "creep" in vehicle else None
-    speeds = _speeds(raw.get("scenario", {}))
+    speeds = scenario_speeds(raw.get("scenario", {}))
     braking = _braking(raw["braking"], loco) if "braking" in raw else None
     return loco, speeds, creep, braking
 

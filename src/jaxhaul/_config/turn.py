@@ -33,12 +33,14 @@ import numpy as np
 from . import ConfigError, check_keys, table_choice, read_toml
 from .._fleet.articulated import ArticulatedVehicle
 from .._fleet.rigid import RIGID_STEERING, RigidVehicle
-from .family import check_family_size, json_ready, sweep_values, values, vehicle_loads
+from .family import (
+    check_family_size, fleet_preset_names, json_ready, sweep_values, values, vehicle_loads,
+)  # fmt: skip
 from .._fleet.turning import (
     TURN_REASONS, characteristic_speeds, kinematic_radii, offtracking_exact, radii_report,
     rigid_swept_path, steady_turn_batch, understeer_gradient_formula,
 )  # fmt: skip
-from .._fleet.vehicle import expand_preset_names, fleet_vehicle
+from .._fleet.vehicle import fleet_vehicle
 
 TURN_MODELS = ("rigid-vehicle", "articulated-vehicle")
 RIGID_FIELDS = tuple(f.name for f in dataclasses.fields(RigidVehicle)
@@ -130,14 +132,7 @@ def parse_turn_config(raw: dict) -> TurnConfig:
     if "preset" in vehicle and "presets" in vehicle:
         raise ConfigError("[vehicle] give preset or presets, not both")
     names = [] if names is None else names if isinstance(names, list) else [names]
-    for name in names:
-        if not isinstance(name, str):
-            raise ConfigError(f"[vehicle] presets must be preset names (text, see `jaxhaul "
-                              f"list`); got {name!r}")  # fmt: skip
-    try:
-        names = expand_preset_names(names)
-    except ValueError as e:
-        raise ConfigError(f"[vehicle] preset: {e}") from e
+    names = fleet_preset_names(names, "preset")
     overrides = vehicle.get("overrides", {})
     if not isinstance(overrides, dict):
         raise ConfigError(f"[vehicle.overrides] must be a table; got {overrides!r}")
