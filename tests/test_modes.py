@@ -323,3 +323,12 @@ def test_no_equilibrium_errors():
     assert eq.in_contact == {"front": False, "rear": True}
     with pytest.raises(EquilibriumError, match="front not in contact"):
         ride_modes(pulling, steep, SPEED)
+
+
+def test_labels_name_every_coordinate_as_a_motion():
+    from jaxhaul._analysis.modes import _label
+
+    names = ("z_s", "z_p")
+    assert _label(np.array([0.6, 0.4]), names) == "mixed: body bounce + z_p motion"
+    assert _label(np.array([0.1, 0.9]), names) == "z_p motion"
+    assert _label(np.array([0.75, 0.25]), names) == "body bounce"  # at or above 0.7: dominant

@@ -121,7 +121,8 @@ def _damped_modes(M, C, K):
 
 def _label(fractions, names, dominance=DOMINANCE):
     order = np.argsort(fractions)[::-1]
-    label = [COORDINATE_LABELS.get(names[i], names[i]) for i in order]
+    # a coordinate without a label (a user's vehicle) is named as what it is: "z_p motion"
+    label = [COORDINATE_LABELS.get(names[i], f"{names[i]} motion") for i in order]
     if fractions[order[0]] >= dominance or len(order) == 1:
         return label[0]
     return f"mixed: {label[0]} + {label[1]}"
@@ -132,8 +133,8 @@ def modes(lin: Linearization, *, dominance: float = DOMINANCE) -> Modes:
 
     Labels: the coordinate holding at least `dominance` of a mode's kinetic energy names it
     (`COORDINATE_LABELS`: "body bounce", "body pitch", "body roll", "wheel hop", "front axle
-    hop", "rear axle hop", "front axle tramp", "rear axle tramp"); otherwise "mixed: A + B"
-    with the two largest shares. Not jittable (the number of modes and the labels depend on
+    hop", "rear axle hop", "front axle tramp", "rear axle tramp"; another coordinate q: "q
+    motion"); otherwise "mixed: A + B" with the two largest shares. Not jittable (the number of modes and the labels depend on
     values); `undamped_modes` and `natural_frequencies_hz` are.
     """
     w2, V = (np.asarray(x, dtype=float) for x in undamped_modes(lin))
