@@ -140,7 +140,9 @@ def test_cli_writes_results_and_plots(tmp_path, capsys):
     config.write_text(CONFIG)
     out = tmp_path / "r.json"
     assert main(["tune", str(config), "--json", "--out", str(out), "--plot", str(tmp_path / "p")]) == 0
-    report = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)
+    assert "tune: " in captured.err and "eval" in captured.err  # the progress, on stderr
     assert report == json.loads(out.read_text())
     for key in ("baseline", "tuned", "objective_history", "held_out"):
         assert key in report
@@ -195,3 +197,12 @@ def test_config_errors_name_the_field(patch, field):
     raw["tune"].update(patch)
     with pytest.raises(ConfigError, match=field):
         parse_tune_config(raw)
+
+
+def test_the_table_says_when_the_best_design_is_the_last_iterate():
+    from jaxhaul._cli.tune import convergence_notes
+
+    (note,) = convergence_notes({"loss_history": [3.0, 2.0, 1.5], "best_iteration": 2})
+    assert "not converged" in note and "-25 %" in note  # (1.5 - 2) / 2
+    assert convergence_notes({"loss_history": [3.0, 1.0, 1.5], "best_iteration": 1}) == []
+    assert convergence_notes({"loss_history": [3.0], "best_iteration": 0}) == []

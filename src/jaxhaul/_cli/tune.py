@@ -19,6 +19,7 @@ def format_tune_table(report: dict) -> str:
         lines.append(f"  {name:10s} {fmt(side['objective']):>12s}  {str(side['feasible']):8s}  {design}")
     if report["improvement"] is not None:
         lines.append(f"  improvement {100 * report['improvement']:.2f} %")
+    lines += convergence_notes(report)
     if report["held_out"]:
         hb, ht = report["held_out"]["baseline"], report["held_out"]["tuned"]
         lines += ["", f"held out ({len(hb['members'])} member(s)): baseline {fmt(hb['objective'])}"
@@ -27,9 +28,44 @@ def format_tune_table(report: dict) -> str:
     return "\n".join(lines)
 
 
+def convergence_notes(report: dict) -> list[str]:
+    """What the loss history says about convergence: a best iterate at the last iteration, the
+    loss still falling, means that more iterations may lower it."""
+    losses = [v for v in report["loss_history"] if v is not None]
+    last = len(report["loss_history"]) - 1
+    if last < 1 or report["best_iteration"] != last or len(losses) < 2:
+        return []
+    change = (losses[-1] - losses[-2]) / abs(losses[-2]) if losses[-2] else float("nan")
+    return [f"  not converged: the best design is the last iterate ({last}), and the last step "
+            f"changed the loss by {100 * change:+.3g} %; more [tune] iterations (or a larger "
+            f"learning_rate) may lower it"]  # fmt: skip
+
+
+def _progress(iterations: int, quiet: bool):
+    """A progress bar over the tune's evaluations on stderr (the first compiles), or None."""
+    if quiet:
+        return None
+    from tqdm import tqdm
+
+    print(f"tune: {iterations} iterations; the first evaluation compiles the loss and its "
+          f"gradient", file=sys.stderr)  # fmt: skip
+    return tqdm(total=iterations + 1, unit="eval", desc="tune", file=sys.stderr)
+
+
 def cmd_tune(args) -> int:
     config = load_tune_config(args.config)
-    result = run_tune_config(config)
+    bar = _progress(config.iterations, args.quiet)
+
+    def callback(i, loss, design):
+        if bar is not None:
+            bar.set_postfix(loss=f"{loss:.6g}", refresh=False)
+            bar.update(1)
+
+    try:
+        result = run_tune_config(config, callback=callback)
+    finally:
+        if bar is not None:
+            bar.close()
     report = result.report()
     emit_report(report, args, ".tune.json", format_tune_table)
     if args.plot:
@@ -52,5 +88,6 @@ def add_tune_parser(subparsers):
     parser.add_argument("--out", metavar="RESULT.json",
                         help="results file (default: CONFIG.tune.json beside the config)")  # fmt: skip
     parser.add_argument("--plot", metavar="DIR", help="write the history and per-member plots")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=cmd_tune)
     return parser
