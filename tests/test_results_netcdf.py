@@ -81,6 +81,15 @@ def test_no_value_is_written_without_its_unit():
         family_dataset(report)
     report["units"]["c_s"] = "N s/m"
     assert family_dataset(report).c_s.attrs["units"] == "N s/m"
+    # a result no member has (a characteristic speed: every member understeers the other way)
+    # is NaN with its unit, not a flag
+    report = {"members": {"preset": ["a", "b"]}, "status": [0, 0],
+              "characteristic_speed_m_s": [None, None], "stops_short": [None, None]}
+    ds = family_dataset(report)
+    speed = ds.characteristic_speed_m_s
+    assert speed.dtype == float and np.isnan(speed).all()
+    assert speed.attrs["units"] == "m s-1"
+    assert ds.stops_short.attrs["units"] == "1"  # no unit to tell, no value to mislabel
 
 
 def test_a_json_only_report_refuses_netcdf_before_it_runs(tmp_path, capsys):

@@ -34,21 +34,26 @@ def parameter_defaults(cls: type[AnyVehicle]) -> dict[str, float]:
     }
 
 
+def described(cls: type, name: str) -> dict:
+    """{"unit", "description"} of parameter `name` from its class's `parameter_info` table (any
+    model class: ride, fleet, rail); None for what the class does not state."""
+    unit, description = getattr(cls, "parameter_info", {}).get(name, (None, None))
+    return {"unit": unit, "description": description}
+
+
 def parameter_info(cls: type[AnyVehicle]) -> dict[str, dict]:
     """Design parameters of a vehicle class: name -> {"unit", "description", "default"} (SI),
-    from the class's `parameter_info` table; a parameter it does not describe (a user's class
-    without the table) has unit and description None."""
-    table = getattr(cls, "parameter_info", {})
-    return {name: {"unit": table.get(name, (None, None))[0],
-                   "description": table.get(name, (None, None))[1], "default": default}
+    `described` (a user's class without the table: unit and description None)."""
+    return {name: {**described(cls, name), "default": default}
             for name, default in parameter_defaults(cls).items()}  # fmt: skip
 
 
 def parameter_labels(cls: type[AnyVehicle], name: str) -> dict[str, str]:
     """A design parameter's netCDF `units` and `description` where its class describes it
     (`parameter_info`), else nothing: no unit is guessed."""
-    unit, description = getattr(cls, "parameter_info", {}).get(name, (None, None))
-    return {} if unit is None else {"units": unit, "description": description}
+    info = described(cls, name)
+    return {} if info["unit"] is None else {"units": info["unit"],
+                                            "description": info["description"]}
 
 
 def resolve_model(name: str) -> type[AnyVehicle]:

@@ -6,7 +6,7 @@ default None."""
 import dataclasses
 import importlib.metadata
 
-from .._models import BENCH_MODELS, CAR_MODELS, MODELS, parameter_info
+from .._models import BENCH_MODELS, CAR_MODELS, MODELS, described, parameter_info
 from .ride import ROAD_TYPES
 
 RIDE_COMMANDS = ("simulate", "sweep", "modes", "lipschitz", "bound", "tune", "calibrate")
@@ -30,12 +30,10 @@ def _entry(name, kind, cls, parameters, **extra) -> dict:
 
 
 def _described(cls, names) -> list[dict]:
-    """Parameters `names` of a class with their defaults, and their unit and description where
-    its `parameter_info` table gives them (else None)."""
-    v, table = cls(), getattr(cls, "parameter_info", {})
-    return [{"name": k, "unit": table.get(k, (None, None))[0],
-             "description": table.get(k, (None, None))[1], "default": float(getattr(v, k))}
-            for k in names]  # fmt: skip
+    """Parameters `names` of a class (a fleet or rail model) with their defaults, units and
+    descriptions (`described`)."""
+    v = cls()
+    return [{"name": k, **described(cls, k), "default": float(getattr(v, k))} for k in names]
 
 
 def model_catalog() -> dict:
@@ -64,8 +62,7 @@ def model_catalog() -> dict:
         models.append(_entry(name, "rail", cls, _described(cls, model_parameters(cls)),
                              description=text, coordinates=list(cls().coordinate_names)))
     for name, cls in TRACTION_MODELS.items():  # no defaults: a config gives every value
-        params = [{"name": k, "unit": u, "description": d, "default": None}
-                  for k, (u, d) in cls.parameter_info.items()]  # fmt: skip
+        params = [{"name": k, **described(cls, k), "default": None} for k in cls.parameter_info]
         tables = [f.name for f in dataclasses.fields(cls) if f.name not in cls.parameter_info]
         models.append(_entry(name, "traction", cls, params, parameter_tables=tables))
     presets = [{"name": n, "model": (p := load_preset(n))["model"],

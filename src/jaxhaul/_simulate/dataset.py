@@ -1,5 +1,6 @@
 """Ride results as labelled xarray Datasets (the interface contract's result files)."""
 
+import json
 from collections.abc import Mapping
 
 import jax
@@ -112,8 +113,6 @@ def design_attributes(vehicle: AnyVehicle) -> dict[str, str]:
     """The resolved design as global attributes (JSON): `vehicle_parameters`, every design
     parameter's value (a list per design for a batch), and `vehicle_parameter_units`, the
     units its class states (`parameter_info`)."""
-    import json
-
     names = parameter_defaults(type(vehicle))
     values = {k: np.asarray(getattr(vehicle, k)).tolist() for k in names}
     units = {k: u for k in names if (u := parameter_labels(type(vehicle), k).get("units"))}

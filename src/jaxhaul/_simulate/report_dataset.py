@@ -3,14 +3,14 @@ xarray Dataset: what `--out RESULT.nc` writes.
 
 The family is one dim: `member` (the rows of `members`, which become its coordinates) or, for
 the rail commands that run one vehicle over a list of speeds, `speed` (`speeds_m_s`). Every
-list along it is a variable on that dim; a list of lists gets a second dim, `<key>_index`;
+list along it is a variable on that dim; a list of lists gets a second dim named after its
+table (`eigenvalues_index` for `eigenvalues__real` and `__imag`);
 nested tables become variables `<table>__<key>`; text and the tables that are not per member
 (a ramp's `powertrain`) are global attributes (JSON). Every variable and coordinate carries
 `units` ("1" if dimensionless), from the report's own `units` table or else from its name's
 unit suffix (`_m`, `_m_s`, `_N`, ...; results only, not the members' inputs), and a
-`long_name`; a name whose unit cannot be told
-raises, so no value is written without one. Booleans are int8 (1 true, 0 false, -1 not
-applicable), missing numbers NaN. Global `Conventions` is "CF-1.10".
+`long_name`; a name whose unit cannot be told raises, so no value is written without one.
+Booleans are int8 (1 true, 0 false, -1 not applicable), missing numbers NaN. Global `Conventions` is "CF-1.10".
 """
 
 import json
@@ -28,13 +28,14 @@ _SUFFIX_UNITS = (
 # the reports' own unit words, as UDUNITS strings
 _UNIT_WORDS = {"-": "1", "rise over run": "1", "1 = first gear": "1", "deg": "degree",
                "deg/g": "degree/(9.80665 m s-2)", "m/s": "m s-1", "m/s^2": "m s-2",
-               "kg m^2": "kg m2", "1/s": "s-1", "rad/s": "rad s-1", "g": "9.80665 m s-2"}  # fmt: skip
+               "kg m^2": "kg m2", "1/s": "s-1", "rad/s": "rad s-1",
+               "g": "9.80665 m s-2"}  # fmt: skip
 # keys without a unit suffix: dimensionless ratios, counts, flags and the members' inputs
 _PLAIN_UNITS = {
     "status": "1", "gear": "1", "adhesion_coefficient": "1", "ratio": "1", "grade": "1",
     "rolling_resistance": "1", "mu": "1", "split_front": "1", "m_r": "kg", "m": "kg",
     "speed": "m s-1", "delay": "s", "mean_deceleration_overall": "m s-2",
-    "max_real_part": "s-1", "rule_ramp_speed": "m s-1",
+    "max_real_part": "s-1",
 }  # fmt: skip
 
 
@@ -46,6 +47,7 @@ def _unit(key: str, units: dict, *, suffixes: bool = True) -> str:
     for name in (key, leaf, top):
         if name in units:
             return _UNIT_WORDS.get(units[name], units[name])
+    for name in (key, leaf):
         if name in _PLAIN_UNITS:
             return _PLAIN_UNITS[name]
     for suffix, unit in _SUFFIX_UNITS if suffixes else ():
@@ -64,9 +66,12 @@ def _long_name(key: str) -> str:
 
 
 def _array(values: list):
-    """A report list as an array: numbers (None: NaN), booleans (int8; None: -1), or text."""
+    """A report list as an array: numbers (None: NaN), booleans (int8; None: -1), text, or
+    NaN where no entry has a value ("missing")."""
     flat = np.asarray(values, dtype=object).reshape(-1)
     kinds = {type(v) for v in flat if v is not None}
+    if not kinds:  # no member has a value: NaN, labelled with the key's unit where it has one
+        return np.full(np.shape(values), np.nan), "missing"
     if kinds <= {bool}:
         data = [-1 if v is None else int(v) for v in flat]
         return np.asarray(data, dtype=np.int8).reshape(np.shape(values)), "flag"
@@ -92,8 +97,18 @@ def family_dataset(report: dict) -> xr.Dataset:
 
     def variable(key, values, dims, member=False):
         array, kind = _array(values)
-        meta = {"long_name": _long_name(key), "units": "1" if kind != "number" else
-                _unit(key, units, suffixes=not member)}  # fmt: skip
+        if kind == "number":
+            unit = _unit(key, units, suffixes=not member)
+        elif kind == "missing":  # no value to mislabel: the key's unit if it can be told
+            try:
+                unit = _unit(key, units, suffixes=not member)
+            except ValueError:
+                unit = "1"
+        else:
+            unit = "1"
+        meta = {"long_name": _long_name(key), "units": unit}
+        if kind == "missing":
+            meta["comment"] = "no value for any member"
         if kind == "flag":
             meta.update(flag_values=np.array([-1, 0, 1], dtype=np.int8),
                         flag_meanings="not_applicable false true")  # fmt: skip

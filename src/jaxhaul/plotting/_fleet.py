@@ -9,6 +9,7 @@ from matplotlib.figure import Figure
 from .._fleet.stopping import (
     FT, MPH, MSHA_CLASS_LABELS, MSHA_SPEEDS_MPH, MSHA_TABLE_M1_PRINTED_FT, msha_rule_distance_ft,
 )  # fmt: skip
+from ._turn import _nan
 
 
 def plot_stop(report: dict, directory: Path) -> list[Path]:
@@ -31,10 +32,6 @@ def plot_stop(report: dict, directory: Path) -> list[Path]:
     return paths
 
 
-def _value(x):  # a report number, None (not computed) as NaN: a gap in the line
-    return np.nan if x is None else x
-
-
 def stop_figure(report: dict, idx: list[int]) -> Figure:
     """The figure of members `idx` of a stop report (one preset, load and dead time): distance
     against speed per grade, the M-1 rule's curve over the speeds (around the speed, for one)
@@ -46,7 +43,7 @@ def stop_figure(report: dict, idx: list[int]) -> Figure:
     grades = sorted({mem["grade"][i] for i in idx})
     for g in grades:
         sel = sorted((i for i in idx if mem["grade"][i] == g), key=lambda i: mem["speed"][i])
-        ax.plot([mem["speed"][i] for i in sel], [_value(report["distance_m"][i]) for i in sel],
+        ax.plot([mem["speed"][i] for i in sel], _nan(report["distance_m"][i] for i in sel),
                 "o-", label=f"grade {g:+.3f}")  # fmt: skip
     k = MSHA_CLASS_LABELS.index(report["msha_weight_class"][idx[0]].removesuffix(" lb"))
     lo, hi = min(mem["speed"][i] for i in idx), max(mem["speed"][i] for i in idx)
@@ -55,7 +52,7 @@ def stop_figure(report: dict, idx: list[int]) -> Figure:
     speeds = np.linspace(lo, hi)
     ax.plot(speeds, [msha_rule_distance_ft(k, s / MPH) * FT for s in speeds], "k--",
             label=f"30 CFR 57.14101 M-1 rule ({MSHA_CLASS_LABELS[k]} lb)")  # fmt: skip
-    ax.plot([mem["speed"][i] for i in idx], [_value(report["msha_limit_m"][i]) for i in idx], "kx",
+    ax.plot([mem["speed"][i] for i in idx], _nan(report["msha_limit_m"][i] for i in idx), "kx",
             label="M-1 limit at the members' speeds")  # fmt: skip
     ax.plot([s * MPH for s in MSHA_SPEEDS_MPH],
             [d * FT for d in MSHA_TABLE_M1_PRINTED_FT[k]], "ks", ms=3, label="M-1 printed")
