@@ -68,3 +68,43 @@ def global_error_bound(num_steps, n_state: int, settings, scale):
     however XLA rounds.
     """
     return float(num_steps) * step_error_bound(n_state, settings.rtol, settings.atol, scale)
+
+
+def cf_label_problems(ds) -> list[str]:
+    """What a CF reader would trip on in a result Dataset: a variable or coordinate without
+    `units` or `long_name`, a `units` string that cf_xarray's UDUNITS registry (pint) cannot
+    parse (for mixed units, each entry of the coordinate variable its `units_per_entry` names),
+    or no global `Conventions`. Empty when the file is fit to hand on."""
+    from cf_xarray.units import units as udunits
+
+    problems = [] if ds.attrs.get("Conventions", "").startswith("CF-") else ["no Conventions"]
+    for name in ds.variables:
+        attrs = ds[name].attrs
+        missing = {"units", "long_name"} - set(attrs)
+        if missing:
+            problems.append(f"{name}: no {', '.join(sorted(missing))}")
+            continue
+        per_entry = attrs.get("units_per_entry")  # mixed units (q of a truck: m and rad)
+        if per_entry is not None and per_entry not in ds.variables:
+            problems.append(f"{name}: units_per_entry {per_entry!r} is not in the file")
+            continue
+        for unit in ds[per_entry].values if per_entry else [attrs["units"]]:
+            try:
+                udunits(str(unit))
+            except Exception as error:  # pint's errors have no common base worth naming
+                problems.append(f"{name}: units {str(unit)!r} do not parse ({error})")
+    return problems
+
+
+def study_file(tmp_path, command: str, model: str, report: dict):
+    """A study's report (`tune`, `calibrate`, `bound`, `lipschitz`) written as the netCDF that
+    `--out RESULT.nc` writes, and opened again (xarray Dataset, loaded)."""
+    import xarray as xr
+
+    from jaxhaul._cli.report import study_dataset
+    from jaxhaul._simulate.dataset import write_dataset
+
+    path = tmp_path / f"{command}.nc"
+    write_dataset(study_dataset(command, model)(report), path)
+    with xr.open_dataset(path) as ds:
+        return ds.load()

@@ -13,6 +13,8 @@ from jaxhaul._analysis.calibrate import (
 from jaxhaul._config.calibrate import parse_calibrate_config, read_data_csv
 from jaxhaul._config import ConfigError
 
+from .helpers import cf_label_problems, study_file
+
 TRUE = {"c_s": 1500.0, "k_s": 2.0e4}
 SIGMA = np.array([0.2, 100.0])  # body acc [m/s²] ~10% of its std (2.0), tire force [N] ~11% (900)
 OUTPUTS = ["body_acc", "tire_force:tire"]
@@ -160,6 +162,16 @@ def test_cli(truth, tmp_path, capsys):
         assert abs(est - value) <= 3 * se, (name, est, se)  # 3 se: see test_round_trip
     assert report["std_errors"]["time_shift"] < 2e-3  # the bump's edges fix the clock to ms
     assert report["warnings"] == [] and report["noise_source"] == {"qdd:z_s": "given"}
+    # the netCDF form (--out r.nc): one variable per parameter and output, each in its unit
+    ds = study_file(tmp_path, "calibrate", "quarter-car", report)
+    assert cf_label_problems(ds) == []
+    for name, unit in (("c_s", "N s/m"), ("time_shift", "s")):
+        assert float(ds[f"estimate__{name}"]) == report["estimates"][name]
+        assert float(ds[f"std_error__{name}"]) == report["std_errors"][name]
+        assert ds[f"estimate__{name}"].attrs["units"] == unit
+    assert float(ds.rms_residual__qdd_z_s) == report["rms_residual"]["qdd:z_s"]
+    assert ds.rms_residual__qdd_z_s.attrs["units"] == "m s-2"
+    np.testing.assert_array_equal(ds.correlation.values, report["correlation"])
     for name in ("calibration_fit.png", "calibration_residuals.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 0
 

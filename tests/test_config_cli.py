@@ -13,6 +13,8 @@ import xarray as xr
 import jaxhaul as jh
 from jaxhaul._cli import main
 
+from .helpers import cf_label_problems
+
 QUARTER = {
     "vehicle": {"preset": "passenger-car-corner"},
     "road": {"type": "bump", "height": 0.05, "length": 1.0, "position": 2.0},
@@ -112,7 +114,7 @@ def test_cli_simulate_writes_the_contract_dataset(tmp_path, direct, capsys):
     assert set(ds.q.dims) == {"time", "coordinate"} and list(ds.coordinate.values) == ["z_s", "z_u"]
     assert list(ds.tire.values) == ["tire"] and ds.tire_force.dims == ("time", "tire")
     # every variable and coordinate labelled (the contract's result files), CF conventions
-    assert [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)] == []
+    assert cf_label_problems(ds) == []
     assert ds.attrs["Conventions"] == "CF-1.10" and ds.body_acc_rms.attrs["units"] == "m/s^2"
     # the resolved design: every parameter of the config's vehicle, with its unit
     design = json.loads(ds.attrs["vehicle_parameters"])
@@ -136,7 +138,7 @@ def test_cli_batch_from_listed_parameters(tmp_path):
     np.testing.assert_array_equal(ds.c_s.values, [1000.0, 1500.0, 2500.0])
     assert ds.c_s.attrs["units"] == "N s/m"  # the parameter's unit (`jaxhaul list --json`)
     assert json.loads(ds.attrs["vehicle_parameters"])["c_s"] == [1000.0, 1500.0, 2500.0]
-    assert [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)] == []
+    assert cf_label_problems(ds) == []
     assert list(ds.status.values) == [0, 0, 0]
     rms = np.sqrt((ds.body_acc**2).mean("time")).values
     assert len(set(np.round(rms, 6))) == 3  # the designs really differ

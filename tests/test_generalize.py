@@ -10,6 +10,8 @@ from jaxhaul._analysis.generalize import (
 )  # fmt: skip
 from jaxhaul._analysis.metrics import ride_metrics
 
+from .helpers import cf_label_problems, study_file
+
 LO, HI = np.array([1000.0, 1.5e4]), np.array([3000.0, 3.0e4])  # c_s [N s/m], k_s [N/m]
 SCENARIO = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
 
@@ -109,6 +111,16 @@ def test_bound_cli_states_the_bound_and_checks_it(tmp_path, capsys):
     assert 0 < report["covering_radius"] <= np.sqrt(2) / 2
     for name in ("bound_check.png", "bound_gap.png"):
         assert (tmp_path / "plots" / name).stat().st_size > 10_000, name
+    # the netCDF form (--out r.nc): the designs and check points as dims, the box as coordinates
+    ds = study_file(tmp_path, "bound", "quarter-car", report)
+    assert cf_label_problems(ds) == []
+    rows = report["design_points"]
+    np.testing.assert_array_equal(ds.body_acc_rms.values, [r["body_acc_rms"] for r in rows])
+    np.testing.assert_array_equal(ds.k_s.values, [r["k_s"] for r in rows])
+    assert (ds.k_s.attrs["units"], ds.body_acc_rms.attrs["units"]) == ("N/m", "m/s^2")
+    np.testing.assert_array_equal(ds.check__value.values, [s["value"] for s in c["samples"]])
+    np.testing.assert_array_equal(ds.adaptive__gap_history.values, gaps)
+    assert (float(ds.upper), float(ds.lower)) == (report["upper"], report["lower"])
 
 
 def _check_adaptive_steps(report, gaps):

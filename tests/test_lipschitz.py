@@ -12,9 +12,10 @@ from jaxhaul._analysis.lipschitz import lipschitz_constants
 from jaxhaul._cli.lipschitz import add_lipschitz_parser
 from jaxhaul._config.lipschitz import parse_lipschitz_config
 from jaxhaul._config import ConfigError
-from jaxhaul._road.base import make_road
-from jaxhaul._road.base import FlatProfile
+from jaxhaul._road.base import FlatProfile, make_road
 from jaxhaul._vehicle.quarter_bench import QuarterBench
+
+from .helpers import cf_label_problems, study_file
 
 FLAT = make_road(FlatProfile())
 SCENARIO = jh.Scenario(duration=1.0)
@@ -110,6 +111,13 @@ def test_cli_prints_contract_json(tmp_path, capsys):
     assert report["state_box"]["z_s_dot"] == {"lo": -1.5, "hi": 1.5, "default": False}
     assert report["state_box"]["z_u"]["default"] is True
     assert any("default state box" in n for n in report["notes"])
+    # the netCDF form (--out r.nc): the constants as scalars, the terms over a dim
+    ds = study_file(tmp_path, "lipschitz", "quarter-car", report)
+    assert cf_label_problems(ds) == []
+    assert float(ds.state__lower) == report["state"]["lower"]
+    assert float(ds.parameters__lower) == report["parameters"]["lower"]
+    assert ds.state__lower.attrs["units"] == "s-1"
+    assert dict(zip(ds.term.values, ds.terms.values)) == report["terms"]
 
 
 @pytest.mark.parametrize("table, field", [

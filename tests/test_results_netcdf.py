@@ -1,6 +1,7 @@
 """The family commands' reports as netCDF (`--out RESULT.nc`): the family is a dim, every
-variable and coordinate has units and a long_name, and the numbers are the JSON report's,
-exactly (the file is written from the same report)."""
+variable and coordinate has units (UDUNITS strings that cf_xarray parses) and a long_name, and
+the numbers are the JSON report's, exactly (the file is written from the same report). The
+studies' files (tune, calibrate, bound, lipschitz) are checked in their commands' tests."""
 
 import json
 
@@ -10,6 +11,8 @@ import xarray as xr
 
 from jaxhaul._cli import main
 from jaxhaul._simulate.report_dataset import family_dataset
+
+from .helpers import cf_label_problems
 
 STOP = """
 [vehicle]
@@ -34,7 +37,7 @@ def _both(command, config, tmp_path, capsys):
 
 
 def _labelled(ds):
-    return [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)]
+    return cf_label_problems(ds)
 
 
 def test_a_stop_family_as_netcdf_is_its_json_report(tmp_path, capsys):
@@ -92,8 +95,22 @@ def test_no_value_is_written_without_its_unit():
     assert ds.stops_short.attrs["units"] == "1"  # no unit to tell, no value to mislabel
 
 
-def test_a_json_only_report_refuses_netcdf_before_it_runs(tmp_path, capsys):
-    with pytest.raises(SystemExit) as exit_:
-        main(["tune", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "t.nc")])
-    assert exit_.value.code == 2
-    assert "writes its report as JSON" in capsys.readouterr().err
+def test_a_study_writes_no_parameter_without_its_unit():
+    # a calibrated parameter whose class states no unit (a user's vehicle without a
+    # `parameter_info` table) is refused by name, never written unitless
+    from jaxhaul._simulate.study_dataset import calibrate_dataset
+
+    class Bare:
+        parameter_info = {}
+
+    one = {"p": 1.0}
+    report = {"params": ["p"], "outputs": [], "initial": one, "estimates": one,
+              "std_errors": one, "correlation": [[1.0]], "log_space": {"p": False},
+              "noise": {}, "noise_source": {}, "rms_residual": {}, "condition_number": 1.0,
+              "cost": 0.0, "residual_variance": 0.0, "n_residuals": 1, "converged": True,
+              "num_steps": 1, "status": 0, "warnings": []}  # fmt: skip
+    with pytest.raises(ValueError, match="parameter 'p': Bare.parameter_info states no unit"):
+        calibrate_dataset(report, Bare)
+    Bare.parameter_info = {"p": ("N/m", "a stiffness")}
+    ds = calibrate_dataset(report, Bare)
+    assert cf_label_problems(ds) == [] and ds.estimate__p.attrs["units"] == "N/m"

@@ -16,6 +16,7 @@ from jaxhaul._cli import main as jaxhaul_main
 from jaxhaul._sweep.config import parse_sweep_config
 from jaxhaul._sweep.run import run_sweep, sweep_designs
 
+from .helpers import cf_label_problems
 from .helpers_batchsweep import run_bounds, sensitivities
 
 # One family shape for the solving tests (parameters k_s, c_s, k_t; chunks of 4; q and
@@ -182,7 +183,7 @@ def test_sweep_equals_single_runs_with_units_and_coordinates(batch_steps):
     for name in METRIC_UNITS:
         assert ds[name].attrs["units"] == METRIC_UNITS[name]
     # every variable and coordinate labelled, the swept parameters with their units
-    assert [k for k in ds.variables if not {"units", "long_name"} <= set(ds[k].attrs)] == []
+    assert cf_label_problems(ds) == []
     assert (ds["k_s"].attrs["units"], ds["c_s"].attrs["units"]) == ("N/m", "N s/m")
     assert list(ds.status.values) == [0] * 8 and list(ds.reason.values) == [""] * 8
     assert float(ds.liftoff_time.max()) > 0  # the family includes lift-off

@@ -19,6 +19,8 @@ from jaxhaul._analysis.tune import (
 from jaxhaul._config.tune import parse_tune_config
 from jaxhaul._config import ConfigError
 
+from .helpers import cf_label_problems
+
 # A 5 cm cosine bump at 10 m/s: the 1.5 s record holds the bump (0.2-0.3 s) and the decay.
 ROAD = jh.make_road(jh.CosineBump(0.05, 1.0, 2.0))
 SCENARIO = jh.Scenario(speed=10.0, duration=1.5, save_every=0.005)
@@ -138,12 +140,12 @@ def test_cli_writes_results_and_plots(tmp_path, capsys):
 
     config = tmp_path / "tune.toml"
     config.write_text(CONFIG)
-    out = tmp_path / "r.json"
+    out = tmp_path / "r.nc"
     assert main(["tune", str(config), "--json", "--out", str(out), "--plot", str(tmp_path / "p")]) == 0
     captured = capsys.readouterr()
     report = json.loads(captured.out)
     assert "tune: " in captured.err and "eval" in captured.err  # the progress, on stderr
-    assert report == json.loads(out.read_text())
+    _check_tune_file(out, report)
     for key in ("baseline", "tuned", "objective_history", "held_out"):
         assert key in report
     assert len(report["objective_history"]) == 5
@@ -164,6 +166,31 @@ def test_cli_writes_results_and_plots(tmp_path, capsys):
     assert (tmp_path / "p" / "tune_history.png").stat().st_size > 0
     assert (tmp_path / "p" / "tune_members.png").stat().st_size > 0
     assert (tmp_path / "p" / "tune_response.png").stat().st_size > 10_000  # two traces drawn
+
+
+def _check_tune_file(path, report):
+    """The netCDF results file (`--out r.nc`) holds the printed report's numbers, exactly, with
+    units a CF reader parses: the parameters' from `jaxhaul list`, the metric's, members' dims."""
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        assert cf_label_problems(ds) == []
+        history = [np.nan if v is None else v for v in report["objective_history"]]
+        np.testing.assert_array_equal(ds.objective_history.values, history)
+        assert ds.objective_history.attrs["units"] == "m/s^2"  # iso2631_wk_rms
+        for name, values in report["param_history"].items():
+            np.testing.assert_array_equal(ds[f"param_history__{name}"].values, values)
+            assert float(ds[f"tuned_design__{name}"]) == report["tuned"]["design"][name]
+        assert ds.tuned_design__c_s.attrs["units"] == "N s/m"
+        assert ds.tuned_design__k_s.attrs["units"] == "N/m"
+        rows = report["tuned"]["members"]
+        np.testing.assert_array_equal(ds.speed.values, [r["speed"] for r in rows])
+        np.testing.assert_array_equal(ds.tuned__iso2631_wk_rms.values,
+                                      [r["iso2631_wk_rms"] for r in rows])  # fmt: skip
+        held = report["held_out"]["tuned"]["members"]
+        np.testing.assert_array_equal(ds.held_out_member__m_s.values, [r["m_s"] for r in held])
+        assert ds.held_out_member__m_s.attrs["units"] == "kg"  # a member's vehicle parameter
+        assert int(ds.best_iteration) == report["best_iteration"]
 
 
 def test_config_reads_the_smooth_max():

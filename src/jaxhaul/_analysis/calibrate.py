@@ -63,6 +63,17 @@ def output_index(vehicle, name: str) -> tuple[str, int]:
     return kind, lists[kind].index(item)
 
 
+def output_unit(vehicle, name: str) -> str:
+    """The SI unit of an output name (`output_index`) of a vehicle (class or instance)."""
+    kind, i = output_index(vehicle, name)
+    if name == "body_acc":
+        return "m s-2"
+    if kind in ("q", "qd", "qdd"):
+        unit = vehicle.coordinate_units[i]
+        return {"q": unit, "qd": f"{unit} s-1", "qdd": f"{unit} s-2"}[kind]
+    return {"tire_force": "N", "suspension_compression": "m"}[kind]
+
+
 def model_outputs(solution, vehicle, outputs: Sequence[str]):
     """(n_time, n_outputs) array of the named outputs on the solution's save grid."""
     cols = []

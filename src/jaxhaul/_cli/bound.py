@@ -4,7 +4,7 @@ import sys
 from pathlib import Path
 
 from .._config.bound import load_bound_config, run_bound_config
-from .report import emit_report
+from .report import emit_report, study_dataset
 
 
 def format_bound_table(report: dict) -> str:
@@ -25,7 +25,8 @@ def format_bound_table(report: dict) -> str:
 def cmd_bound(args) -> int:
     config = load_bound_config(args.config)
     report = run_bound_config(config)
-    emit_report(report, args, ".bound.json", format_bound_table)
+    emit_report(report, args, ".bound.json", format_bound_table,
+                dataset=study_dataset("bound", config.model))
     if args.plot:
         from ..plotting import plot_bound
 
@@ -41,8 +42,8 @@ def add_bound_parser(subparsers):
     )
     parser.add_argument("config", help="CONFIG.toml with a [bound] table")
     parser.add_argument("--json", action="store_true", help="print the results JSON object")
-    parser.add_argument("--out", metavar="RESULT.json",
-                        help="results file (default: CONFIG.bound.json beside the config)")  # fmt: skip
+    parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
+                        help="results file: JSON (default: CONFIG.bound.json) or netCDF (.nc)")  # fmt: skip
     parser.add_argument("--plot", metavar="DIR", help="write the check and adaptive-gap plots")
     parser.set_defaults(func=cmd_bound)
     return parser

@@ -4,7 +4,7 @@ import math
 import sys
 
 from .._config.calibrate import load_calibrate_config, run_calibrate_config
-from .report import emit_report
+from .report import emit_report, study_dataset
 
 
 def format_calibrate_table(report: dict) -> str:
@@ -35,7 +35,8 @@ def cmd_calibrate(args) -> int:
     config = load_calibrate_config(args.config, args.data)
     result = run_calibrate_config(config)
     report = result.report()
-    emit_report(report, args, ".calibrate.json", format_calibrate_table)
+    emit_report(report, args, ".calibrate.json", format_calibrate_table,
+                dataset=study_dataset("calibrate", config.model))
     for w in result.warnings:
         print(f"warning: {w}", file=sys.stderr)
     if args.plot:
@@ -53,8 +54,8 @@ def add_calibrate_parser(subparsers):
     parser.add_argument("config", help="CONFIG.toml with a [calibrate] table")
     parser.add_argument("data", help="DATA.csv: a time column [s] and output columns")
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
-    parser.add_argument("--out", metavar="RESULT.json",
-                        help="results file (default: CONFIG.calibrate.json beside the config)")
+    parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
+                        help="results file: JSON (default: CONFIG.calibrate.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write fit and residual plots to DIR")
     parser.set_defaults(func=cmd_calibrate)
     return parser

@@ -4,7 +4,7 @@ import sys
 from pathlib import Path
 
 from .._config.lipschitz import load_lipschitz_config, run_lipschitz_config
-from .report import emit_report
+from .report import emit_report, study_dataset
 
 
 def _fmt(v):
@@ -35,7 +35,8 @@ def cmd_lipschitz(args) -> int:
     config = load_lipschitz_config(args.config)
     result = run_lipschitz_config(config)
     report = result.report()
-    emit_report(report, args, ".lipschitz.json", format_lipschitz_table)
+    emit_report(report, args, ".lipschitz.json", format_lipschitz_table,
+                dataset=study_dataset("lipschitz", config.model))
     for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.plot:
@@ -52,8 +53,8 @@ def add_lipschitz_parser(subparsers):
     )
     parser.add_argument("config", help="CONFIG.toml with a [lipschitz] table")
     parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
-    parser.add_argument("--out", metavar="RESULT.json",
-                        help="results file (default: CONFIG.lipschitz.json beside the config)")
+    parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
+                        help="results file: JSON (default: CONFIG.lipschitz.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write the norm histograms and term shares")
     parser.set_defaults(func=cmd_lipschitz)
     return parser

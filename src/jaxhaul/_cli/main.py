@@ -22,9 +22,6 @@ from .tune import add_tune_parser
 from .turn import add_turn_parser
 
 
-# commands whose --out is a JSON report only (the family commands also write netCDF)
-JSON_REPORTS = ("lipschitz", "bound", "tune", "calibrate")
-
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -114,9 +111,6 @@ def main(argv: list[str] | None = None, *, process: bool | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command in JSON_REPORTS and str(getattr(args, "out", None) or "").endswith(".nc"):
-        parser.error(f"argument --out: `jaxhaul {args.command}` writes its report as JSON "
-                     f"(--out RESULT.json); its netCDF form is not built yet")  # fmt: skip
     process = argv is None if process is None else process
     from .._analysis.loads import EquilibriumError
     from .._config import ConfigError

@@ -5,18 +5,37 @@ import sys
 from pathlib import Path
 
 
-def emit_report(report: dict, args, suffix: str, table) -> Path:
-    """Write `report` to the results file (`args.out`, default CONFIG`suffix` beside the config)
-    and print it: the JSON object with `--json`, else `table(report)` and the file's path."""
+def emit_report(report: dict, args, suffix: str, table, dataset=None) -> Path:
+    """Write `report` to the results file (`args.out`, default CONFIG`suffix` beside the config:
+    JSON; RESULT.nc: netCDF, `dataset(report)`) and print it: the JSON object with `--json`,
+    else `table(report)` and the file's path."""
     out = Path(args.out) if args.out else Path(args.config).with_suffix(suffix)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1))
+    if out.suffix == ".nc":
+        from .._simulate.dataset import write_dataset
+
+        write_dataset(dataset(report), out)
+    else:
+        out.write_text(json.dumps(report, indent=1))
     if args.json:
         print(json.dumps(report))
     else:
         print(table(report))
         print(f"wrote {out}")
     return out
+
+
+def study_dataset(command: str, model: str):
+    """The netCDF form of a study's report (`tune`, `calibrate`, `bound`, `lipschitz`), for
+    `emit_report`: the vehicle class of `model` gives the design parameters' units."""
+
+    def dataset(report: dict):
+        from .._models import resolve_model
+        from .._simulate.study_dataset import STUDY_DATASETS
+
+        return STUDY_DATASETS[command](report, resolve_model(model))
+
+    return dataset
 
 
 def single_member(report: dict) -> dict:

@@ -4,7 +4,7 @@ import sys
 from pathlib import Path
 
 from .._config.tune import load_tune_config, run_tune_config, tune_response_runs
-from .report import emit_report
+from .report import emit_report, study_dataset
 
 
 def format_tune_table(report: dict) -> str:
@@ -67,7 +67,8 @@ def cmd_tune(args) -> int:
         if bar is not None:
             bar.close()
     report = result.report()
-    emit_report(report, args, ".tune.json", format_tune_table)
+    emit_report(report, args, ".tune.json", format_tune_table,
+                dataset=study_dataset("tune", config.model))
     if args.plot:
         from ..plotting import plot_tune, plot_tune_response
 
@@ -85,8 +86,8 @@ def add_tune_parser(subparsers):
     )
     parser.add_argument("config", help="CONFIG.toml with a [tune] table")
     parser.add_argument("--json", action="store_true", help="print the results JSON object")
-    parser.add_argument("--out", metavar="RESULT.json",
-                        help="results file (default: CONFIG.tune.json beside the config)")  # fmt: skip
+    parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
+                        help="results file: JSON (default: CONFIG.tune.json) or netCDF (.nc)")  # fmt: skip
     parser.add_argument("--plot", metavar="DIR", help="write the history and per-member plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=cmd_tune)

@@ -30,6 +30,46 @@ LABELS = {
     "separation": {"units": "1", "long_name": "separation interval index"},
 }
 
+# the saved histories: name -> (label dim, units, long name); None: per coordinate
+HISTORIES = {
+    "q": ("coordinate", None, "generalized coordinates"),
+    "qd": ("coordinate", None, "generalized velocities"),
+    "qdd": ("coordinate", None, "generalized accelerations"),
+    "tire_force": ("tire", "N", "tire normal force (> 0 pushing the wheel up)"),
+    "tire_compression": ("tire", "m", "tire compression (> 0 compressed)"),
+    "road_height": ("tire", "m", "road irregularity under each tire"),
+    "suspension_compression": ("suspension", "m", "suspension compression (> 0 compressed)"),
+    "suspension_power": ("suspension", "W",
+                         "power dissipated in each suspension (damper and dry friction)"),
+    "tire_damper_power": ("tire", "W", "power dissipated in tire damping"),
+}  # fmt: skip
+_UNIT_COORDINATES = {"q": "coordinate_unit", "qd": "coordinate_rate_unit",
+                     "qdd": "coordinate_acc_unit"}  # fmt: skip
+
+
+def coordinate_units(vehicle) -> dict[str, np.ndarray]:
+    """The unit of each coordinate, its rate and its acceleration, in coordinate order: the
+    per-entry units of q, q̇ and q̈ (`coordinate_unit`, `coordinate_rate_unit`, ...)."""
+    units = list(vehicle.coordinate_units)
+    return {"coordinate_unit": np.array(units),
+            "coordinate_rate_unit": np.array([f"{u}/s" for u in units]),
+            "coordinate_acc_unit": np.array([f"{u}/s^2" for u in units])}  # fmt: skip
+
+
+def history_attributes(name: str, vehicle) -> dict:
+    """`units` and `long_name` of a saved history (`HISTORIES`). q, q̇, q̈: the coordinates'
+    unit when they share one, else (CF has no mixed unit) a text listing the units and
+    `units_per_entry` naming the coordinate variable with each one (`coordinate_units`)."""
+    _, units, long_name = HISTORIES[name]
+    if units is not None:
+        return {"units": units, "long_name": long_name}
+    label = _UNIT_COORDINATES[name]
+    per_entry = list(dict.fromkeys(coordinate_units(vehicle)[label]))
+    if len(per_entry) == 1:
+        return {"units": per_entry[0], "long_name": long_name}
+    return {"units": " or ".join(per_entry) + f" ({label})", "long_name": long_name,
+            "units_per_entry": label}
+
 
 def to_dataset(
     solution: RideSolution,
@@ -56,26 +96,17 @@ def to_dataset(
     lead = ("design",) if batched else ()
     ts = s.ts[0] if batched else s.ts
     heave = vehicle.coordinate_names.index(vehicle.body_heave)
-    units = np.array(vehicle.coordinate_units)
-    rate_units = np.array([f"{u}/s" for u in units])
-    acc_units = np.array([f"{u}/s^2" for u in units])
 
     def var(dims, data, unit, long_name):
         return xr.Variable(lead + dims, data, {"units": unit, "long_name": long_name})
 
+    def history(name, data):
+        return xr.Variable(lead + ("time", HISTORIES[name][0]), data,
+                           history_attributes(name, vehicle))  # fmt: skip
+
     data = {
-        "q": var(("time", "coordinate"), s.q, "m or rad (coordinate_unit)", "generalized coordinates"),
-        "qd": var(("time", "coordinate"), s.qd, "m/s or rad/s", "generalized velocities"),
-        "qdd": var(("time", "coordinate"), s.qdd, "m/s^2 or rad/s^2", "generalized accelerations"),
-        "tire_force": var(("time", "tire"), s.tire_force, "N", "tire normal force (> 0 pushing the wheel up)"),
-        "tire_compression": var(("time", "tire"), s.tire_compression, "m", "tire compression (> 0 compressed)"),
+        **{name: history(name, getattr(s, name)) for name in HISTORIES},
         "tire_in_contact": var(("time", "tire"), (s.tire_force > 0).astype(np.int8), "1", "tire transmits force"),
-        "road_height": var(("time", "tire"), s.road_height, "m", "road irregularity under each tire"),
-        "suspension_compression": var(("time", "suspension"), s.suspension_compression, "m",
-                                      "suspension compression (> 0 compressed)"),
-        "suspension_power": var(("time", "suspension"), s.suspension_power, "W",
-                                "power dissipated in each suspension (damper and dry friction)"),
-        "tire_damper_power": var(("time", "tire"), s.tire_damper_power, "W", "power dissipated in tire damping"),
         "power_dissipated": var(("time",), s.suspension_power.sum(-1) + s.tire_damper_power.sum(-1), "W",
                                 "total power dissipated"),
         "body_acc": var(("time",), s.qdd[..., heave], "m/s^2", "body centre-of-mass vertical acceleration"),
@@ -86,9 +117,7 @@ def to_dataset(
     coords = {
         "time": ("time", ts, LABELS["time"]),
         "coordinate": ("coordinate", list(vehicle.coordinate_names), LABELS["coordinate"]),
-        "coordinate_unit": ("coordinate", units, LABELS["coordinate_unit"]),
-        "coordinate_rate_unit": ("coordinate", rate_units, LABELS["coordinate_rate_unit"]),
-        "coordinate_acc_unit": ("coordinate", acc_units, LABELS["coordinate_acc_unit"]),
+        **{k: ("coordinate", v, LABELS[k]) for k, v in coordinate_units(vehicle).items()},
         "tire": ("tire", list(vehicle.tire_names), LABELS["tire"]),
         "suspension": ("suspension", list(vehicle.suspension_names), LABELS["suspension"]),
     }

@@ -39,6 +39,11 @@ _PLAIN_UNITS = {
 }  # fmt: skip
 
 
+def udunits(word: str) -> str:
+    """A report's unit word as a UDUNITS string ("m/s" -> "m s-1"); others as they are."""
+    return _UNIT_WORDS.get(word, word)
+
+
 def _unit(key: str, units: dict, *, suffixes: bool = True) -> str:
     """`key`'s unit: from `units` (the key, its last or first part), the plain names, or
     (`suffixes`: a result, not a member's input such as a design parameter `c_s`) its name's
@@ -46,7 +51,7 @@ def _unit(key: str, units: dict, *, suffixes: bool = True) -> str:
     leaf, top = key.rsplit("__", 1)[-1], key.split("__", 1)[0]
     for name in (key, leaf, top):
         if name in units:
-            return _UNIT_WORDS.get(units[name], units[name])
+            return udunits(units[name])
     for name in (key, leaf):
         if name in _PLAIN_UNITS:
             return _PLAIN_UNITS[name]
@@ -65,7 +70,7 @@ def _long_name(key: str) -> str:
     return text.replace("_", " ")
 
 
-def _array(values: list):
+def report_array(values: list):
     """A report list as an array: numbers (None: NaN), booleans (int8; None: -1), text, or
     NaN where no entry has a value ("missing")."""
     flat = np.asarray(values, dtype=object).reshape(-1)
@@ -96,7 +101,7 @@ def family_dataset(report: dict) -> xr.Dataset:
     coords, data, attrs = {}, {}, {"Conventions": "CF-1.10", "producer": "jaxhaul"}
 
     def variable(key, values, dims, member=False):
-        array, kind = _array(values)
+        array, kind = report_array(values)
         if kind == "number":
             unit = _unit(key, units, suffixes=not member)
         elif kind == "missing":  # no value to mislabel: the key's unit if it can be told

@@ -11,24 +11,11 @@ import dataclasses
 import numpy as np
 
 from .._analysis.metrics import METRIC_UNITS, metric_attributes
-from .._simulate.dataset import LABELS
+from .._simulate.dataset import HISTORIES, LABELS, coordinate_units, history_attributes
 from .._vehicle.kinds import AnyVehicle
 
 PENDING = -1
 PENDING_REASON = "not run yet"
-
-_HISTORY = {  # name: (label dim, units, long name)
-    "q": ("coordinate", "m or rad (coordinate_unit)", "generalized coordinates"),
-    "qd": ("coordinate", "m/s or rad/s", "generalized velocities"),
-    "qdd": ("coordinate", "m/s^2 or rad/s^2", "generalized accelerations"),
-    "tire_force": ("tire", "N", "tire normal force (> 0 pushing the wheel up)"),
-    "tire_compression": ("tire", "m", "tire compression (> 0 compressed)"),
-    "road_height": ("tire", "m", "road irregularity under each tire"),
-    "suspension_compression": ("suspension", "m", "suspension compression (> 0 compressed)"),
-    "suspension_power": ("suspension", "W", "power dissipated per damper"),
-    "tire_damper_power": ("tire", "W", "power dissipated in tire damping"),
-}
-
 
 @dataclasses.dataclass(frozen=True)
 class Field:
@@ -50,6 +37,9 @@ class Layout:
     fields: tuple[Field, ...]
     labels: dict[str, tuple[np.ndarray, dict]]
     attrs: dict
+    # coordinate variables along a label dim: name -> (dim, values, attrs)
+    label_coordinates: dict[str, tuple[str, np.ndarray, dict]] = dataclasses.field(
+        default_factory=dict)
 
     @property
     def n_designs(self) -> int:
@@ -87,11 +77,14 @@ def make_layout(
     if histories:
         labels["time"] = (np.asarray(ts, dtype=np.float64), LABELS["time"])
     for name in histories:
-        dim, units, long_name = _HISTORY[name]
+        dim = HISTORIES[name][0]
         if dim not in labels:
             labels[dim] = (np.array(names[dim], dtype=object), LABELS[dim])
-        attrs_ = {"units": units, "long_name": long_name}
-        fields.append(Field(name, ("design", "time", dim), "float64", np.nan, attrs_))
+        fields.append(Field(name, ("design", "time", dim), "float64", np.nan,
+                            history_attributes(name, vehicle)))  # fmt: skip
+    unit_labels = {}
     if "coordinate" in labels:  # the unit of each coordinate, in label order
         attrs = attrs | {"coordinate_units": " ".join(vehicle.coordinate_units)}
-    return Layout(params, param_attrs, tuple(fields), labels, attrs)
+        unit_labels = {k: ("coordinate", np.array(v, dtype=object), LABELS[k])
+                       for k, v in coordinate_units(vehicle).items()}  # fmt: skip
+    return Layout(params, param_attrs, tuple(fields), labels, attrs, unit_labels)

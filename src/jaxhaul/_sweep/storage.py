@@ -21,7 +21,7 @@ from .schema import Field, Layout, PENDING
 
 
 def _coordinates_attr(layout: Layout) -> str:
-    return " ".join(layout.params)
+    return " ".join([*layout.params, *layout.label_coordinates])
 
 
 class MemoryStore:
@@ -47,6 +47,8 @@ class MemoryStore:
             coords[name] = ("design", values, layout.param_attrs[name])
         for dim, (values, attrs) in layout.labels.items():
             coords[dim] = (dim, values, attrs)
+        for name, (dim, values, attrs) in layout.label_coordinates.items():
+            coords[name] = (dim, values, attrs)
         return xr.Dataset(data, coords=coords, attrs=dict(layout.attrs))
 
 
@@ -81,6 +83,10 @@ def _define(nc, layout: Layout) -> None:
     for dim, (values, attrs) in layout.labels.items():
         nc.createDimension(dim, len(values))
         v = nc.createVariable(dim, str if values.dtype == object else values.dtype, (dim,))
+        v.setncatts(attrs)
+        v[:] = values
+    for name, (dim, values, attrs) in layout.label_coordinates.items():
+        v = nc.createVariable(name, str, (dim,))
         v.setncatts(attrs)
         v[:] = values
     for name, values in layout.params.items():
