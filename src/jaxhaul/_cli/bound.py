@@ -43,7 +43,7 @@ def add_bound_parser(subparsers):
     parser.add_argument("config", help="CONFIG.toml with a [bound] table")
     parser.add_argument("--json", action="store_true", help="print the results JSON object")
     parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
-                        help="results file: JSON (default: CONFIG.bound.json) or netCDF (.nc)")  # fmt: skip
+                        help="JSON (default CONFIG.bound.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write the check and adaptive-gap plots")
     parser.set_defaults(func=cmd_bound)
     return parser

@@ -55,7 +55,7 @@ def add_calibrate_parser(subparsers):
     parser.add_argument("data", help="DATA.csv: a time column [s] and output columns")
     parser.add_argument("--json", action="store_true", help="print the results as one JSON object")
     parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
-                        help="results file: JSON (default: CONFIG.calibrate.json) or netCDF (.nc)")
+                        help="JSON (default CONFIG.calibrate.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write fit and residual plots to DIR")
     parser.set_defaults(func=cmd_calibrate)
     return parser

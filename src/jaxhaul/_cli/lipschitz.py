@@ -54,7 +54,7 @@ def add_lipschitz_parser(subparsers):
     parser.add_argument("config", help="CONFIG.toml with a [lipschitz] table")
     parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
     parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
-                        help="results file: JSON (default: CONFIG.lipschitz.json) or netCDF (.nc)")
+                        help="JSON (default CONFIG.lipschitz.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write the norm histograms and term shares")
     parser.set_defaults(func=cmd_lipschitz)
     return parser

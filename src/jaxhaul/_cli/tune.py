@@ -87,7 +87,7 @@ def add_tune_parser(subparsers):
     parser.add_argument("config", help="CONFIG.toml with a [tune] table")
     parser.add_argument("--json", action="store_true", help="print the results JSON object")
     parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
-                        help="results file: JSON (default: CONFIG.tune.json) or netCDF (.nc)")  # fmt: skip
+                        help="JSON (default CONFIG.tune.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write the history and per-member plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=cmd_tune)

@@ -2,14 +2,15 @@
 what `--out RESULT.nc` writes. The numbers are the JSON report's.
 
 Each study's lists become dims: `iteration` (tune's histories), `member` and `held_out_member`
-(tune's members, with their inputs as coordinates: `speed`, `held_out_member__speed`), `parameter` and `parameter_` (calibrate's
-correlation), `design` and `check_point` (bound's computed and
-independent designs, the design parameters as coordinates), `adaptive_step` (bound's gap
-history). A quantity with a unit of its own per design parameter is one variable per parameter
-(`<quantity>__<parameter>`, e.g. `estimate__c_s`; calibrate's per output: `rms_residual__q_z_s`
-for `q:z_s`), so every variable has one unit: the parameter's from its vehicle class's `parameter_info` (raises if the class does not state it),
-a metric's from `METRIC_UNITS`. Text, the boxes and the settings are global attributes (JSON for
-tables); `Conventions` is "CF-1.10".
+(tune's members, with their inputs as coordinates: `speed`, `held_out_member__speed`),
+`parameter` and `parameter_` (calibrate's correlation), `design` and `check_point` (bound's
+computed and independent designs, the design parameters as coordinates), `adaptive_step`
+(bound's gap history). A quantity with a unit of its own per design parameter is one variable
+per parameter (`<quantity>__<parameter>`, e.g. `estimate__c_s`; calibrate's per output:
+`rms_residual__q_z_s` for `q:z_s`), so every variable has one unit: the parameter's from its
+vehicle class's `parameter_info` (raises if the class does not state it), a metric's from
+`METRIC_UNITS`. Text, the boxes and the settings are global attributes (JSON for tables);
+`Conventions` is "CF-1.10".
 """
 
 import json
@@ -97,7 +98,8 @@ def tune_dataset(report: dict, cls: type) -> xr.Dataset:
     objective = report["objective"]
     unit = _metric_unit(objective)
     n = len(report["objective_history"])
-    coords["iteration"] = _var(("iteration",), list(range(n)), "1", "tuning iteration (0: baseline)")
+    coords["iteration"] = _var(("iteration",), list(range(n)), "1",
+                               "tuning iteration (0: baseline)")
     data["objective_history"] = _var(("iteration",), report["objective_history"], unit,
                                      f"{report['aggregate']} over the members of {objective}")
     data["loss_history"] = _var(("iteration",), report["loss_history"], "1",
