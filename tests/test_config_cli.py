@@ -264,6 +264,28 @@ def test_in_process_main_leaves_library_error_checks_raising(tmp_path, direct):
         ride_metrics(uneven, jh.QuarterCar())
 
 
+def test_descriptive_aliases_name_the_same_parameters(tmp_path):
+    # the confusable names (a truck's c_ is a stiffness, the quarter car's a damping) may be
+    # written in words, in [vehicle.params] and [sweep.params]; results keep the contract names
+    from jaxhaul._sweep.config import parse_sweep_config
+
+    truck = {"vehicle": {"model": "planar-dump-truck",
+                         "params": {"suspension_stiffness_front": 7.0e5, "mu_s2": 5.0e4}},
+             "road": {"type": "flat"}, "scenario": {"speed": 5.0, "duration": 0.5}}  # fmt: skip
+    vehicle = jh.parse_config(truck).vehicle
+    assert (float(vehicle.c_s1), float(vehicle.mu_s2)) == (7.0e5, 5.0e4)
+    both = _with(truck, "vehicle", params={"c_s1": 1.0, "suspension_stiffness_front": 2.0})
+    with pytest.raises(jh.ConfigError, match=r"\[vehicle.params\] c_s1 is given twice "
+                                             r"\(suspension_stiffness_front is its alias\)"):
+        jh.parse_config(both)
+    car = _with(QUARTER, "vehicle", params={"suspension_damping": 2500.0})
+    assert float(jh.parse_config(car).vehicle.c_s) == 2500.0
+    sweep = {**truck, "sweep": {"plan": "grid", "params": {
+        "tire_damping_rear": {"range": [1.0e4, 2.0e4], "points": 2}}}}  # fmt: skip
+    designs = parse_sweep_config(sweep).designs
+    assert list(designs) == ["mu_w2"] and list(designs["mu_w2"]) == [1.0e4, 2.0e4]
+
+
 def test_list_json_gives_every_model_with_its_commands_and_parameters(capsys):
     import json
     import re
@@ -289,7 +311,21 @@ def test_list_json_gives_every_model_with_its_commands_and_parameters(capsys):
             for p in m["parameters"]:
                 assert p["default"] == parameter_defaults(cls)[p["name"]]
         assert m["parameters"], m["name"]
-        for p in m["parameters"]:  # every parameter described, in SI
+        for p in m["parameters"]:  # every parameter described, in SI, with what it is
             assert units.match(p["unit"]) and p["description"], (m["name"], p)
+            assert p["kind"], (m["name"], p)
+    # the names that mean different things in different models say so, and have one alias
+    by_name = {(m["name"], p["name"]): p for m in catalog["models"] for p in m["parameters"]}
+    for model, name, kind, alias in (
+            ("quarter-car", "c_s", "damping", "suspension_damping"),
+            ("planar-dump-truck", "c_s1", "stiffness", "suspension_stiffness_front"),
+            ("planar-dump-truck", "mu_s1", "damping", "suspension_damping_front"),
+            ("spatial-dump-truck", "c_w2", "stiffness", "tire_stiffness_rear"),
+            ("adaptive-car", "c_s1", "damping", "suspension_damping_front")):  # fmt: skip
+        p = by_name[(model, name)]
+        assert (p["kind"], p["alias"]) == (kind, alias), (model, name)
+    assert "per axle" in by_name[("planar-dump-truck", "c_s1")]["description"]
+    assert "per corner" in by_name[("spatial-dump-truck", "c_s1")]["description"]
+    assert "per axle" in by_name[("adaptive-car", "k_s1")]["description"]
     assert {r for r in catalog["road_types"]} >= {"flat", "bump", "harmonic", "iso8608"}
     assert any(p["name"] == "seed000-spatial-truck" for p in catalog["presets"])

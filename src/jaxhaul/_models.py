@@ -34,15 +34,37 @@ def parameter_defaults(cls: type[AnyVehicle]) -> dict[str, float]:
     }
 
 
+# what a parameter is, told by its unit (`jaxhaul list`): unit -> kind
+KINDS = {
+    "kg": "mass", "kg m^2": "inertia", "m": "length", "m^2": "area", "N/m": "stiffness",
+    "N/m^3": "stiffness (cubic)", "N s/m": "damping", "N m/rad": "torsional stiffness",
+    "N m s/rad": "torsional damping", "N": "force", "N m": "torque", "m/s": "speed",
+    "rad": "angle", "deg": "angle", "s": "time", "1": "ratio", "W": "power", "kW": "power",
+    "N/rad": "cornering stiffness", "rad/s": "angular speed", "rpm": "angular speed",
+    "Pa": "pressure", "N/m^2": "pressure",
+    "m/s^2": "acceleration", "V": "voltage", "A": "current", "ohm": "resistance",
+}  # fmt: skip
+
+
+def parameter_aliases(cls: type) -> dict[str, str]:
+    """Descriptive names a config may use for a class's confusable parameters: alias ->
+    contract name (`parameter_aliases` of the class; none if it states none)."""
+    return dict(getattr(cls, "parameter_aliases", {}))
+
+
 def described(cls: type, name: str) -> dict:
-    """{"unit", "description"} of parameter `name` from its class's `parameter_info` table (any
-    model class: ride, fleet, rail); None for what the class does not state."""
+    """{"unit", "kind", "description"} of parameter `name` from its class's `parameter_info`
+    table (any model class: ride, fleet, rail), the kind told by the unit (`KINDS`), and
+    "alias" where the class gives one; None for what the class does not state."""
     unit, description = getattr(cls, "parameter_info", {}).get(name, (None, None))
-    return {"unit": unit, "description": description}
+    out = {"unit": unit, "kind": KINDS.get(unit), "description": description}
+    alias = [a for a, n in parameter_aliases(cls).items() if n == name]
+    return out | ({"alias": alias[0]} if alias else {})
 
 
 def parameter_info(cls: type[AnyVehicle]) -> dict[str, dict]:
-    """Design parameters of a vehicle class: name -> {"unit", "description", "default"} (SI),
+    """Design parameters of a vehicle class: name -> {"unit", "kind", "description", "default"}
+    (SI; and "alias" where it has one),
     `described` (a user's class without the table: unit and description None)."""
     return {name: {**described(cls, name), "default": default}
             for name, default in parameter_defaults(cls).items()}  # fmt: skip
@@ -53,7 +75,7 @@ def parameter_labels(cls: type[AnyVehicle], name: str) -> dict[str, str]:
     (`parameter_info`), else nothing: no unit is guessed."""
     info = described(cls, name)
     return {} if info["unit"] is None else {"units": info["unit"],
-                                            "description": info["description"]}
+                                            "description": info["description"]}  # fmt: skip
 
 
 def resolve_model(name: str) -> type[AnyVehicle]:

@@ -21,8 +21,9 @@ def cmd_list(args) -> int:
         print(f"    tires:       {', '.join(v.tire_names)}")
         print("    parameters:")
         for k, info in parameter_info(cls).items():
+            alias = f" [alias {info['alias']}]" if "alias" in info else ""
             print(f"      {k:15s} {info['default']:<11g} {info['unit'] or '':9s} "
-                  f"{info['description'] or ''}".rstrip())
+                  f"{info['kind'] or '':18s} {info['description'] or ''}{alias}".rstrip())
     from .._config import ROAD_TYPES
 
     print("\nRoad types ([road] type; grade = rise over run; track = both | left | right | "

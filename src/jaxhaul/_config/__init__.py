@@ -10,7 +10,8 @@ writes what these return; nothing here imports it.
 """
 
 from .base import (
-    ConfigError, check_keys, check_toml_integers, read_toml, table_choice, table_integer,
+    ConfigError, check_keys, check_toml_integers, contract_names, read_toml, table_choice,
+    table_integer,
     table_number, table_text,
 )  # fmt: skip
 from .ride import (

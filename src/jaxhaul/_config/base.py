@@ -25,6 +25,21 @@ def check_keys(table: dict, allowed, where: str) -> None:
             raise ConfigError(f"[{where}] unknown key {key!r}{fix}")
 
 
+def contract_names(table: dict, aliases: dict[str, str], where: str) -> dict:
+    """`table` ([`where`]: parameter -> value) with the descriptive aliases (alias -> contract
+    name, `jaxhaul._models.parameter_aliases`) renamed to the contract names, in order; a
+    ConfigError if a parameter is given under both names."""
+    if not isinstance(table, dict):
+        return table
+    out = {}
+    for key, value in table.items():
+        name = aliases.get(key, key)
+        if name in out:
+            raise ConfigError(f"[{where}] {name} is given twice ({key} is its alias): keep one")
+        out[name] = value
+    return out
+
+
 def table_number(table, key, where, default=None, *, positive=False, nonnegative=False):
     """table[key] (or `default`; None: required) as a finite float, `positive` or
     `nonnegative` if asked, else a ConfigError naming the field."""

@@ -10,7 +10,7 @@ import jax.random as jr
 import numpy as np
 
 from .._force.suspension import DAMPER_LAWS
-from .._models import BENCH_MODELS, parameter_defaults, resolve_model
+from .._models import BENCH_MODELS, parameter_aliases, parameter_defaults, resolve_model
 from .._road.base import make_road, Road
 from .._road.iso8608 import ISO8608_GD_N0, iso8608_profile
 from .._road.base import FlatProfile
@@ -21,7 +21,9 @@ from .._vehicle.adaptive_car import AdaptiveCar
 from .._vehicle.kinds import AnyVehicle
 from .._vehicle.quarter_bench import bench_speed, bench_support
 from ..presets import load_preset
-from .base import ConfigError, check_keys, read_toml, table_choice, table_number, table_text
+from .base import (
+    ConfigError, check_keys, contract_names, read_toml, table_choice, table_number, table_text,
+)  # fmt: skip
 
 
 MAX_SAVES = 10**6  # saved samples of one run: 1e4 s at 10 ms (a planar truck: ~0.3 GB)
@@ -105,7 +107,8 @@ def _bench_support(raw: dict, table: dict):
 
 
 def vehicle_parameters(table: dict) -> tuple[str, dict]:
-    """(model name, parameter name -> value or list of values) after preset and overrides."""
+    """(model name, parameter name -> value or list of values) after preset and overrides (the
+    overrides' descriptive aliases renamed to the contract names, `contract_names`)."""
     check_keys(table, ("model", "preset", "params", "tire_contact", "kinematics", "damper_law"),
                 "vehicle")  # fmt: skip
     params = {}
@@ -127,13 +130,13 @@ def vehicle_parameters(table: dict) -> tuple[str, dict]:
     else:
         raise ConfigError("[vehicle] needs model = \"...\" or preset = \"...\"")
     try:
-        resolve_model(model)
+        cls = resolve_model(model)
     except ValueError as e:
         raise ConfigError(f"[vehicle] {e}") from e
     overrides = table.get("params", {})
     if not isinstance(overrides, dict):
         raise ConfigError(f"[vehicle.params] must be a table of parameter = value; got {overrides!r}")
-    params.update(overrides)
+    params.update(contract_names(overrides, parameter_aliases(cls), "vehicle.params"))
     return model, params
 
 

@@ -19,8 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .._config import check_keys, table_choice, ConfigError, parse_config, read_toml, RunConfig
-from .._models import parameter_defaults, resolve_model
+from .._config import (
+    check_keys, contract_names, table_choice, ConfigError, parse_config, read_toml, RunConfig,
+)  # fmt: skip
+from .._models import parameter_aliases, parameter_defaults, resolve_model
 from .plan import ParamSpec, SweepSpec, plan_designs
 
 PLANS = ("grid", "lhs", "sobol")
@@ -118,8 +120,9 @@ def _histories(value) -> tuple[str, ...]:
     return tuple(dict.fromkeys(value))
 
 
-def parse_sweep(table, base: dict[str, float]) -> SweepSpec:
-    """A SweepSpec from a [sweep] table; `base` maps the model's parameters to the base design."""
+def parse_sweep(table, base: dict[str, float], aliases: dict[str, str] | None = None) -> SweepSpec:
+    """A SweepSpec from a [sweep] table; `base` maps the model's parameters to the base design,
+    `aliases` descriptive names to them (`jaxhaul._models.parameter_aliases`)."""
     check_keys(table, SWEEP_KEYS, "sweep")
     if "plan" not in table:
         raise ConfigError(f"[sweep] plan is required: one of {list(PLANS)}")
@@ -140,7 +143,7 @@ def parse_sweep(table, base: dict[str, float]) -> SweepSpec:
                               f"points are balanced only then); got {samples}: use {below} or "
                               f"{2 * below}, or plan = \"lhs\"")  # fmt: skip
         seed = _integer(table, "seed", "sweep", 0) if "seed" in table else 0
-    params = table.get("params")
+    params = contract_names(table.get("params"), aliases or {}, "sweep.params")
     if not isinstance(params, dict) or not params:
         raise ConfigError("[sweep.params] needs at least one parameter, e.g. "
                           "k_s = { range = [1.0e4, 4.0e4], points = 8 }")  # fmt: skip
@@ -164,7 +167,8 @@ def parse_sweep_config(raw: dict, base_dir: Path = Path(".")) -> SweepConfig:
     if "sweep" not in raw:
         raise ConfigError("a sweep config needs a [sweep] table (plan = \"grid\" | \"lhs\" | "
                           "\"sobol\", [sweep.params])")  # fmt: skip
-    spec = parse_sweep(raw["sweep"], base_parameters(run))
+    spec = parse_sweep(raw["sweep"], base_parameters(run),
+                       parameter_aliases(resolve_model(run.model)))  # fmt: skip
     return SweepConfig(run, spec, plan_designs(spec, base_parameters(run)))
 
 

@@ -38,6 +38,11 @@ class QuarterCar(AbstractRideVehicle):
     kinematics: str = eqx.field(static=True, default="small-angle", converter=check_kinematics)
 
     # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
+    # descriptive names a config may use instead (the same words in every ride model)
+    parameter_aliases: ClassVar[dict[str, str]] = {
+        "sprung_mass": "m_s", "unsprung_mass": "m_u", "suspension_stiffness": "k_s",
+        "suspension_damping": "c_s", "tire_stiffness": "k_t", "tire_damping": "c_t",
+    }  # fmt: skip
     parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
         "m_s": ("kg", "sprung (body) mass carried by the corner"),
         "m_u": ("kg", "unsprung mass (wheel, hub, brake, half the links)"),
