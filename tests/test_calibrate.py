@@ -114,6 +114,20 @@ def test_correlation_warning_and_statistics():
     assert st0["condition_number"] == np.inf and np.isnan(st0["covariance"]).all()
 
 
+def test_stationarity_is_zero_at_the_least_squares_optimum_and_a_cosine_elsewhere():
+    rng = np.random.default_rng(4)
+    J, y = rng.normal(size=(50, 3)), rng.normal(size=50)
+    x = np.linalg.lstsq(J, y, rcond=None)[0]
+    # at the optimum r is orthogonal to range(J): |J_iᵀ r| / (‖J_i‖ ‖r‖) is rounding only, the
+    # backward error of the QR solve, ~ eps cond(J) with cond(J) ~ 2 for a Gaussian 50 x 3
+    # (ratio of its singular values, sqrt(50) ± sqrt(3)): 1e-13 is 500 times that
+    st = gauss_newton_statistics(J, y - J @ x, np.ones(3))
+    assert st["stationarity"] < 1e-13
+    # one column, residuals (a, b): the cosine |a + b| / (sqrt(2) sqrt(a² + b²)), exactly
+    st = gauss_newton_statistics(np.ones((2, 1)), np.array([3.0, 1.0]), np.ones(1))
+    assert st["stationarity"] == pytest.approx(4.0 / (np.sqrt(2.0) * np.sqrt(10.0)), rel=1e-15)
+
+
 CONFIG = """
 [vehicle]
 model = "quarter-car"
@@ -153,7 +167,9 @@ def test_cli(truth, tmp_path, capsys):
     from jaxhaul._cli import main
 
     assert main(["calibrate", str(cfg), str(csv), "--json", "--plot", str(tmp_path / "plots")]) == 0
-    report = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)
+    assert "calibrate: fitting c_s, time_shift" in captured.err and "done in" in captured.err
     assert json.loads((tmp_path / "cal.calibrate.json").read_text()) == report  # results file
     for key in ("estimates", "std_errors", "correlation", "condition_number", "warnings", "cost"):
         assert key in report
@@ -162,6 +178,9 @@ def test_cli(truth, tmp_path, capsys):
         assert abs(est - value) <= 3 * se, (name, est, se)  # 3 se: see test_round_trip
     assert report["std_errors"]["time_shift"] < 2e-3  # the bump's edges fix the clock to ms
     assert report["warnings"] == [] and report["noise_source"] == {"qdd:z_s": "given"}
+    # the first-order optimality is reported: a cosine, so within [0, 1] (Cauchy-Schwarz); its
+    # value at a least-squares optimum is tested on closed forms below the statistics test
+    assert report["converged"] and 0.0 <= report["stationarity"] <= 1.0
     # the netCDF form (--out r.nc): one variable per parameter and output, each in its unit
     ds = study_file(tmp_path, "calibrate", "quarter-car", report)
     assert cf_label_problems(ds) == []

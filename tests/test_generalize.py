@@ -92,7 +92,9 @@ def test_bound_cli_states_the_bound_and_checks_it(tmp_path, capsys):
     from jaxhaul._cli import main
 
     assert main(["bound", str(path), "--json", "--plot", str(tmp_path / "plots")]) == 0
-    report = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)
+    assert "bound: " in captured.err and "design" in captured.err  # the progress bar
     assert json.loads((tmp_path / "bound.bound.json").read_text()) == report
     # adaptive designs: 6 added to 4 Sobol ones (tolerance 0: the whole budget)
     assert report["designs"] == 10 and report["adaptive"]["added"] == 6

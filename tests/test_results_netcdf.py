@@ -31,8 +31,9 @@ mu = 0.5
 def _both(command, config, tmp_path, capsys):
     """The JSON report and the netCDF file of one command line."""
     assert main([command, str(config), "--out", str(tmp_path / "r.json")]) in (0, 3)
-    assert main([command, str(config), "--out", str(tmp_path / "r.nc")]) in (0, 3)
-    capsys.readouterr()
+    assert main([command, str(config), "--out", str(tmp_path / "r.nc"), "--quiet"]) in (0, 3)
+    err = capsys.readouterr().err  # progress on stderr: the first run's lines, none when quiet
+    assert err.count(f"{command}: ") == 2 and "done in" in err, err
     return json.loads((tmp_path / "r.json").read_text()), xr.open_dataset(tmp_path / "r.nc")
 
 
@@ -108,7 +109,7 @@ def test_a_study_writes_no_parameter_without_its_unit():
               "std_errors": one, "correlation": [[1.0]], "log_space": {"p": False},
               "noise": {}, "noise_source": {}, "rms_residual": {}, "condition_number": 1.0,
               "cost": 0.0, "residual_variance": 0.0, "n_residuals": 1, "converged": True,
-              "num_steps": 1, "status": 0, "warnings": []}  # fmt: skip
+              "num_steps": 1, "status": 0, "stationarity": 0.0, "warnings": []}  # fmt: skip
     with pytest.raises(ValueError, match="parameter 'p': Bare.parameter_info states no unit"):
         calibrate_dataset(report, Bare)
     Bare.parameter_info = {"p": ("N/m", "a stiffness")}

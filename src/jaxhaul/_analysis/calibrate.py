@@ -109,6 +109,7 @@ class CalibrationResult:
     converged: bool
     num_steps: int
     status: int  # simulation status at the estimate (0 ok)
+    stationarity: float  # max_i |cos(r, J_i)| at the estimate: 0 at a least-squares optimum
     warnings: list[str]
     times: np.ndarray
     data: np.ndarray
@@ -147,6 +148,7 @@ class CalibrationResult:
             "rms_residual": {k: num(v) for k, v in self.rms_residual.items()},
             "converged": self.converged,
             "num_steps": self.num_steps,
+            "stationarity": num(self.stationarity),
             "status": self.status,
             "warnings": self.warnings,
         }
@@ -276,7 +278,8 @@ class CalibrationProblem:
             cost=0.5 * float(r @ r), residual_variance=diag["residual_variance"],
             n_residuals=r.size, noise=dict(zip(self.outputs, sigma.tolist())), noise_source=source,
             log_space=dict(zip(self.params, log_mask.tolist())), converged=bool(ok),
-            num_steps=int(steps), status=int(status), warnings=warnings, times=times, data=data,
+            num_steps=int(steps), status=int(status), stationarity=diag["stationarity"],
+            warnings=warnings, times=times, data=data,
             fitted=fitted,
             rms_residual={o: float(np.sqrt(np.mean((data[:, j] - fitted[:, j]) ** 2)))
                           for j, o in enumerate(self.outputs)},
@@ -305,8 +308,10 @@ def _noise(noise, outputs, data):
 
 
 def gauss_newton_statistics(J, r, dp_dtheta) -> dict:
-    """Covariance (SI), correlation, condition number and s² from the weighted residuals `r`
-    (N,) and their Jacobian `J` (N, P) in θ; `dp_dtheta` (P,): the chain-rule factors."""
+    """Covariance (SI), correlation, condition number, s² and the stationarity (max_i
+    |J_iᵀ r| / (‖J_i‖ ‖r‖), the first-order optimality: 0 at the optimum) from the weighted
+    residuals `r` (N,) and their Jacobian `J` (N, P) in θ; `dp_dtheta` (P,): the chain-rule
+    factors."""
     J, r = np.asarray(J, float), np.asarray(r, float)
     n, m = J.shape
     s2 = float(r @ r) / max(n - m, 1)
@@ -325,8 +330,13 @@ def gauss_newton_statistics(J, r, dp_dtheta) -> dict:
         cov = np.full((m, m), np.nan)
         corr = np.full((m, m), np.nan)
         # the unit-free correlation of the normal matrix still shows which pair collapses
+    # first-order optimality, unit-free: the largest |cosine| between r and a column of J (0 at a
+    # least-squares optimum, where r is orthogonal to every column)
+    r_norm = float(np.linalg.norm(r))
+    stationarity = float(np.max(np.abs(Js.T @ r)) / r_norm) if r_norm > 0 else 0.0
     return {"covariance": cov, "correlation": corr, "condition_number": cond,
-            "residual_variance": s2, "scaled_normal_matrix": Js.T @ Js}  # fmt: skip
+            "residual_variance": s2, "scaled_normal_matrix": Js.T @ Js,
+            "stationarity": stationarity}  # fmt: skip
 
 
 def identifiability_warnings(params, condition_number, correlation) -> list[str]:

@@ -24,7 +24,18 @@ def format_bound_table(report: dict) -> str:
 
 def cmd_bound(args) -> int:
     config = load_bound_config(args.config)
-    report = run_bound_config(config)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        print("bound: the first designs compile the metric and its gradient", file=sys.stderr)
+        bar = tqdm(total=config.designs + config.budget + config.check, unit="design",
+                   desc="bound", file=sys.stderr)  # fmt: skip
+    try:
+        report = run_bound_config(config, progress=None if bar is None else bar.update)
+    finally:
+        if bar is not None:
+            bar.close()
     emit_report(report, args, ".bound.json", format_bound_table,
                 dataset=study_dataset("bound", config.model))
     if args.plot:
@@ -45,5 +56,6 @@ def add_bound_parser(subparsers):
     parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
                         help="JSON (default CONFIG.bound.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write the check and adaptive-gap plots")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=cmd_bound)
     return parser

@@ -4,7 +4,7 @@ import math
 import sys
 
 from .._config.calibrate import load_calibrate_config, run_calibrate_config
-from .report import emit_report, study_dataset
+from .report import emit_report, stage, study_dataset
 
 
 def format_calibrate_table(report: dict) -> str:
@@ -25,7 +25,9 @@ def format_calibrate_table(report: dict) -> str:
             lines.append(f"  {p:14s} " + " ".join(f(v, 8) for v in row))
     lines += ["", f"cond(scaled JᵀJ) {f(report['condition_number'], 0)}   cost {f(report['cost'], 0)}"
               f"   s² {f(report['residual_variance'], 0)}   LM steps {report['num_steps']}"
-              f"{'' if report['converged'] else ' (not converged)'}"]  # fmt: skip
+              f"{'' if report['converged'] else ' (not converged)'}",
+              f"optimality max |cos(residuals, J column)| {f(report['stationarity'], 0)} "
+              f"(0 at a least-squares optimum)"]  # fmt: skip
     lines += [f"rms residual {o}: {f(v, 0)} (σ {f(report['noise'][o], 0)}, "
               f"{report['noise_source'][o]})" for o, v in report["rms_residual"].items()]  # fmt: skip
     return "\n".join(lines)
@@ -33,7 +35,10 @@ def format_calibrate_table(report: dict) -> str:
 
 def cmd_calibrate(args) -> int:
     config = load_calibrate_config(args.config, args.data)
-    result = run_calibrate_config(config)
+    what = (f"fitting {', '.join(config.params)} to {config.data.size} samples "
+            f"(Levenberg-Marquardt, at most {config.max_steps} steps)")
+    with stage("calibrate", what, args.quiet):
+        result = run_calibrate_config(config)
     report = result.report()
     emit_report(report, args, ".calibrate.json", format_calibrate_table,
                 dataset=study_dataset("calibrate", config.model))
@@ -57,5 +62,6 @@ def add_calibrate_parser(subparsers):
     parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
                         help="JSON (default CONFIG.calibrate.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write fit and residual plots to DIR")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     parser.set_defaults(func=cmd_calibrate)
     return parser

@@ -4,7 +4,7 @@ import sys
 from pathlib import Path
 
 from .._config.lipschitz import load_lipschitz_config, run_lipschitz_config
-from .report import emit_report, study_dataset
+from .report import emit_report, stage, study_dataset
 
 
 def _fmt(v):
@@ -33,7 +33,9 @@ def format_lipschitz_table(report: dict) -> str:
 
 def cmd_lipschitz(args) -> int:
     config = load_lipschitz_config(args.config)
-    result = run_lipschitz_config(config)
+    with stage("lipschitz", f"{config.samples} samples of the Jacobians, "
+                            f"{config.ascent_steps} ascent steps", args.quiet):  # fmt: skip
+        result = run_lipschitz_config(config)
     report = result.report()
     emit_report(report, args, ".lipschitz.json", format_lipschitz_table,
                 dataset=study_dataset("lipschitz", config.model))
@@ -56,5 +58,6 @@ def add_lipschitz_parser(subparsers):
     parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
                         help="JSON (default CONFIG.lipschitz.json) or netCDF (.nc)")
     parser.add_argument("--plot", metavar="DIR", help="write the norm histograms and term shares")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     parser.set_defaults(func=cmd_lipschitz)
     return parser

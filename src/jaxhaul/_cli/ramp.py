@@ -1,7 +1,7 @@
 """`jaxhaul ramp`: arguments, table and output (the study: `jaxhaul._config.ramp`)."""
 
 from .._config.ramp import load_ramp_config, run_ramp_config
-from .report import add_family_parser, emit_family_report
+from .report import add_family_parser, emit_family_report, stage
 
 
 def format_ramp_table(report: dict) -> str:
@@ -25,7 +25,8 @@ def cmd_ramp(args) -> int:
     from ..plotting import plot_ramp
 
     config = load_ramp_config(args.config)
-    report = run_ramp_config(config)
+    with stage("ramp", f"{len(config.members)} member(s)", args.quiet):
+        report = run_ramp_config(config)
     emit_family_report(args, report, len(config.members), format_ramp_table, plot_ramp)
     return 0 if all(report["can_climb"]) else 3
 

@@ -1,7 +1,9 @@
 """How commands print and write their reports: the JSON object, a table, a results file."""
 
+import contextlib
 import json
 import sys
+import time
 from pathlib import Path
 
 
@@ -36,6 +38,18 @@ def study_dataset(command: str, model: str):
         return STUDY_DATASETS[command](report, resolve_model(model))
 
     return dataset
+
+
+@contextlib.contextmanager
+def stage(command: str, what: str, quiet: bool = False):
+    """Say on stderr what a command is doing and, when it is done, how long it took (long work
+    is never silent; stdout keeps the report). `quiet`: nothing."""
+    if not quiet:
+        print(f"{command}: {what} (the first run compiles) ...", file=sys.stderr, flush=True)
+    start = time.perf_counter()
+    yield
+    if not quiet:
+        print(f"{command}: done in {time.perf_counter() - start:.1f} s", file=sys.stderr)
 
 
 def single_member(report: dict) -> dict:
@@ -77,5 +91,6 @@ def add_family_parser(subparsers, name: str, func, *, help: str, config: str, pl
                         help="also write the results: JSON, or netCDF (.nc) with the family "
                              "as a dim")  # fmt: skip
     parser.add_argument("--plot", metavar="DIR", help=plot)
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     parser.set_defaults(func=func)
     return parser

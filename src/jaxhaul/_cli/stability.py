@@ -1,7 +1,7 @@
 """`jaxhaul stability`: arguments, table and output (the study: `jaxhaul._config.stability`)."""
 
 from .._config.stability import run_stability
-from .report import add_family_parser, emit_family_report
+from .report import add_family_parser, emit_family_report, stage
 
 
 def format_stability_table(report: dict) -> str:
@@ -17,7 +17,8 @@ def format_stability_table(report: dict) -> str:
 def cmd_stability(args) -> int:
     from ..plotting import plot_stability
 
-    report = run_stability(args.config)
+    with stage("stability", "eigenvalues over the speeds", args.quiet):
+        report = run_stability(args.config)
     # one report over the speed grid, never squeezed to scalars (n_members != 1)
     emit_family_report(args, report, 0, format_stability_table, plot_stability)
     return 0

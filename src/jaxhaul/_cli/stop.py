@@ -1,7 +1,7 @@
 """`jaxhaul stop`: arguments, table and output (the study: `jaxhaul._config.stop`)."""
 
 from .._config.stop import load_stop_config, run_stop_config
-from .report import add_family_parser, emit_family_report
+from .report import add_family_parser, emit_family_report, stage
 
 
 def format_stop_table(report: dict) -> str:
@@ -25,7 +25,8 @@ def cmd_stop(args) -> int:
     from ..plotting import plot_stop
 
     config = load_stop_config(args.config)
-    report = run_stop_config(config)
+    with stage("stop", f"{len(config.members)} member(s)", args.quiet):
+        report = run_stop_config(config)
     emit_family_report(args, report, len(config.members), format_stop_table, plot_stop)
     return 0 if all(s == 0 for s in report["status"]) else 3
 

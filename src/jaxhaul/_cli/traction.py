@@ -1,7 +1,7 @@
 """`jaxhaul traction`: arguments, table and output (the study: `jaxhaul._config.traction`)."""
 
 from .._config.traction import run_traction
-from .report import add_family_parser, emit_family_report
+from .report import add_family_parser, emit_family_report, stage
 
 
 def format_traction_table(report: dict) -> str:
@@ -31,7 +31,8 @@ def format_traction_table(report: dict) -> str:
 def cmd_traction(args) -> int:
     from ..plotting._traction import plot_traction
 
-    report = run_traction(args.config)
+    with stage("traction", "traction, adhesion and braking over the speeds", args.quiet):
+        report = run_traction(args.config)
     emit_family_report(args, report, 0, format_traction_table, plot_traction)
     return 0
 

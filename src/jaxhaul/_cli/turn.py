@@ -1,7 +1,7 @@
 """`jaxhaul turn`: arguments, table and output (the study: `jaxhaul._config.turn`)."""
 
 from .._config.turn import load_turn_config, run_turn_config
-from .report import add_family_parser, emit_family_report
+from .report import add_family_parser, emit_family_report, stage
 
 
 def format_turn_table(report: dict) -> str:
@@ -32,7 +32,8 @@ def cmd_turn(args) -> int:
     from ..plotting import plot_turn
 
     config = load_turn_config(args.config)
-    report = run_turn_config(config)
+    with stage("turn", f"{len(config.members)} member(s)", args.quiet):
+        report = run_turn_config(config)
     emit_family_report(args, report, len(config.members), format_turn_table, plot_turn)
     return 0 if all(s == 0 for s in report["status"]) else 3
 

@@ -125,8 +125,10 @@ def _sobol(n, lo, hi, seed):
     return qmc.scale(sampler.random_base2(math.ceil(math.log2(n)))[:n], lo, hi)
 
 
-def run_bound_config(config: BoundConfig) -> dict:
-    """Compute the bound (and the check, and adaptive designs) and return the results dict."""
+def run_bound_config(config: BoundConfig, progress=None) -> dict:
+    """Compute the bound (and the check, and adaptive designs) and return the results dict.
+    `progress(n)`, if given, is called after each batch of `n` designs is evaluated (of
+    `designs + budget + check` in all)."""
     from .._analysis.generalize import (
         adapt_designs, check_bound, designs_evaluator, local_bounds, metric_bound,
     )  # fmt: skip
@@ -137,7 +139,14 @@ def run_bound_config(config: BoundConfig) -> dict:
     metric = bound_metric(config)
     designs = _sobol(config.designs, lo, hi, config.seed)
     forward = uses_forward_mode(len(config.param_box), config.settings)  # few parameters
-    evaluate = designs_evaluator(metric, min(config.designs, CHUNK), forward=forward)
+    evaluator = designs_evaluator(metric, min(config.designs, CHUNK), forward=forward)
+
+    def evaluate(points):
+        out = evaluator(points)
+        if progress is not None:
+            progress(len(points))
+        return out
+
     history = None
     if config.budget > 0:
         tol = 0.0 if config.tolerance is None else config.tolerance

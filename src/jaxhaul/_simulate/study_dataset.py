@@ -161,6 +161,7 @@ def calibrate_dataset(report: dict, cls: type) -> xr.Dataset:
                       ("residual_variance", "residual variance s² (noise-weighted)"),
                       ("n_residuals", "number of residuals"), ("converged", "solver converged"),
                       ("num_steps", "Levenberg-Marquardt steps"),
+                      ("stationarity", "first-order optimality: max |cos(residuals, J column)|"),
                       ("status", "0 = ok")):  # fmt: skip
         data[key] = _var((), report[key], "1", long)
     coords = {"parameter": _var(("parameter",), params, "1", "calibrated parameter"),
