@@ -39,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("config", help="CONFIG.toml")
     sim.add_argument("--out", required=True, help="RESULT.nc (netCDF, xarray Dataset)")
     sim.add_argument("--plot", metavar="DIR", help="write time-history plots to DIR")
+    sim.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     sim.set_defaults(func=cmd_simulate)
     modes = sub.add_parser("modes", help="natural frequencies, damping and mode labels")
     modes.add_argument("config", help="CONFIG.toml")

@@ -3,6 +3,8 @@
 import sys
 from pathlib import Path
 
+from .report import stage
+
 
 def cmd_simulate(args) -> int:
     from .._config import load_config, read_toml
@@ -16,12 +18,13 @@ def cmd_simulate(args) -> int:
     if "sweep" in config.raw:
         print("note: the config has a [sweep] table; `jaxhaul simulate` runs the base design "
               "only (use `jaxhaul sweep` for the family)", file=sys.stderr)  # fmt: skip
-    ds = run_config(config)
+    n = 1 if config.n_designs is None else config.n_designs
+    with stage("simulate", f"{config.model}, {n} design(s)", args.quiet):
+        ds = run_config(config)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_dataset(ds, out)
     failed = int((ds.status != 0).sum())
-    n = 1 if config.n_designs is None else config.n_designs
     print(f"wrote {out}: {config.model}, {n} design(s), {ds.sizes['time']} samples, "
           f"{failed} failed")  # fmt: skip
     print(_metric_summary(ds))
@@ -64,7 +67,8 @@ def _simulate_rail(args) -> int:
     from .._config.rail import run_rail_simulation
     from .._simulate.dataset import write_dataset
 
-    ds = run_rail_simulation(args.config)
+    with stage("simulate", "a rail vehicle over its track", args.quiet):
+        ds = run_rail_simulation(args.config)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_dataset(ds, out)
