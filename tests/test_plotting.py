@@ -156,7 +156,7 @@ def test_plot_tune_labels_held_out_members_that_lack_a_grid_key(tmp_path):
     report = {
         "objective": "body_acc_rms", "aggregate": "mean", "constraints": {},
         "objective_history": [1.1, 1.0, None], "loss_history": [1.0, 0.9, 0.95],
-        "best_iteration": 1,
+        "penalty_history": [0.0, 0.0, 0.0], "best_iteration": 1,
         "baseline": {"members": members}, "tuned": {"members": members},
         "held_out": {"baseline": {"members": [row(1.5, speed=20.0)]},
                      "tuned": {"members": [row(1.4, speed=20.0)]}},
@@ -164,8 +164,11 @@ def test_plot_tune_labels_held_out_members_that_lack_a_grid_key(tmp_path):
     paths = plotting.plot_tune(report, tmp_path)
     assert [p.name for p in paths] == ["tune_history.png", "tune_members.png"]
     assert all(p.read_bytes()[:8] == PNG_SIGNATURE for p in paths)
-    assert plotting.member_label(report["held_out"]["baseline"]["members"][0],
-                                 ["speed", "m_s"]) == "speed=20"  # fmt: skip
+    held = report["held_out"]["baseline"]["members"][0]
+    assert plotting.member_label(held, ["speed", "m_s"]) == "speed 20"
+    # with the keys' units (the CLI passes them from the model's parameter table)
+    assert plotting.member_label(row(1.0, speed=8.0, m_s=250.0), ["speed", "m_s"],
+                                 {"speed": "m/s", "m_s": "kg"}) == "speed 8 m/s, m_s 250 kg"
 
 
 def test_a_one_speed_stop_figure_draws_the_m1_limit():

@@ -3,7 +3,8 @@
 import sys
 from pathlib import Path
 
-from .._config.tune import load_tune_config, run_tune_config, tune_response_runs
+from .._config.tune import load_tune_config, member_units, run_tune_config, tune_response_runs
+from .._models import resolve_model
 from .report import emit_report, study_dataset
 
 
@@ -72,7 +73,9 @@ def cmd_tune(args) -> int:
     if args.plot:
         from ..plotting import plot_tune, plot_tune_response
 
-        paths = plot_tune(report, Path(args.plot))
+        rows = report["baseline"]["members"]
+        units = member_units(resolve_model(config.model), rows[0]) if rows else {}
+        paths = plot_tune(report, Path(args.plot), units)
         paths.append(plot_tune_response(tune_response_runs(config.problem, report), Path(args.plot)))
         print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr if args.json else sys.stdout)
     if report["tuned"]["objective"] is None:

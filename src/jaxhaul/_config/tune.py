@@ -187,6 +187,18 @@ def tune_response_runs(problem: TuneProblem, report: dict) -> dict:
         heave = vehicle.coordinate_names.index(vehicle.body_heave)
         sides.append((side, np.asarray(sol.ts), np.asarray(sol.qdd)[:, heave],
                       np.asarray(sol.tire_force)))  # fmt: skip
-    label = member_label(rows[worst], [k for k in rows[worst] if k in problem.members])
-    return {"title": f"member with the largest baseline {obj}: {label}",
-            "heave": vehicle.body_heave, "sides": sides}  # fmt: skip
+    label = member_label(rows[worst], [k for k in rows[worst] if k in problem.members],
+                         member_units(type(problem.vehicle), rows[worst]))  # fmt: skip
+    from .._analysis.metrics import METRIC_LONG_NAMES
+
+    return {"title": f"member with the largest baseline {METRIC_LONG_NAMES.get(obj, obj)}: "
+                     f"{label}",
+            "heave": vehicle.body_heave, "tires": list(vehicle.tire_names),
+            "sides": sides}  # fmt: skip
+
+
+def member_units(cls: type, row: dict) -> dict[str, str]:
+    """The unit of each key of a tune member row (`speed`, a vehicle parameter), for labels."""
+    from .._models import described
+
+    return {k: "m/s" if k == "speed" else described(cls, k)["unit"] or "" for k in row}

@@ -9,32 +9,56 @@ import numpy as np
 from matplotlib.figure import Figure
 
 
-def member_label(row, grid_keys):
-    """A member's label from its grid values (held-out members may lack some keys)."""
-    parts = [f"{k}={row[k]:g}" for k in grid_keys if k in row]
+def member_label(row, grid_keys, units=None):
+    """A member's label from its grid values, each with its unit where `units` (key -> unit)
+    gives one, e.g. "speed 8 m/s, m_s 250 kg" (held-out members may lack some keys)."""
+    units = units or {}
+    parts = [f"{k} {row[k]:g} {units.get(k, '')}".rstrip() for k in grid_keys if k in row]
     if "road" in row:
         parts.append(f"road {row['road']}")
     return ", ".join(parts) or "design"
 
 
-def plot_tune(report: dict, out_dir: Path) -> list[Path]:
-    """tune_history.png (objective and loss per iteration) and tune_members.png (the objective
-    per member, baseline beside tuned, held-out members hatched)."""
+def metric_label(name: str, width: int = 40) -> str:
+    """A ride metric in words with its unit, for an axis: "ISO 2631-1 Wk-weighted RMS body
+    vertical acceleration [m/s^2]" (wrapped at `width` characters)."""
+    from .._analysis.metrics import METRIC_LONG_NAMES, METRIC_UNITS
+
+    unit = METRIC_UNITS.get(name, "")
+    text = f"{METRIC_LONG_NAMES.get(name, name)} [{unit}]" if unit else name
+    return textwrap.fill(text, width)
+
+
+def plot_tune(report: dict, out_dir: Path, units: dict | None = None) -> list[Path]:
+    """tune_history.png (the objective over the members, and the loss the optimiser minimised
+    with its penalty part, per iteration; the best one marked) and tune_members.png (the
+    objective per member, baseline beside tuned, held-out members hatched). `units`: the
+    members' keys -> unit, for their labels."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     obj = report["objective"]
-    fig = Figure(figsize=(8, 4.5), layout="constrained")
-    ax = fig.add_subplot()
+    fig = Figure(figsize=(8, 6), layout="constrained")
+    ax, ax_loss = fig.subplots(2, 1, sharex=True)
     it = np.arange(len(report["objective_history"]))
     f = lambda xs: np.array([np.nan if x is None else x for x in xs], float)  # noqa: E731
-    ax.plot(it, f(report["objective_history"]), label=f"{report['aggregate']} {obj}")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel(obj)
-    ax2 = ax.twinx()
-    ax2.plot(it, f(report["loss_history"]), color="C1", ls="--", label="loss (normalised + penalty)")
-    ax2.set_ylabel("loss [-]")
-    ax.axvline(report["best_iteration"], color="0.6", lw=0.8)
-    fig.legend(loc="outside upper center", ncols=2)
+    best = report["best_iteration"]
+    ax.plot(it, f(report["objective_history"]), "o-", color="C0", ms=3)
+    ax.set_ylabel(metric_label(obj, 32), fontsize=8)
+    ax.set_title(f"{report['aggregate']} over the members, per iteration", fontsize=9)
+    ax_loss.plot(it, f(report["loss_history"]), "o-", color="C1", ms=3,
+                 label="loss: objective / baseline objective + penalty")  # fmt: skip
+    ax_loss.plot(it, f(report["penalty_history"]), ":", color="C3",
+                 label="penalty (constraints violated)")  # fmt: skip
+    ax_loss.set_ylabel("loss [-]")
+    ax_loss.set_xlabel("iteration (0: baseline)")
+    ax_loss.xaxis.get_major_locator().set_params(integer=True)
+    for a in (ax, ax_loss):
+        a.axvline(best, color="0.6", lw=0.8)
+        a.grid(alpha=0.3)
+    ax.annotate(f"best: iteration {best}", (best, 1.0), xycoords=("data", "axes fraction"),
+                xytext=(3, -12), textcoords="offset points", fontsize=8, color="0.4")  # fmt: skip
+    fig.legend(*ax_loss.get_legend_handles_labels(), fontsize=8, loc="outside lower center",
+               ncols=2)
     paths = [out_dir / "tune_history.png"]
     fig.savefig(paths[0], dpi=110)
 
@@ -44,7 +68,7 @@ def plot_tune(report: dict, out_dir: Path) -> list[Path]:
                                         report["held_out"]["tuned"]["members"])]  # fmt: skip
     keys = [k for k in rows[0][0][0] if k not in (obj, "status", "road")
             and k not in report["constraints"]]  # fmt: skip
-    fig = Figure(figsize=(max(6, 0.9 * len(rows) + 2), 4.5), layout="constrained")
+    fig = Figure(figsize=(max(6, 0.9 * len(rows) + 2), 4.8), layout="constrained")
     ax = fig.add_subplot()
     x = np.arange(len(rows))
     before = [np.nan if b[obj] is None else b[obj] for (b, _), _h in rows]
@@ -55,28 +79,35 @@ def plot_tune(report: dict, out_dir: Path) -> list[Path]:
                label="baseline" if i == 0 else None)  # fmt: skip
         ax.bar(x[i] + 0.2, after[i], 0.4, color="C2", hatch=hatch[i],
                label="tuned" if i == 0 else None)  # fmt: skip
-    ax.set_xticks(x, [member_label(b, keys) + (" (held out)" if h else "") for (b, _), h in rows],
-                  rotation=30, ha="right")  # fmt: skip
-    ax.set_ylabel(obj)
-    ax.legend()
+    labels = [member_label(b, keys, units) + (" (held out)" if h else "") for (b, _), h in rows]
+    ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=8)
+    ax.set_ylabel(metric_label(obj, 32), fontsize=8)
+    fig.legend(loc="outside upper center", ncols=2)
     paths.append(out_dir / "tune_members.png")
     fig.savefig(paths[1], dpi=110)
     return paths
 
 
 def plot_tune_response(runs: dict, out_dir: Path) -> Path:
-    """tune_response.png: body acceleration and tire forces over time, baseline and tuned, at one
-    member. `runs`: `title`, `heave` (the body heave coordinate's name) and `sides`, a list of
+    """tune_response.png: body acceleration and tire forces over time, baseline (blue) and
+    tuned (green), at one member; one line style per tire, named in the legend. `runs`: `title`,
+    `heave` (the body heave coordinate's name), `tires` (the tire names) and `sides`, a list of
     (label, ts [s], body acceleration [m/s²], tire forces (n_time, n_tire) [N])."""
-    fig = Figure(figsize=(9, 5.5), layout="constrained")
-    ax_acc, ax_tire = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
+    fig = Figure(figsize=(9, 6), layout="constrained")
+    ax_acc, ax_tire = fig.subplots(2, 1, sharex=True)
+    styles = ("-", "--", ":", "-.")
+    tires = runs.get("tires") or [f"tire {i + 1}" for i in range(np.shape(runs["sides"][0][3])[1])]
     for color, (side, ts, acc, tire) in zip(("C0", "C2"), runs["sides"]):
         ax_acc.plot(ts, acc, color=color, lw=0.9, label=side)
-        ax_tire.plot(ts, np.asarray(tire) / 1e3, color=color, lw=0.8)
+        for j, name in enumerate(tires):
+            ax_tire.plot(ts, np.asarray(tire)[:, j] / 1e3, color=color, lw=0.8,
+                         ls=styles[j % len(styles)], label=f"{side}, {name}")  # fmt: skip
     ax_acc.set_ylabel(f"body acceleration ({runs['heave']}) [m/s²]")
-    ax_tire.set_ylabel("tire forces [kN]")
+    ax_tire.set_ylabel("tire normal force [kN]")
     ax_tire.set_xlabel("time [s]")
-    ax_acc.legend()
+    for a in (ax_acc, ax_tire):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax_acc.set_title(runs["title"], fontsize=9)
     path = Path(out_dir) / "tune_response.png"
     path.parent.mkdir(parents=True, exist_ok=True)

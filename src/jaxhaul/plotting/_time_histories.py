@@ -227,16 +227,31 @@ def plot_coordinates(
     return _finish(ax, f"{what} [{unit}]", f"{_model(ds)}: generalized {what}")
 
 
-def plot_body_heave(ds: xr.Dataset, ax: Axes | None = None, *,
+def plot_body_heave(ds: xr.Dataset, ax: Axes | None = None, *, road_ax: Axes | None = None,
                     max_designs: int = MAX_DESIGNS) -> Axes:
-    """Body heave (Z or z_s) from its static equilibrium, with the road height under each tire [m].
+    """Body heave (Z or z_s) from its static equilibrium [m], and below it, on an axes of its
+    own (a bump of 0.2 m would dwarf a heave of 3 cm), the road height under each tire [m].
 
-    The road lines (irregularity height on top of the grade, thin, design 0 for a batch) show what
+    The road lines (irregularity height on top of the grade, design 0 for a batch) show what
     each tire rolls over; tires on a flat track (height identically zero) are listed but drawn
-    as one line.
+    as one line. `ax` None: a new figure with both axes, the heave's returned. `ax` given: the
+    heave there, and the road on `road_ax` if given (else not drawn).
     """
-    ax = _new_axes(ax)
+    if ax is None:
+        fig = Figure(figsize=(_WIDTH, 5.2), dpi=DPI, layout="constrained")
+        ax, road_ax = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     heave = _heave_name(ds)
+    name = _PRETTY.get(heave, heave)
+
+    def rel_heave(s):
+        z = s.q.sel(coordinate=heave).values
+        return z - z[0]
+
+    _overlay(ax, ds, rel_heave, f"body heave {name} − {name}(0)", max_designs, color="k", lw=1.5)
+    title = f"{_model(ds)}: body heave and road{_shown_note(ds, max_designs)}"
+    _finish(ax, "body heave [m]", title)
+    if road_ax is None:
+        return ax
     first = _runs(ds, 1)[0][1]
     road = first.road_height
     flat_done = False
@@ -246,21 +261,16 @@ def plot_body_heave(ds: xr.Dataset, ax: Axes | None = None, *,
             if flat_done:
                 continue
             flat = [str(t) for t in road.tire.values if np.allclose(road.sel(tire=t).values, 0.0)]
-            label = f"road under {', '.join(flat)} (flat track)"
+            label = f"under {', '.join(flat)} (flat track)"
             flat_done = True
         else:
-            label = f"road under {_tire(str(tire))}"
-        ax.plot(first.time.values, h, lw=0.9, alpha=0.75, color=_ROAD_COLORS[k % len(_ROAD_COLORS)],
-                label=label)
-    name = _PRETTY.get(heave, heave)
-
-    def rel_heave(s):
-        z = s.q.sel(coordinate=heave).values
-        return z - z[0]
-
-    _overlay(ax, ds, rel_heave, f"body heave {name} − {name}(0)", max_designs, color="k", lw=1.5)
-    title = f"{_model(ds)}: body heave and road{_shown_note(ds, max_designs)}"
-    return _finish(ax, "height [m]", title)
+            label = f"under {_tire(str(tire))}"
+        road_ax.plot(first.time.values, h, lw=0.9, color=_ROAD_COLORS[k % len(_ROAD_COLORS)],
+                     label=label)  # fmt: skip
+    ax.set_xlabel("")  # the road's axes below carries the time axis
+    _finish(road_ax, "road height [m]", legend=False)
+    road_ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize="small")
+    return ax
 
 
 def plot_body_angles(ds: xr.Dataset, fig: Figure | None = None, *,
