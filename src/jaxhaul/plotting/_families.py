@@ -196,8 +196,14 @@ def plot_bound(report: dict, out_dir: Path) -> list[Path]:
     return paths
 
 
-def plot_calibration(result, out_dir: str | Path) -> list[Path]:
-    """Write calibration_fit.png (data and model per output) and calibration_residuals.png."""
+def plot_calibration(result, out_dir: str | Path, units: dict | None = None) -> list[Path]:
+    """Write calibration_fit.png (data and model per output, the σ band of the noise) and
+    calibration_residuals.png. `units`: output and parameter names -> unit, for the labels."""
+    units = units or {}
+
+    def unit(name):
+        return f" [{units[name]}]" if units.get(name) else ""
+
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     n = len(result.outputs)
@@ -216,9 +222,11 @@ def plot_calibration(result, out_dir: str | Path) -> list[Path]:
                 sigma = result.noise[name]
                 for s in (-sigma, sigma):
                     ax.axhline(s, color="0.6", lw=0.8, ls="--")
-            ax.set_ylabel(name if kind == "fit" else f"{name}\ndata − model")
+            ax.set_ylabel(f"{name}{unit(name)}" if kind == "fit"
+                          else f"{name}, data − model\n{unit(name).strip()}")  # fmt: skip
+            ax.grid(alpha=0.3)
         axes[-1].set_xlabel("time [s]")
-        est = ", ".join(f"{k}={v:.4g}" for k, v in result.estimates.items())
+        est = ", ".join(f"{k} = {v:.4g}{unit(k)}" for k, v in result.estimates.items())
         fig.suptitle(f"calibration {kind}: {est}", fontsize=9)
         path = out_dir / f"calibration_{kind}.png"
         fig.savefig(path, dpi=110)

@@ -24,7 +24,7 @@ def plot_turn(report: dict, directory: Path) -> list[Path]:
     groups: dict = {}
     for i in range(n):
         groups.setdefault((mem["preset"][i], mem["load"][i], mem["speed"][i]), []).append(i)
-    fig = Figure(figsize=(10.0, 4.2), layout="constrained")
+    fig = Figure(figsize=(10.0, 4.8), layout="constrained")
     ax_r, ax_o = fig.subplots(1, 2)
     for k, ((name, load, speed), idx) in enumerate(groups.items()):
         idx = sorted(idx, key=lambda i: mem[angle][i])
@@ -40,15 +40,18 @@ def plot_turn(report: dict, directory: Path) -> list[Path]:
         if "offtracking_kinematic_m" in report:
             ax_o.plot(x, _nan(report["offtracking_kinematic_m"][i] for i in idx), ":",
                       color=color)  # fmt: skip
-    ax_r.set_yscale("log")
     ax_r.set_xlabel(f"{angle.removesuffix('_deg')} angle [deg]")
     ax_r.set_ylabel("axle path radius [m]")
+    ax_r.set_title("front (solid, circles) and rear (dashed) axle", fontsize=8)
     ax_o.set_xlabel(f"{angle.removesuffix('_deg')} angle [deg]")
-    ax_o.set_ylabel("off-tracking, front - rear axle radius [m] (dotted: no slip)")
+    ax_o.set_ylabel("off-tracking [m]")
+    ax_o.set_title("front minus rear axle radius (dotted: low-speed kinematics, no slip)",
+                   fontsize=8)  # fmt: skip
     for ax in (ax_r, ax_o):
         ax.grid(alpha=0.3)
-    ax_r.legend(fontsize=6, ncol=2)
-    ax_o.legend(fontsize=6)
+    handles, labels = ax_o.get_legend_handles_labels()  # one entry per member
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(3, len(labels)),
+               fontsize=7)  # fmt: skip
     paths = [directory / "turn_radii.png"]
     fig.savefig(paths[0], dpi=120)
     if "swept_width_m" in report:
