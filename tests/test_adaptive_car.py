@@ -1,6 +1,10 @@
-"""The seed-002 car: drivetrain through the no-slip multipliers, constraints, static loads."""
+"""The seed-002 car: drivetrain through the clutch and gearbox multipliers, friction-limited
+contact (a wheel in the air feels no road force, wheelspin against its closed form, the energy
+balance with the slip dissipation), constraints, static loads."""
 
 import dataclasses
+import json
+import functools
 
 import equinox as eqx
 import jax
@@ -13,7 +17,7 @@ import jaxhaul as jh
 from jaxhaul._mechanics.constraints import constraint_residual
 from jaxhaul._simulate.car import car_initial_state, simulate_car
 from jaxhaul._vehicle.adaptive_car import (
-    AdaptiveCar, AdaptiveCarSystem, ENGINE_RPM, ENGINE_TORQUE,
+    AdaptiveCar, AdaptiveCarSystem, ENGINE_RPM, ENGINE_TORQUE, SIGN_WIDTH,
 )  # fmt: skip
 from jaxhaul._vehicle.base import AIR_DENSITY
 
@@ -68,13 +72,14 @@ def test_constant_throttle_accelerates_toward_the_speed_where_traction_equals_re
     assert abs(accelerations[1]) < 1e-4  # v*: traction equals resistance
 
 
-def _simulate_on_a_bump(road, speed, throttle):
+def _simulate_on_a_bump(road, speed, throttle, car=CAR):
     """simulate_car for 3 s with speed and throttle as arrays (traced, not static): the bump
-    tests below differ in those and in the bump's numbers only, so they share one compile."""
-    return simulate_car(CAR, road, jnp.asarray(speed), jnp.asarray(throttle), duration=3.0)
+    tests below differ in those, the car's numbers and the bump's numbers only, so they share
+    one compile (a flat road is a bump of height 0)."""
+    return simulate_car(car, road, jnp.asarray(speed), jnp.asarray(throttle), duration=3.0)
 
 
-def test_constraints_hold_along_the_run_and_the_rear_multiplier_is_rolling_resistance():
+def test_constraints_hold_along_the_run_and_the_rear_tire_force_is_rolling_resistance():
     road = jh.make_road(jh.CosineBump(0.03, 1.0, 10.0))
     sol = _simulate_on_a_bump(road, 15.0, 0.2)
     assert int(sol.status) == 0
@@ -82,14 +87,139 @@ def test_constraints_hold_along_the_run_and_the_rear_multiplier_is_rolling_resis
     # jitted: one compile, not op-by-op dispatch of the vmapped residual
     residuals = jax.jit(jax.vmap(lambda t, q, qd: constraint_residual(system, t, q, qd)))(
         sol.ts, sol.q, sol.qd)  # fmt: skip
-    # no slip and the locked clutch/gear hold to the solver's tolerance (rtol 1e-8 of ~50 rad/s)
-    assert float(jnp.max(jnp.abs(residuals))) < 1e-6
+    # the locked clutch/gear hold to the solver's tolerance (rtol 1e-8 of ~300 rad/s)
+    assert float(jnp.max(jnp.abs(residuals))) < 1e-5
     angles = sol.q[:, 6] - sol.q[:, 5], sol.q[:, 7] - CAR.i_k * sol.q[:, 8]
     assert max(float(jnp.max(jnp.abs(a))) for a in angles) < 1e-8  # Baumgarte: no drift [rad]
-    # rear wheels: the multiplier is the tangential road force, -(f N + J_k2 a / r²)
-    a = sol.qdd[:, 0]
-    rear = -(CAR.f_roll * sol.normal_force[:, 1] + CAR.J_k2 * a / CAR.r**2)
-    np.testing.assert_allclose(sol.multipliers[:, 1], rear, rtol=0, atol=1e-6)  # N
+    # rear wheels (rolling, not driven): the road's force is what turns them against rolling
+    # resistance, F_x = -(f N tanh(phi'/w) + J_k2 phi'' / r), the rear patch's equation. Equal
+    # to rounding: forces of ~1e4 N through ~100 operations, 1e4 x 1e-16 x 100 = 1e-10 N
+    phi_d, phi_dd = sol.qd[:, 11], sol.qdd[:, 11]
+    rear = -(CAR.f_roll * sol.normal_force[:, 1] * jnp.tanh(phi_d / SIGN_WIDTH)
+             + CAR.J_k2 * phi_dd / CAR.r)  # fmt: skip
+    np.testing.assert_allclose(sol.longitudinal_force[:, 1], rear, rtol=0, atol=1e-6)  # N
+    # and they creep, not stick: the road pulls a tread back (F_x < 0) only where it slides
+    # forward over the road (v_s < 0), and the other way round; the law is odd in the slip
+    slip = CAR.r * phi_d - sol.speed
+    assert bool(jnp.all(slip * sol.longitudinal_force[:, 1] >= 0.0))
+    assert float(jnp.max(jnp.abs(slip))) > 0.0
+
+
+def test_over_a_high_bump_the_airborne_wheel_feels_no_road_force_and_friction_bounds_it():
+    # the contract's case: a 0.12 m x 0.5 m bump at 20 m/s lifts the front wheel
+    road = jh.make_road(jh.CosineBump(0.12, 0.5, 5.0))
+    sol = _simulate_on_a_bump(road, 20.0, 0.1)
+    assert int(sol.status) == 0
+    normal, fx = np.asarray(sol.normal_force), np.asarray(sol.longitudinal_force)
+    assert normal.min() == 0.0 and np.all(normal >= 0.0)  # separation, and no pull
+    air = normal[:, 0] == 0.0
+    assert air.sum() >= 2  # the front wheel airborne over several samples
+    # F_x = mu N tanh(.), |tanh| <= 1: |F_x| <= mu N at every saved time, exactly in floats
+    # (the product (mu N) t with |t| <= 1 rounds to at most mu N), and F_x = 0 where N = 0
+    assert np.all(np.abs(fx) <= float(CAR.mu_road) * normal)
+    assert np.all(fx[air, 0] == 0.0)
+    # in the air the tread spins free of the road: only the tire's torsion turns it,
+    # J_N1 phi_N1'' = C_phi1 (phi_k1 - phi_N1) (the seed's no-slip constraint would have held
+    # it to the road with a force of the constraint's making); equal to rounding, torques of
+    # ~1e3 N m through a few operations: 1e3 x 1e-16 x 10 = 1e-12 N m, allowed 1e-8 N m
+    q, qdd = np.asarray(sol.q), np.asarray(sol.qdd)
+    torsion = float(CAR.C_phi1) * (q[air, 9] - q[air, 10])
+    np.testing.assert_allclose(float(CAR.J_N1) * qdd[air, 10], torsion, rtol=0, atol=1e-8)
+
+
+@functools.cache
+def _spin():
+    """A wheelspin run: full throttle on ice (mu_road 0.1) from 20 m/s on a flat road (a bump
+    of height 0: the compile of the bump tests); run once for the two tests below."""
+    car = dataclasses.replace(CAR, mu_road=0.1)
+    return car, _simulate_on_a_bump(jh.make_road(jh.CosineBump(0.0, 0.5, 5.0)), 20.0, 1.0, car)
+
+
+def test_wheelspin_accelerates_the_car_as_the_sliding_friction_closed_form():
+    car, sol = _spin()
+    assert int(sol.status) == 0
+    ts, v = np.asarray(sol.ts), np.asarray(sol.speed)
+    normal, fx = np.asarray(sol.normal_force), np.asarray(sol.longitudinal_force)
+    r, mu = float(car.r), float(car.mu_road)
+    slip = r * np.asarray(sol.qd[:, 10]) - v
+    later = ts >= 0.1
+    # the premise: the front wheel spins (slip > 5 m/s, slip ratio > 0.25), so tanh(15 κ / mu)
+    # = 1 to 1e-30 and F_x1 = mu N1; on a flat road N is the static load throughout
+    assert np.min(slip[later]) > 5.0
+    np.testing.assert_allclose(fx[later, 0], mu * normal[later, 0], rtol=1e-12)
+    n1, n2 = normal[0]
+    # closed form: (M + J_k2 / r²) v' = mu N1 - f N2 - ½ ρ C_d A v² (the rear wheels roll, so
+    # their inertia rides on X; the front tread's rolling resistance acts on the spinning wheel,
+    # not on the car), v(t) = sqrt(A/B) tanh(sqrt(AB)(t - t0) + atanh(v0 sqrt(B/A)))
+    m_e = _total_mass(car) + float(car.J_k2) / r**2
+    a = (mu * n1 - float(car.f_roll) * n2) / m_e
+    b = 0.5 * AIR_DENSITY * float(car.drag_area) / m_e
+    k0 = int(np.argmax(later))
+    v_closed = np.sqrt(a / b) * np.tanh(np.sqrt(a * b) * (ts[later] - ts[k0])
+                                        + np.arctanh(v[k0] * np.sqrt(b / a)))  # fmt: skip
+    # what the closed form leaves out: the rear wheels' creep, whose change Δv_s2 carries a
+    # momentum J_k2 Δv_s2 / r² (so an error of that over m_e in v), and the run's error,
+    # rtol 1e-8 x 20 m/s, with a factor 10 for its accumulation over the steps
+    rear_slip = r * np.asarray(sol.qd[later, 11]) - v[later]
+    allowed = float(car.J_k2) * np.ptp(rear_slip) / r**2 / m_e + 10 * 1e-8 * 21.0
+    np.testing.assert_allclose(v[later], v_closed, rtol=0, atol=allowed)
+    assert v[-1] - v[0] > 0.5  # it does accelerate: about 0.43 m/s² on ice
+
+
+def test_the_energy_balance_holds_with_the_slip_dissipation():
+    # E(t) - E(0) = W_engine - W_dissipated, each loss written out here from the model's
+    # statement (not from its generalized forces), the tire slip's F_x v_s among them
+    from jaxhaul._simulate.car import BAUMGARTE
+    from jaxhaul._mechanics.constraints import constrained_normal_form
+    from jaxhaul._simulate.integrate import solve_end_state
+
+    car, sol = _spin()
+    road = jh.make_road(jh.CosineBump(0.0, 0.5, 5.0))
+    system = AdaptiveCarSystem(car, road, 1.0)
+    field = constrained_normal_form(system, baumgarte=BAUMGARTE)
+    c = car
+    sign = lambda v: jnp.tanh(v / SIGN_WIDTH)  # noqa: E731
+
+    def powers(t, x):
+        """[W]: the engine's, the losses but slip, the tires' slip F_x v_s."""
+        q, qd = x[:12], x[12:]
+        engine = c.engine_torque(qd[5], 1.0) * qd[5]
+        susp, tire = system.damper_powers(t, q, qd)
+        normal = system.normal_forces(t, q, qd)
+        losses = (jnp.sum(susp) + jnp.sum(tire)
+                  + c.K_TP1 * (qd[6] - qd[7]) ** 2 + c.K_TP2 * (qd[8] - qd[9]) ** 2
+                  + c.M_tr1 * sign(qd[5]) * qd[5] + c.M_tr2 * sign(qd[8]) * qd[8]
+                  + c.f_roll * c.r * (normal[0] * sign(qd[10]) * qd[10]
+                                      + normal[1] * sign(qd[11]) * qd[11])
+                  + 0.5 * AIR_DENSITY * c.drag_area * jnp.abs(qd[0]) ** 3)  # fmt: skip
+        return jnp.stack([engine, losses, jnp.sum(system.slip_powers(t, q, qd))])
+
+    @jax.jit
+    def works(ts, xs):
+        def one(t0, t1, x0):
+            rhs = lambda t, y: jnp.concatenate([field(t, y[:24]), powers(t, y[:24])])  # noqa: E731
+            y1, _ = solve_end_state(rhs, t0, t1, jnp.concatenate([x0, jnp.zeros(3)]),
+                                    rtol=1e-11, atol=1e-11, max_steps=16_384)  # fmt: skip
+            return y1[24:]
+
+        return jax.vmap(one)(ts[:-1], ts[1:], xs[:-1])
+
+    every = slice(None, None, 20)  # 0.2 s intervals
+    ts = sol.ts[every]
+    xs = jnp.concatenate([sol.q, sol.qd], axis=1)[every]
+    w = np.concatenate([np.zeros((1, 3)), np.cumsum(np.asarray(works(ts, xs)), axis=0)])
+    energy = jax.vmap(lambda t, x: system.kinetic_energy(t, x[:12], x[12:])
+                      + system.potential_energy(t, x[:12]))(ts, xs)  # fmt: skip
+    delta = np.asarray(energy - energy[0])
+    residual = delta - (w[:, 0] - w[:, 1] - w[:, 2])
+    # the residual is the run's own error in E: its rtol 1e-8 (atol 1e-9) on states whose
+    # energy is ~3e5 J, so ~3e-3 J per step-error budget; 1e-6 of the energy scale (the largest
+    # of |ΔE|, W_engine, W_dissipated) covers it as jaxhaul.testing's energy balance does
+    scale = max(np.max(np.abs(delta)), np.max(np.abs(w)))
+    assert np.max(np.abs(residual)) <= 1e-6 * scale, (residual, scale)
+    # the slip's share: mu N1 v_s, some 900 N at 5-24 m/s over 3 s, tens of kJ, so the books
+    # would not balance without it by far more than the allowance
+    assert w[-1, 2] > 1e4 and w[-1, 2] > 1e3 * 1e-6 * scale
 
 
 def test_static_axle_loads_are_the_lever_rule():
@@ -101,15 +231,6 @@ def test_static_axle_loads_are_the_lever_rule():
     front = (float(CAR.M_p) * float(CAR.L2) / L + float(CAR.M1)) * G
     rear = (float(CAR.M_p) * float(CAR.L1) / L + float(CAR.M2)) * G
     np.testing.assert_allclose(normal, [front, rear], rtol=1e-10)
-
-
-def test_wheel_leaves_the_road_over_a_high_bump_and_its_normal_force_is_zero():
-    road = jh.make_road(jh.CosineBump(0.12, 0.5, 5.0))
-    sol = _simulate_on_a_bump(road, 20.0, 0.1)
-    assert int(sol.status) == 0
-    normal = np.asarray(sol.normal_force)
-    assert normal.min() == 0.0 and np.all(normal >= 0.0)  # separation, and no pull
-    assert np.sum(normal[:, 0] == 0.0) >= 2  # front wheel airborne over several samples
 
 
 # Gradients by forward mode (two directions: i_k and c_s1), rtol 1e-12 / atol 1e-14 so that one
@@ -248,6 +369,13 @@ def test_cli_simulates_and_sweeps_the_car_over_a_bump(tmp_path):
     reach = (5.0 - float(CAR.L1)) / 20.0
     assert reach < float(ds["liftoff_onset"]) < 1.0
     assert np.all(np.isfinite(ds["multipliers"].values))
+    # the contract's friction-limited contact: the road force along it, per tire, in N; 0 in
+    # the air, and at most mu_road N everywhere (as the run's own test above, here in the file)
+    fx, normal = ds["tire_longitudinal_force"], ds["tire_force"]
+    assert fx.dims == ("time", "tire") and fx.attrs["units"] == "N"
+    assert bool((fx.values[normal.values == 0.0] == 0.0).all())
+    assert bool((np.abs(fx.values) <= float(CAR.mu_road) * normal.values).all())
+    assert json.loads(ds.attrs["vehicle_parameters"])["mu_road"] == 0.8
     # the intervals add up to the time off the ground (each to within one save interval)
     durations = ds["separation_end"].values - ds["separation_start"].values
     assert durations.size == int(ds["liftoff_count"])

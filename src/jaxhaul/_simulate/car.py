@@ -24,16 +24,18 @@ BAUMGARTE = (20.0, 20.0)  # [1/s]: drift control of the clutch and gearbox angle
 
 class CarSolution(eqx.Module):
     """A car run at the save times: `q`, `qd`, `qdd` (n_time, 12) in `coordinate_names` order,
-    `multipliers` (n_time, 4) [N, N, N m, N m] for (slip_N1, slip_N2, clutch, gearbox),
-    `normal_force` (n_time, 2) [N] front and rear (0 when a wheel has left the road),
+    `multipliers` (n_time, 2) [N m] for (clutch, gearbox), `normal_force` (n_time, 2) [N] front
+    and rear (0 when a wheel has left the road), `longitudinal_force` (n_time, 2) [N] of the
+    road on the tires along it (+ forward; 0 when a wheel has left the road),
     `suspension_compression` (n_time, 2) [m], `speed` [m/s], `status`, `num_steps`."""
 
     ts: Float[Array, " n_time"]
     q: Float[Array, "n_time 12"]
     qd: Float[Array, "n_time 12"]
     qdd: Float[Array, "n_time 12"]
-    multipliers: Float[Array, "n_time 4"]
+    multipliers: Float[Array, "n_time 2"]
     normal_force: Float[Array, "n_time 2"]
+    longitudinal_force: Float[Array, "n_time 2"]
     suspension_compression: Float[Array, "n_time 2"]
     speed: Float[Array, " n_time"]
     status: Int[Array, ""]
@@ -41,7 +43,7 @@ class CarSolution(eqx.Module):
 
 
 def car_initial_state(car: AdaptiveCar, road: Road, speed, *, throw: bool = True):
-    """(x0, ok): rolling at `speed` [m/s] with every rotation consistent with it (no slip,
+    """(x0, ok): rolling at `speed` [m/s] with every rotation consistent with it (no slip yet,
     clutch locked, gear engaged), the driveline untwisted, and the body in static equilibrium
     on the road at X = 0 (bilateral tires first, then the car's own contact)."""
     v = jnp.asarray(speed, dtype=float)
@@ -79,7 +81,7 @@ def simulate_car(
 ) -> CarSolution:
     """The car from `speed` [m/s] at constant `throttle` on `road` for `duration` [s].
 
-    The constraints (no slip, clutch, gearbox) are solved with the equations at every stage;
+    The constraints (clutch, gearbox) are solved with the equations at every stage;
     the clutch and gearbox angles get Baumgarte drift control (`BAUMGARTE`). jit-, vmap- and
     grad-safe; failures in `status`. `speed` and `throttle` are traced (runs that differ in them
     share one compiled program); `duration` and `save_every` set the save grid (static)."""
@@ -102,12 +104,13 @@ def _simulate_car(car, road, speed, throttle, duration, save_every, settings) ->
     q, qd = xs[:, :12], xs[:, 12:]
     qdd, lam = jax.vmap(field.accelerations)(ts, xs)
     normal = jax.vmap(system.normal_forces)(ts, q, qd)
+    longitudinal = jax.vmap(system.tire_longitudinal_forces)(ts, q, qd)
     s = jax.vmap(car.suspension_compression)(q)
     finite = jnp.all(jnp.isfinite(xs))
     status = jnp.where(ok, jnp.where(sol.result == dfx.RESULTS.successful,
                                      jnp.where(finite, OK, NON_FINITE), sol.result._value),
                        NO_EQUILIBRIUM)  # fmt: skip
-    return CarSolution(ts, q, qd, qdd, lam, normal, s, qd[:, 0], status,
+    return CarSolution(ts, q, qd, qdd, lam, normal, longitudinal, s, qd[:, 0], status,
                        sol.stats["num_accepted_steps"])  # fmt: skip
 
 
@@ -120,7 +123,7 @@ def car_ride_solution(car: AdaptiveCar, road: Road, scenario: Scenario, sol: Car
     suspension_power, tire_power = jax.vmap(system.damper_powers)(sol.ts, sol.q, sol.qd)
     return RideSolution(sol.ts, sol.q, sol.qd, sol.qdd, sol.normal_force, delta, road_height,
                         sol.suspension_compression, suspension_power, tire_power, sol.status,
-                        sol.num_steps, sol.multipliers)  # fmt: skip
+                        sol.num_steps, sol.multipliers, sol.longitudinal_force)  # fmt: skip
 
 
 def simulate_car_ride(

@@ -129,6 +129,10 @@ def to_dataset(
                                 LABELS["constraint"])  # fmt: skip
         data["multipliers"] = var(("time", "constraint"), s.multipliers, "N or N m (by constraint)",
                                   "constraint forces λ along the rows of the constraint matrix")
+    if s.tire_longitudinal_force is not None:  # the seed-002 car's friction-limited contact
+        data["tire_longitudinal_force"] = var(
+            ("time", "tire"), s.tire_longitudinal_force, "N",
+            "force of the road on each tire along the road (> 0 forward)")  # fmt: skip
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({"model": type(vehicle).__name__, "tire_contact": vehicle.tire_contact,
                      "kinematics": vehicle.kinematics, "producer": "jaxhaul",

@@ -94,6 +94,8 @@ class RideSolution(eqx.Module):
     - `status`: 0 ok, else a code (`jaxhaul.status_reason`); `num_steps`: accepted steps.
     - `multipliers` (n_time, n_constraint): the constraint forces λ of a constrained vehicle
       along the rows of its `constraint_matrix` [N, N m]; None without constraints.
+    - `tire_longitudinal_force` (n_time, n_tire) [N]: the road's force on each tire along it
+      (+ forward), for the vehicles that model it (the seed-002 car); None for the others.
     """
 
     ts: Float[Array, " n_time"]
@@ -109,6 +111,7 @@ class RideSolution(eqx.Module):
     status: Int[Array, ""]
     num_steps: Int[Array, ""]
     multipliers: Float[Array, "n_time n_constraint"] | None = None
+    tire_longitudinal_force: Float[Array, "n_time n_tire"] | None = None
 
 
 def ride_field(system: AbstractLagrangianSystem, vehicle, *, check: bool = True):

@@ -1,8 +1,9 @@
 """The seed-002 car: front-wheel drive, drivetrain, no-slip contacts, adaptive suspension.
 
 Planar model after Dubrovskiy et al. (Machines 2021, eq. 1-4; models-adaptive-car.md). Twelve
-coordinates, the ten of the paper and two redundant ones, with four velocity-level constraints
-solved by Lagrange multipliers (`jaxhaul.AbstractConstrainedSystem`):
+coordinates, the ten of the paper and two redundant ones, with two velocity-level constraints
+solved by Lagrange multipliers (`jaxhaul.AbstractConstrainedSystem`) and friction-limited
+contact at the tires:
 
     q = (X, Z, theta, eta1, eta2, phi_dv, phi_sts, phi_kp, phi_g, phi_k1, phi_N1, phi_N2)
 
@@ -14,11 +15,19 @@ solved by Lagrange multipliers (`jaxhaul.AbstractConstrainedSystem`):
 - Redundant: phi_N1 the front tire's tread and contact patch (J_N1), joined to the rim by the
   tire's angular stiffness C_phi1; phi_N2 the rear (rolling) wheels (J_k2).
 
-Constraints (rows of A q' = 0; multipliers in N or N m):
-    no slip at N1: X' − r phi_N1' = 0  (λ: tangential force of the road on the front tires)
-    no slip at N2: X' − r phi_N2' = 0  (rear tires)
+Constraints (rows of A q' = 0; multipliers in N m):
     clutch locked: phi_sts' − phi_dv' = 0
     gearbox:       phi_kp' − i_k phi_g' = 0   (i_k: overall ratio, engine side over wheel side)
+
+Contact along the road (`tire_longitudinal_forces`): a regularised slip law, not the seed's
+no-slip constraint (which held a wheel in the air to the road). With the slip velocity
+v_s = r phi_N' − X' of each tire's contact patch and the slip ratio κ = v_s / sqrt(X'² + v₀²),
+the road pushes each tire forward with F_x = mu_road N tanh(slip_stiffness κ / mu_road): a
+linear brush at small slip (F_x ≈ slip_stiffness N κ), sliding at |F_x| → mu_road N, and
+F_x = 0 exactly when N = 0 (a wheel in the air). Smooth in the state, so gradients are finite;
+its power −F_x v_s ≤ 0 is the slip dissipation. Why not a switched stick/slip constraint: the
+slip law needs no events beyond the tires' contact ones, and a tire does creep (1-2 % at
+cruise traction) rather than stick.
 
 Elements: torsional sections TP1 (phi_sts to phi_kp, C_TP1, K_TP1) and TP2 (phi_g to phi_k1,
 C_TP2, K_TP2); progressive suspension springs with stops and adaptive dampers per axle; dry
@@ -73,6 +82,8 @@ class AdaptiveCar(eqx.Module):
     `f_roll` rolling-resistance coefficient. Drivetrain: `J_dv`, `J_sts`, `J_kp`, `J_g`, `J_k1`,
     `J_N1`, `J_k2` [kg m²], `i_k` overall gear ratio, `C_TP1`, `K_TP1`, `C_TP2`, `K_TP2`
     [N m/rad, N m s/rad], `M_tr1`, `M_tr2` friction torques [N m]. `drag_area` C_d A [m²].
+    Contact along the road: `mu_road` friction coefficient, `slip_stiffness` (F_x / N per unit
+    slip ratio; 15: a passenger-car tire's C_x of about 15 F_z), `slip_speed_floor` [m/s].
     """
 
     # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
@@ -123,6 +134,10 @@ class AdaptiveCar(eqx.Module):
         "M_tr1": ("N m", "transmission friction torque, engine side"),
         "M_tr2": ("N m", "transmission friction torque, wheel side"),
         "drag_area": ("m^2", "aerodynamic drag area C_d A"),
+        "mu_road": ("1", "tire-road friction coefficient (both axles)"),
+        "slip_stiffness": ("1", "longitudinal slip stiffness: F_x / N per unit slip ratio at "
+                                "small slip"),
+        "slip_speed_floor": ("m/s", "v₀ of the slip ratio v_s / sqrt(X'² + v₀²), near rest"),
     }  # fmt: skip
 
     M_p: Float[Array, ""] = eqx.field(converter=_f, default=1350.0)
@@ -166,6 +181,9 @@ class AdaptiveCar(eqx.Module):
     M_tr1: Float[Array, ""] = eqx.field(converter=_f, default=5.0)
     M_tr2: Float[Array, ""] = eqx.field(converter=_f, default=10.0)
     drag_area: Float[Array, ""] = eqx.field(converter=_f, default=0.64)
+    mu_road: Float[Array, ""] = eqx.field(converter=_f, default=0.8)
+    slip_stiffness: Float[Array, ""] = eqx.field(converter=_f, default=15.0)
+    slip_speed_floor: Float[Array, ""] = eqx.field(converter=_f, default=0.5)
     damper_law: str = eqx.field(static=True, default="passive", converter=check_damper_law)
     tire_contact: str = eqx.field(static=True, default="unilateral", converter=check_contact)
 
@@ -173,7 +191,7 @@ class AdaptiveCar(eqx.Module):
         "X", "Z", "theta", "eta1", "eta2", "phi_dv", "phi_sts", "phi_kp", "phi_g", "phi_k1",
         "phi_N1", "phi_N2",
     )  # fmt: skip
-    constraint_names: ClassVar[tuple[str, ...]] = ("slip_N1", "slip_N2", "clutch", "gearbox")
+    constraint_names: ClassVar[tuple[str, ...]] = ("clutch", "gearbox")
     tire_names: ClassVar[tuple[str, ...]] = ("front", "rear")
     suspension_names: ClassVar[tuple[str, ...]] = ("front", "rear")
     coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "m", "m") + ("rad",) * 7
@@ -183,7 +201,8 @@ class AdaptiveCar(eqx.Module):
     def positive_parameters(self):
         """Parameters that must be > 0 (masses, inertias, lengths, tire stiffness, gear ratio)."""
         names = ("M_p", "J_theta", "M1", "M2", "L1", "L2", "r", "k_t1", "k_t2", "J_dv", "J_sts",
-                 "J_kp", "J_g", "J_k1", "J_N1", "J_k2", "i_k", "control_width")  # fmt: skip
+                 "J_kp", "J_g", "J_k1", "J_N1", "J_k2", "i_k", "control_width", "mu_road",
+                 "slip_stiffness", "slip_speed_floor")  # fmt: skip
         return {n: getattr(self, n) for n in names}
 
     def engine_torque(self, speed, throttle):
@@ -296,6 +315,24 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         k_t, c_t = self._rates()
         return tire_force(delta, rate, k_t, c_t, self.car.tire_contact, self.contact_mode)
 
+    def slip_velocities(self, q, qd):
+        """v_s = r phi_N' − X' [m/s] of the front and rear contact patches (> 0: the tread
+        moves backwards over the road, as a driven wheel creeps)."""
+        return self.car.r * jnp.stack([qd[10], qd[11]]) - qd[0]
+
+    def tire_longitudinal_forces(self, t, q, qd):
+        """F_x [N] of the road on the front and rear tires along the road (+ forward):
+        mu_road N tanh(slip_stiffness κ / mu_road), κ = v_s / sqrt(X'² + v₀²) (module
+        docstring); |F_x| < mu_road N, and 0 where N = 0."""
+        c = self.car
+        kappa = self.slip_velocities(q, qd) / jnp.sqrt(qd[0] ** 2 + c.slip_speed_floor**2)
+        normal = self.normal_forces(t, q, qd)
+        return c.mu_road * normal * jnp.tanh(c.slip_stiffness * kappa / c.mu_road)
+
+    def slip_powers(self, t, q, qd):
+        """Power dissipated by slip at the front and rear tires [W]: F_x v_s (≥ 0)."""
+        return self.tire_longitudinal_forces(t, q, qd) * self.slip_velocities(q, qd)
+
     def suspension_forces(self, q, qd, s_rate):
         """Adaptive part of the dampers (above c_si) and dry friction, per axle [N] (> 0 resisting
         compression), at suspension rates `s_rate` [m/s]."""
@@ -341,21 +378,19 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         torques = jnp.zeros_like(q)
         torques = torques.at[5].set(c.engine_torque(qd[5], self.throttle) - c.M_tr1 * sign(qd[5]))
         torques = torques.at[8].set(-c.M_tr2 * sign(qd[8]))
-        torques = torques.at[10].set(-c.f_roll * normal[0] * c.r * sign(qd[10]))
-        torques = torques.at[11].set(-c.f_roll * normal[1] * c.r * sign(qd[11]))
+        # the road's pull on each tire: forward on X, against the patch's rotation
+        traction = self.tire_longitudinal_forces(t, q, qd)
+        torques = torques.at[10].set(-c.f_roll * normal[0] * c.r * sign(qd[10]) - c.r * traction[0])
+        torques = torques.at[11].set(-c.f_roll * normal[1] * c.r * sign(qd[11]) - c.r * traction[1])
         drag = 0.5 * AIR_DENSITY * c.drag_area * qd[0] * jnp.abs(qd[0])
-        return Q + torques.at[0].add(-drag)
+        return Q + torques.at[0].add(jnp.sum(traction) - drag)
 
     def constraint_matrix(self, t, q):
         c = self.car
-        A = jnp.zeros((4, 12), dtype=q.dtype)
-        A = A.at[0, 0].set(1.0).at[0, 10].set(-c.r)
-        A = A.at[1, 0].set(1.0).at[1, 11].set(-c.r)
-        A = A.at[2, 6].set(1.0).at[2, 5].set(-1.0)
-        return A.at[3, 7].set(1.0).at[3, 8].set(-c.i_k)
+        A = jnp.zeros((2, 12), dtype=q.dtype)
+        A = A.at[0, 6].set(1.0).at[0, 5].set(-1.0)
+        return A.at[1, 7].set(1.0).at[1, 8].set(-c.i_k)
 
     def constraint_position(self, t, q):
-        c = self.car
         # the clutch and gearbox constraints are holonomic (angles from 0 together)
-        return jnp.stack([jnp.zeros_like(q[0]), jnp.zeros_like(q[0]), q[6] - q[5],
-                          q[7] - c.i_k * q[8]])  # fmt: skip
+        return jnp.stack([q[6] - q[5], q[7] - self.car.i_k * q[8]])
