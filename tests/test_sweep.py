@@ -258,8 +258,9 @@ def test_bad_designs_are_flagged_and_the_good_ones_bit_identical():
         assert np.all(np.isnan(ds[name].values[list(bad)]))  # failed designs: no metrics
     assert np.all(np.isnan(ds["q"].values[[1, 4, 5]]))  # invalid designs were not simulated
     assert list(ds.num_steps.values[[1, 4, 5]]) == [0, 0, 0]
-    for name in ds.data_vars:
-        np.testing.assert_array_equal(ds[name].values[good], alone[name].values, err_msg=name)
+    for name in ds.data_vars:  # the checksum is the chunk's, which the bad designs share
+        if name != "checksum":
+            np.testing.assert_array_equal(ds[name].values[good], alone[name].values, err_msg=name)
 
 
 def test_non_finite_results_of_an_ok_solve_are_flagged(monkeypatch):
@@ -318,6 +319,39 @@ def test_file_resumes_without_recomputing_and_equals_an_uninterrupted_run(tmp_pa
     assert not (tmp_path / ".sweep.nc.partial").exists()
     with run_sweep(config, out, progress=False) as again:  # complete: nothing to do
         assert solved == [4] and again.load().identical(reference)
+
+
+def test_a_damaged_file_is_not_trusted_on_resume(tmp_path, monkeypatch, capsys):
+    # a complete file whose values changed on disk (one metric of design 5, in the second
+    # chunk of 4): the status says done, the chunk's checksum says otherwise, so that chunk
+    # alone is solved again and the file equals an untouched run
+    import netCDF4
+
+    config = parse_sweep_config(_config(GRID))
+    out = tmp_path / "sweep.nc"
+    with run_sweep(config, out, chunk_size=4, progress=False) as ds:
+        reference = ds.load()
+    assert len(set(reference.checksum.values[:4])) == 1  # one checksum per chunk
+    with netCDF4.Dataset(out, "a") as nc:
+        nc.variables["body_acc_rms"][5] = 123.0
+    solved = []
+    real_solve = sweep_run.solve_chunk
+
+    def counting(base, names, values, *args):
+        solved.append(len(values))
+        return real_solve(base, names, values, *args)
+
+    monkeypatch.setattr(sweep_run, "solve_chunk", counting)
+    with run_sweep(config, out, progress=False) as resumed:
+        assert solved == [4] and resumed.load().identical(reference)
+    err = capsys.readouterr().err
+    assert "4 design(s) in 1 chunk(s) (from design 4) no longer read back as written" in err
+    # a file cut short cannot be read back whole: refused, never taken as complete
+    data = out.read_bytes()
+    out.write_bytes(data[: len(data) // 2])
+    with pytest.raises(jh.ConfigError, match=r"sweep.nc (exists and is not a readable netCDF "
+                                             r"file|cannot be read back whole).*--restart"):
+        run_sweep(config, out, progress=False)
 
 
 def test_config_change_against_a_file_is_refused_unless_restart(tmp_path):

@@ -30,7 +30,7 @@ from .config import (
 )
 from .identity import canonical_json, changed_sections, config_hash, design_hash, sweep_identity
 from .schema import make_layout, PENDING
-from .storage import FileStore, MemoryStore, read_state
+from .storage import FileStore, MemoryStore, read_state, verify_chunks
 from .validate import invalid_reasons
 
 # Memory for one chunk's saved outputs and solver buffers. A constant, not the machine's free
@@ -174,10 +174,34 @@ def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_s
                          histories, file_attrs)  # fmt: skip
     if path is None:
         store = MemoryStore(layout)
+    elif resume:
+        store = FileStore(path, layout, _damaged(path, layout, size, n))
     else:
-        store = FileStore(path, layout) if resume else FileStore.create(path, layout)
+        store = FileStore.create(path, layout)
     _run_chunks(run, table, store, size, histories, progress, client)
     return store.dataset()
+
+
+def _damaged(path: Path, layout, size: int, n: int) -> np.ndarray:
+    """Designs of an existing result file to solve again: those of every chunk marked done
+    whose values no longer match their checksum (`storage.verify_chunks`). A file that cannot
+    be read whole, or has no checksums, is refused."""
+    done = read_state(path)[1] != PENDING
+    try:
+        bad = verify_chunks(path, layout, size, done)
+    except KeyError as e:
+        raise _refuse(path, "has no checksums to verify its designs by (written by an earlier "
+                            "jaxhaul)") from e  # fmt: skip
+    except (OSError, RuntimeError, IndexError, ValueError) as e:
+        raise _refuse(path, f"cannot be read back whole ({type(e).__name__}: {e})") from e
+    redo = np.zeros(n, dtype=bool)
+    for start in bad:
+        redo[start : start + size] = True
+    if bad:
+        print(f"warning: {path}: {int(redo.sum())} design(s) in {len(bad)} chunk(s) (from "
+              f"design {bad[0]}) no longer read back as written (checksum): solving them "
+              f"again", file=sys.stderr)  # fmt: skip
+    return redo
 
 
 def _refuse(path: Path, why: str) -> ConfigError:

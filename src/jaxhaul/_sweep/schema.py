@@ -68,6 +68,9 @@ def make_layout(
         Field("reason", ("design",), "str", PENDING_REASON,
               {"units": "1", "long_name": "why a design failed"}),
         Field("num_steps", ("design",), "int64", 0, LABELS["num_steps"]),
+        Field("checksum", ("design",), "int64", 0,
+              {"units": "1", "long_name": "CRC-32 of the design's chunk as stored (checked on "
+                                          "resume; 0: not run yet)"}),
     ]  # fmt: skip
     for name in METRIC_NAMES:
         fields.append(Field(name, ("design",), "float64", np.nan, metric_attributes(name)))

@@ -6,10 +6,15 @@ the copy (netCDF4, append mode), the copy is flushed to disk and `os.replace`d o
 A kill at any moment (kill -9 included) leaves the output as it was after the last finished
 chunk: a chunk is in the file whole or not at all. Each chunk costs a copy of the file, so with
 large time histories prefer large chunks. Memory holds one chunk, never the whole sweep.
+
+Every chunk's rows carry a CRC-32 of the chunk's stored values (`checksum`, per design: its
+chunk's), so a resume checks that what the file says is done still reads back as written
+(`verify_chunks`) instead of trusting the status alone.
 """
 
 import os
 import shutil
+import zlib
 from pathlib import Path
 
 import netCDF4
@@ -18,6 +23,50 @@ import xarray as xr
 
 from .._simulate.dataset import LABELS
 from .schema import Field, Layout, PENDING
+
+
+CHECKSUM = "checksum"
+
+
+def chunk_checksum(layout: Layout, chunk: dict[str, np.ndarray]) -> int:
+    """CRC-32 of a chunk's values in their stored types, variable by variable in layout order
+    (text as UTF-8, each entry ended by a NUL)."""
+    crc = 0
+    for f in layout.fields:
+        if f.name == CHECKSUM or f.name not in chunk:
+            continue
+        values = chunk[f.name]
+        if f.dtype == "str":
+            data = "\0".join(str(v) for v in np.asarray(values).ravel()).encode() + b"\0"
+        else:
+            data = np.ascontiguousarray(np.asarray(values, dtype=f.dtype)).tobytes()
+        crc = zlib.crc32(data, zlib.crc32(f.name.encode(), crc))
+    return crc
+
+
+def _with_checksum(layout: Layout, chunk: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    n = len(next(iter(chunk.values())))
+    return chunk | {CHECKSUM: np.full(n, chunk_checksum(layout, chunk), dtype=np.int64)}
+
+
+def verify_chunks(path: Path, layout: Layout, size: int, done: np.ndarray) -> list[int]:
+    """The first design of every chunk of `path` marked done whose stored values no longer
+    give its checksum (damaged on disk); OSError if the file cannot be read, KeyError if it
+    has no checksums (written by an earlier jaxhaul)."""
+    bad = []
+    names = [f.name for f in layout.fields if f.name != CHECKSUM]
+    with netCDF4.Dataset(path, "r") as nc:
+        nc.set_auto_mask(False)
+        if CHECKSUM not in nc.variables:
+            raise KeyError(CHECKSUM)
+        stored = np.asarray(nc.variables[CHECKSUM][:])
+        for start in range(0, len(done), size):
+            if not done[start : start + size].all():
+                continue
+            chunk = {n: nc.variables[n][start : start + size] for n in names}
+            if chunk_checksum(layout, chunk) != int(stored[start]):
+                bad.append(start)
+    return bad
 
 
 def _coordinates_attr(layout: Layout) -> str:
@@ -35,7 +84,7 @@ class MemoryStore:
         return self.arrays["status"] != PENDING
 
     def write(self, start: int, chunk: dict[str, np.ndarray]) -> None:
-        for name, values in chunk.items():
+        for name, values in _with_checksum(self.layout, chunk).items():
             self.arrays[name][start : start + len(values)] = values
 
     def dataset(self) -> xr.Dataset:
@@ -107,9 +156,10 @@ def _define(nc, layout: Layout) -> None:
 class FileStore:
     """Results in a netCDF file (engine netCDF4), updated atomically chunk by chunk."""
 
-    def __init__(self, path: Path, layout: Layout):
+    def __init__(self, path: Path, layout: Layout, redo: np.ndarray | None = None):
         self.path = path
         self.layout = layout
+        self.redo = redo  # designs to solve again although their status says done
 
     @classmethod
     def create(cls, path: Path, layout: Layout) -> "FileStore":
@@ -122,13 +172,16 @@ class FileStore:
         return cls(path, layout)
 
     def done(self) -> np.ndarray:
-        return read_state(self.path)[1] != PENDING
+        done = read_state(self.path)[1] != PENDING
+        return done if self.redo is None else done & ~self.redo
 
     def write(self, start: int, chunk: dict[str, np.ndarray]) -> None:
+        if self.redo is not None:
+            self.redo[start : start + len(chunk["status"])] = False
         tmp = _temporary(self.path)
         shutil.copyfile(self.path, tmp)
         with netCDF4.Dataset(tmp, "a") as nc:
-            for name, values in chunk.items():
+            for name, values in _with_checksum(self.layout, chunk).items():
                 nc.variables[name][start : start + len(values)] = values
         _replace(tmp, self.path)
 
