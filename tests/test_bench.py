@@ -19,7 +19,7 @@ from jaxhaul._config.bench import parse_bench_config
 from jaxhaul._config import ConfigError
 from jaxhaul._vehicle.quarter_bench import QuarterBench
 
-from .helpers import finite_difference_grad
+from .helpers import cf_label_problems, finite_difference_grad
 from .helpers_solver_bounds import fd_allowance, global_error
 
 CAR = QuarterBench(c_t=200.0)  # tire damping on: force and R > R0 criteria differ slightly
@@ -277,8 +277,17 @@ def test_cli_prints_the_contract_json(tmp_path, capsys, sweep):
         '[vehicle]\nmodel = "quarter-bench"\n[scenario]\namplitude = 0.05\n'
         f"frequencies = {{ range = [{SWEEP_RANGE[0]}, {SWEEP_RANGE[1]}], points = {SWEEP_POINTS} }}\n"
     )
-    assert main(["bench", str(config), "--json", "--plot", str(tmp_path / "plots")]) == 0
+    out = tmp_path / "bench.nc"
+    assert main(["bench", str(config), "--json", "--plot", str(tmp_path / "plots"),
+                 "--out", str(out)]) == 0  # fmt: skip
     report = json.loads(capsys.readouterr().out)
+    import xarray as xr
+
+    with xr.open_dataset(out) as ds:  # the netCDF form: the outputs over the frequencies
+        assert cf_label_problems(ds) == []
+        np.testing.assert_array_equal(ds.frequency.values, report["frequencies_hz"])
+        np.testing.assert_array_equal(ds.min_force_ratio.values, report["min_force_ratio"])
+        assert float(ds.onset_hz) == report["onset_hz"] and ds.onset_hz.attrs["units"] == "Hz"
     for key in ("frequencies_hz", "min_force_ratio", "separated_fraction", "body_acc_amplitude",
                 "body_disp_amplitude", "onset_hz"):  # fmt: skip
         assert key in report

@@ -218,8 +218,17 @@ def test_sum_road_parts_on_their_own_tracks():
 def test_cli_modes_json_is_the_contract_object(tmp_path, capsys):
     config = {"vehicle": {"model": "planar-dump-truck"}, "road": {"type": "flat", "grade": 0.07},
               "scenario": {"speed": 6.0}}  # fmt: skip
-    assert main(["modes", _write(tmp_path, config), "--json"]) == 0
+    out = tmp_path / "modes.nc"
+    assert main(["modes", _write(tmp_path, config), "--json", "--out", str(out)]) == 0
     report = json.loads(capsys.readouterr().out)
+    # the netCDF form: the modes over a dim, the equilibrium per coordinate in its unit
+    with xr.open_dataset(out) as ds:
+        assert cf_label_problems(ds) == []
+        np.testing.assert_array_equal(ds.frequency.values, report["frequencies_hz"])
+        assert list(ds.label.values) == report["labels"]
+        assert float(ds.equilibrium__phi) == report["equilibrium"]["phi"]
+        assert ds.equilibrium__phi.attrs["units"] == "rad"
+        assert float(ds.static_tire_force__front) == report["static_tire_forces"]["front"]
     assert set(report) == {"frequencies_hz", "damping_ratios", "labels", "equilibrium",
                            "static_tire_forces"}  # fmt: skip
     assert report["frequencies_hz"] == sorted(report["frequencies_hz"])

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from .._config.bench import load_bench_config, run_bench_config
 from .._simulate.status import reason as status_reason
+from .report import study_dataset, write_results
 
 
 def format_bench_table(report: dict) -> str:
@@ -35,6 +36,8 @@ def cmd_bench(args) -> int:
         print(json.dumps(report))
     else:
         print(format_bench_table(report))
+    if args.out:
+        write_results(report, Path(args.out), study_dataset("bench", "quarter-bench"))
     for note in result.notes:
         print(f"note: {note}", file=sys.stderr)
     if args.plot:
@@ -51,6 +54,8 @@ def add_bench_parser(subparsers):
     )
     parser.add_argument("config", help="CONFIG.toml (model = \"quarter-bench\")")
     parser.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    parser.add_argument("--out", metavar="RESULT.json|RESULT.nc",
+                        help="also write the results: JSON, or netCDF (.nc) over frequency")
     parser.add_argument("--plot", metavar="DIR", help="write the bench figures to DIR")
     parser.set_defaults(func=cmd_bench)
     return parser

@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     modes = sub.add_parser("modes", help="natural frequencies, damping and mode labels")
     modes.add_argument("config", help="CONFIG.toml")
     modes.add_argument("--json", action="store_true", help="print the contract's JSON object")
+    modes.add_argument("--out", metavar="RESULT.json|RESULT.nc",
+                       help="also write the results: JSON, or netCDF (.nc) over mode")
     modes.set_defaults(func=cmd_modes)
     add_sweep_parser(sub)
     add_bench_parser(sub)

@@ -1,4 +1,5 @@
-"""`jaxhaul modes CONFIG.toml [--json]`: natural frequencies, damping and mode labels."""
+"""`jaxhaul modes CONFIG.toml [--json] [--out RESULT.json|nc]`: natural frequencies, damping
+and mode labels."""
 
 import json
 import sys
@@ -21,6 +22,12 @@ def cmd_modes(args) -> int:
             f"car's constrained linearization is not built yet (simulate and sweep run it)"
         )
     result = ride_modes(config.vehicle, config.road, config.scenario)
+    if args.out:
+        from pathlib import Path
+
+        from .report import study_dataset, write_results
+
+        write_results(result.report(), Path(args.out), study_dataset("modes", config.model))
     if args.json:
         print(json.dumps(result.report()))
         for note in result.equilibrium.notes:

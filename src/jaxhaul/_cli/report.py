@@ -12,13 +12,7 @@ def emit_report(report: dict, args, suffix: str, table, dataset=None) -> Path:
     JSON; RESULT.nc: netCDF, `dataset(report)`) and print it: the JSON object with `--json`,
     else `table(report)` and the file's path."""
     out = Path(args.out) if args.out else Path(args.config).with_suffix(suffix)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if out.suffix == ".nc":
-        from .._simulate.dataset import write_dataset
-
-        write_dataset(dataset(report), out)
-    else:
-        out.write_text(json.dumps(report, indent=1))
+    write_results(report, out, dataset)
     if args.json:
         print(json.dumps(report))
     else:
@@ -28,8 +22,8 @@ def emit_report(report: dict, args, suffix: str, table, dataset=None) -> Path:
 
 
 def study_dataset(command: str, model: str):
-    """The netCDF form of a study's report (`tune`, `calibrate`, `bound`, `lipschitz`), for
-    `emit_report`: the vehicle class of `model` gives the design parameters' units."""
+    """The netCDF form of a study's report (`tune`, `calibrate`, `bound`, `lipschitz`,
+    `modes`, `bench`), for `write_results`: the vehicle class of `model` gives the units."""
 
     def dataset(report: dict):
         from .._models import resolve_model
@@ -38,6 +32,18 @@ def study_dataset(command: str, model: str):
         return STUDY_DATASETS[command](report, resolve_model(model))
 
     return dataset
+
+
+def write_results(report: dict, out: Path, dataset) -> None:
+    """`report` to `out`: netCDF (`dataset(report)`, an xarray Dataset) for a `.nc` name, else
+    JSON."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.suffix == ".nc":
+        from .._simulate.dataset import write_dataset
+
+        write_dataset(dataset(report), out)
+    else:
+        out.write_text(json.dumps(report, indent=1))
 
 
 @contextlib.contextmanager

@@ -247,3 +247,58 @@ def lipschitz_dataset(report: dict, cls: type) -> xr.Dataset:
 
 STUDY_DATASETS = {"tune": tune_dataset, "calibrate": calibrate_dataset, "bound": bound_dataset,
                   "lipschitz": lipschitz_dataset}  # fmt: skip
+
+
+def modes_dataset(report: dict, cls: type) -> xr.Dataset:
+    """`jaxhaul modes`' report: frequencies, damping ratios and labels over `mode`; the static
+    equilibrium per coordinate (`equilibrium__<coordinate>`, in its unit), the static tire
+    forces per tire (`static_tire_force__<tire>` [N]), and a constrained vehicle's constraint
+    forces (`constraint_force__<constraint>`, N or N m: units "1" and a comment)."""
+    n = len(report["frequencies_hz"])
+    coords = {"mode": _var(("mode",), list(range(n)), "1", "mode index (ascending frequency)")}
+    data = {"frequency": _var(("mode",), report["frequencies_hz"], "Hz",
+                              "undamped natural frequency"),
+            "damping_ratio": _var(("mode",), report["damping_ratios"], "1", "damping ratio"),
+            "label": _var(("mode",), report["labels"], "1", "what the mode moves")}  # fmt: skip
+    units = dict(zip(cls.coordinate_names, cls.coordinate_units, strict=True))
+    for name, value in report["equilibrium"].items():
+        data[f"equilibrium__{name}"] = _var((), value, units[name],
+                                            f"static equilibrium of {name} (from the "
+                                            f"spring-free configuration)")  # fmt: skip
+    for name, value in report["static_tire_forces"].items():
+        data[f"static_tire_force__{name}"] = _var((), value, "N", f"static force of tire {name}")
+    for name, value in report.get("constraint_forces", {}).items():
+        data[f"constraint_force__{name}"] = _var(
+            (), value, "1", f"static constraint force {name}",
+            comment="N for a force row, N m for a moment row of the constraint matrix")
+    return xr.Dataset(data, coords=coords, attrs=_attrs())
+
+
+def bench_dataset(report: dict, cls: type) -> xr.Dataset:
+    """`jaxhaul bench`'s report: the outputs per support frequency over `frequency`; the
+    amplitude, settling time, static tire force and separation onset as scalars."""
+    dim = ("frequency",)
+    coords = {"frequency": _var(dim, report["frequencies_hz"], "Hz", "support frequency")}
+    data = {}
+    for key, unit, long in (
+            ("min_force_ratio", "1", "minimum tire force over the static tire force"),
+            ("separated_fraction", "1", "fraction of the time the tire carries no force"),
+            ("separated_fraction_r0", "1", "fraction of the time the wheel centre is farther "
+                                           "from the support than at rest (the seed's R > R0)"),
+            ("body_acc_amplitude", "m s-2", "body acceleration amplitude after transients"),
+            ("body_disp_amplitude", "m", "body displacement amplitude after transients"),
+            ("force_margin", "1", "minimum of the linear tire force k_t δ + c_t δ' over the "
+                                  "static force (< 0: the wheel would pull on the support)"),
+            ("status", "1", "0 = ok, else the run failed")):  # fmt: skip
+        if key in report:
+            data[key] = _var(dim, report[key], unit, long)
+    for key, unit, long in (("amplitude_m", "m", "support motion amplitude"),
+                            ("settle_s", "s", "settling time before the measured window"),
+                            ("static_tire_force", "N", "static tire force"),
+                            ("onset_hz", "Hz", "lowest frequency at which the wheel separates "
+                                               "(NaN: none in the range)")):  # fmt: skip
+        data[key] = _var((), report[key], unit, long)
+    return xr.Dataset(data, coords=coords, attrs=_attrs())
+
+
+STUDY_DATASETS |= {"modes": modes_dataset, "bench": bench_dataset}
