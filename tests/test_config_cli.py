@@ -121,6 +121,10 @@ def test_cli_simulate_writes_the_contract_dataset(tmp_path, direct, capsys):
     assert design == {k: float(v) for k, v in jh.parameter_defaults(jh.QuarterCar).items()} | {
         k: float(v) for k, v in config["vehicle"].get("params", {}).items()}
     assert json.loads(ds.attrs["vehicle_parameter_units"])["c_s"] == "N s/m"
+    # and as variables, each in its unit
+    for name, value in design.items():
+        assert float(ds[f"parameter__{name}"]) == value
+    assert ds.parameter__c_s.attrs["units"] == "N s/m" and ds.parameter__m_s.attrs["units"] == "kg"
     np.testing.assert_allclose(ds.time.values[[0, -1]], [0.0, 0.5], rtol=0, atol=1e-15)
     assert int(ds.status) == 0 and float(ds.tire_force.min()) == 0.0
     # the same solve at the same settings, written as float64: equal but for the rounding of
@@ -138,6 +142,9 @@ def test_cli_batch_from_listed_parameters(tmp_path):
     np.testing.assert_array_equal(ds.c_s.values, [1000.0, 1500.0, 2500.0])
     assert ds.c_s.attrs["units"] == "N s/m"  # the parameter's unit (`jaxhaul list --json`)
     assert json.loads(ds.attrs["vehicle_parameters"])["c_s"] == [1000.0, 1500.0, 2500.0]
+    # the listed parameter is a design coordinate; the others are scalar variables
+    assert "parameter__c_s" not in ds.variables
+    assert [float(ds.parameter__k_s)] * 3 == json.loads(ds.attrs["vehicle_parameters"])["k_s"]
     assert cf_label_problems(ds) == []
     assert list(ds.status.values) == [0, 0, 0]
     rms = np.sqrt((ds.body_acc**2).mean("time")).values

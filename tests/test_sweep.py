@@ -259,8 +259,10 @@ def test_bad_designs_are_flagged_and_the_good_ones_bit_identical():
     assert np.all(np.isnan(ds["q"].values[[1, 4, 5]]))  # invalid designs were not simulated
     assert list(ds.num_steps.values[[1, 4, 5]]) == [0, 0, 0]
     for name in ds.data_vars:  # the checksum is the chunk's, which the bad designs share
-        if name != "checksum":
-            np.testing.assert_array_equal(ds[name].values[good], alone[name].values, err_msg=name)
+        if name == "checksum":
+            continue
+        ours = ds[name].values if ds[name].ndim == 0 else ds[name].values[good]  # the base design
+        np.testing.assert_array_equal(ours, alone[name].values, err_msg=name)
 
 
 def test_non_finite_results_of_an_ok_solve_are_flagged(monkeypatch):

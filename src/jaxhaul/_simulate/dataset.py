@@ -133,6 +133,8 @@ def to_dataset(
         data["tire_longitudinal_force"] = var(
             ("time", "tire"), s.tire_longitudinal_force, "N",
             "force of the road on each tire along the road (> 0 forward)")  # fmt: skip
+    for name, (value, meta) in design_constants(vehicle, design_params or {}).items():
+        data[name] = xr.Variable((), value, meta)
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({"model": type(vehicle).__name__, "tire_contact": vehicle.tire_contact,
                      "kinematics": vehicle.kinematics, "producer": "jaxhaul",
@@ -150,6 +152,23 @@ def design_attributes(vehicle: AnyVehicle) -> dict[str, str]:
     values = {k: np.asarray(getattr(vehicle, k)).tolist() for k in names}
     units = {k: u for k in names if (u := parameter_labels(type(vehicle), k).get("units"))}
     return {"vehicle_parameters": json.dumps(values), "vehicle_parameter_units": json.dumps(units)}
+
+
+def design_constants(vehicle: AnyVehicle, varying=()) -> dict[str, tuple[float, dict]]:
+    """The resolved design as scalar variables: `parameter__<name>` -> (value, attrs with the
+    parameter's `units` and `long_name`) for every design parameter not in `varying` (those
+    that differ between designs are `design` coordinates). A parameter whose class states no
+    unit (a user's vehicle without `parameter_info`) is left to the JSON attributes."""
+    out = {}
+    for name in parameter_defaults(type(vehicle)):
+        labels = parameter_labels(type(vehicle), name)
+        value = np.asarray(getattr(vehicle, name)).reshape(-1)  # a batch: one per design
+        if name in varying or "units" not in labels or np.any(value != value[0]):
+            continue
+        out[f"parameter__{name}"] = (float(value[0]), {
+            "units": labels["units"], "long_name": f"design parameter {name}: "
+                                                  f"{labels['description']}"})  # fmt: skip
+    return out
 
 
 def write_dataset(ds: xr.Dataset, path) -> None:

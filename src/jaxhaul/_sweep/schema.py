@@ -11,7 +11,9 @@ import dataclasses
 import numpy as np
 
 from .._analysis.metrics import METRIC_UNITS, metric_attributes
-from .._simulate.dataset import HISTORIES, LABELS, coordinate_units, history_attributes
+from .._simulate.dataset import (
+    HISTORIES, LABELS, coordinate_units, design_constants, history_attributes,
+)  # fmt: skip
 from .._vehicle.kinds import AnyVehicle
 
 PENDING = -1
@@ -40,6 +42,8 @@ class Layout:
     # coordinate variables along a label dim: name -> (dim, values, attrs)
     label_coordinates: dict[str, tuple[str, np.ndarray, dict]] = dataclasses.field(
         default_factory=dict)
+    # scalar variables (the base design's parameters): name -> (value, attrs)
+    constants: dict[str, tuple[float, dict]] = dataclasses.field(default_factory=dict)
 
     @property
     def n_designs(self) -> int:
@@ -90,4 +94,5 @@ def make_layout(
         attrs = attrs | {"coordinate_units": " ".join(vehicle.coordinate_units)}
         unit_labels = {k: ("coordinate", np.array(v, dtype=object), LABELS[k])
                        for k, v in coordinate_units(vehicle).items()}  # fmt: skip
-    return Layout(params, param_attrs, tuple(fields), labels, attrs, unit_labels)
+    constants = design_constants(vehicle, params)
+    return Layout(params, param_attrs, tuple(fields), labels, attrs, unit_labels, constants)

@@ -98,6 +98,8 @@ class MemoryStore:
             coords[dim] = (dim, values, attrs)
         for name, (dim, values, attrs) in layout.label_coordinates.items():
             coords[name] = (dim, values, attrs)
+        for name, (value, attrs) in layout.constants.items():
+            data[name] = xr.Variable((), np.float64(value), attrs)
         return xr.Dataset(data, coords=coords, attrs=dict(layout.attrs))
 
 
@@ -138,6 +140,10 @@ def _define(nc, layout: Layout) -> None:
         v = nc.createVariable(name, str, (dim,))
         v.setncatts(attrs)
         v[:] = values
+    for name, (value, attrs) in layout.constants.items():
+        v = nc.createVariable(name, "f8", ())
+        v.setncatts(attrs)
+        v.assignValue(value)
     for name, values in layout.params.items():
         v = nc.createVariable(name, "f8", ("design",))
         v.setncatts(layout.param_attrs[name])
