@@ -285,6 +285,57 @@ def test_non_finite_results_of_an_ok_solve_are_flagged(monkeypatch):
     assert np.isnan(ds.liftoff_onset.values[1]) and np.isfinite(ds.body_acc_rms.values[1])
 
 
+ROADS = {
+    "vehicle": {"model": "quarter-car", "tire_contact": "bilateral"},  # linear: see below
+    "road": {"type": "iso8608", "class": "B", "seed": 3},
+    "scenario": {"speed": 15.0, "duration": 1.0, "save_every": 0.01},
+    "sweep": {"plan": "grid", "params": {"c_s": {"range": [1000.0, 3000.0], "points": 2}},
+              "road": {"class": ["A", "C"], "seed": [1, 2]}},
+}  # fmt: skip
+
+
+def test_the_road_class_and_seed_are_swept_with_the_designs():
+    config = parse_sweep_config(ROADS)
+    ds = run_sweep(config, chunk_size=8, progress=False)
+    # every design on every road: class outer, then seed, then the designs
+    assert list(ds.road_class.values) == ["A"] * 4 + ["C"] * 4
+    assert list(ds.road_seed.values) == [1, 1, 2, 2] * 2
+    assert list(ds.c_s.values) == [1000.0, 3000.0] * 4
+    assert cf_label_problems(ds) == [] and list(ds.status.values) == [0] * 8
+    rms = ds.body_acc_rms.values
+    # a linear car (bilateral tire) on class C (Gd(n0) 256e-6 m³) against A (16e-6): the same
+    # phases, amplitudes 4x, so every response 4x; each run's error is of the order of its
+    # rtol (1e-8) accumulated over ~1e3 steps: 1e-5 relative covers both runs of a pair
+    np.testing.assert_allclose(rms[4:], 4.0 * rms[:4], rtol=1e-5)
+    assert abs(rms[0] - rms[2]) > 0.01 * rms[0]  # another seed: another road
+    # a design of the sweep is the single run on its own road (the gather picks the right one)
+    raw = json.loads(json.dumps(ROADS))
+    raw["road"] |= {"class": "C", "seed": 2}
+    raw["vehicle"]["params"] = {"c_s": 3000.0}
+    del raw["sweep"]
+    alone = jh.run_config(jh.parse_config(raw))
+    # two compiled programs (vmapped with a gather, and alone) of the same solve: equal but for
+    # XLA's different fusion, a few ulps per step; 1e-10 relative is far below any other road
+    np.testing.assert_allclose(rms[7], float(alone.body_acc_rms), rtol=1e-10)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"road": {"type": "bump"}}, r"\[sweep.road\] varies an ISO 8608 road"),
+    ({"solver": {"batch_steps": "shared"}}, r"needs \[solver\] batch_steps = \"independent\""),
+    ({"sweep": {"road": {"class": []}}}, r"\[sweep.road\] class must be a non-empty list"),
+    ({"sweep": {"road": {"class": ["A", "Q"]}}}, r"\[sweep.road \(class 'Q', seed 3\)\]"),
+    ({"sweep": {"road": {"seeds": [1]}}}, r"\[sweep.road\] unknown key 'seeds'"),
+])  # fmt: skip
+def test_road_sweep_errors_name_the_field(change, message):
+    raw = json.loads(json.dumps(ROADS))
+    for table, values in change.items():
+        raw[table] = values if table == "road" else raw.get(table, {}) | values
+    if "road" in change:
+        raw["road"] = {"type": "bump", "height": 0.05, "length": 1.0, "position": 2.0}
+    with pytest.raises(jh.ConfigError, match=message):
+        parse_sweep_config(raw)
+
+
 # --- files, resume, progress -----------------------------------------------------------------
 
 

@@ -13,6 +13,7 @@ import functools
 
 import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from .._analysis.metrics import NAN_MEANS_NONE, ride_metrics
@@ -24,6 +25,7 @@ from .._simulate.settings import Scenario, SolverSettings
 from .._simulate.status import INVALID_PARAMETERS, NON_FINITE, OK
 from .._simulate.status import reason as status_reason
 from .._vehicle.kinds import AnyVehicle
+from .plan import ROAD_VARIANT
 from .schema import METRIC_NAMES
 
 _reason = functools.lru_cache(status_reason)
@@ -44,8 +46,18 @@ def solve_rows(
     `settings.batch_steps` "independent" (vmap of single runs) or "shared" (one system)."""
     TRACES["solve_rows"] += 1
 
+    # a `road_variant` column picks each design's road from the stacked variants
+    variant = names.index(ROAD_VARIANT) if ROAD_VARIANT in names else None
+    fields = [(i, n) for i, n in enumerate(names) if i != variant]
+
     def vehicle_of(row):
-        return dataclasses.replace(base, **{n: row[i] for i, n in enumerate(names)})
+        return dataclasses.replace(base, **{n: row[i] for i, n in fields})
+
+    def road_of(row):
+        if variant is None:
+            return road
+        k = row[variant].astype(jnp.int32)
+        return jax.tree_util.tree_map(lambda a: a[k], road)
 
     def outputs(row, sol):
         saved = {h: getattr(sol, h) for h in histories}
@@ -55,7 +67,8 @@ def solve_rows(
         sols = simulate_ride_shared(vehicle_of, rows, road, scenario, settings)
         return jax.vmap(outputs)(rows, sols)
     return jax.vmap(
-        lambda row: outputs(row, simulate_vehicle(vehicle_of(row), road, scenario, settings))
+        lambda row: outputs(row, simulate_vehicle(vehicle_of(row), road_of(row), scenario,
+                                                  settings))  # fmt: skip
     )(rows)
 
 
@@ -100,7 +113,8 @@ def solve_chunk(
     histories, one row per design. `invalid`: per design '' or the reason it is not solved."""
     n = len(values)
     valid = invalid == ""
-    base_row = np.array([float(getattr(base, name)) for name in names])
+    base_row = np.array([0.0 if name == ROAD_VARIANT else float(getattr(base, name))
+                         for name in names])  # fmt: skip
     devices = jax.local_devices()
     padded = -(-size // len(devices)) * len(devices)  # whole rows per device
     rows = shard_rows(fill_rows(values, valid, base_row, padded), devices)

@@ -9,6 +9,9 @@ save_histories = false     # true: q and tire_force per design; or a list of nam
 [sweep.params]
 k_s = { range = [1.0e4, 4.0e4], points = 8 }                   # absolute values
 c_s = { scale = [0.5, 2.0], spacing = "log", points = 5 }       # factors on the base value
+[sweep.road]               # optional, with [road] type = "iso8608": every design on each road
+class = ["A", "B", "C"]    # ISO 8608 classes, crossed with
+seed = [1, 2]              # the random phases' seeds
 ```
 """
 
@@ -17,33 +20,84 @@ import difflib
 import math
 from pathlib import Path
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 
 from .._config import (
-    check_keys, contract_names, table_choice, ConfigError, parse_config, read_toml, RunConfig,
+    build_road, check_keys, contract_names, table_choice, ConfigError, parse_config, read_toml,
+    RunConfig,
 )  # fmt: skip
 from .._models import parameter_aliases, parameter_defaults, resolve_model
-from .plan import ParamSpec, SweepSpec, plan_designs
+from .plan import ROAD_VARIANT, ParamSpec, SweepSpec, plan_designs
 
 PLANS = ("grid", "lhs", "sobol")
 SPACINGS = ("linear", "log")
 HISTORY_VARIABLES = ("q", "qd", "qdd", "tire_force", "tire_compression", "road_height",
                      "suspension_compression", "suspension_power", "tire_damper_power")  # fmt: skip
 DEFAULT_HISTORIES = ("q", "tire_force")
-SWEEP_KEYS = ("plan", "samples", "seed", "params", "save_histories")
+SWEEP_KEYS = ("plan", "samples", "seed", "params", "save_histories", "road")
 
 
 @dataclasses.dataclass
 class SweepConfig:
-    """A sweep config: the base run (one design), the [sweep] spec and its design table."""
+    """A sweep config: the base run (one design), the [sweep] spec and its design table, and
+    the road variants of a `[sweep.road]` table (`RoadVariants`; None: the run's one road)."""
 
     run: RunConfig
     spec: SweepSpec
     designs: dict[str, np.ndarray]
+    roads: "RoadVariants | None" = None
 
     @property
     def n_designs(self) -> int:
         return len(next(iter(self.designs.values())))
+
+
+@dataclasses.dataclass(frozen=True)
+class RoadVariants:
+    """The ISO 8608 roads a sweep crosses its designs with: `labels` per variant ({"class",
+    "seed"}), `roads` the Roads stacked along a leading axis (one pytree: a design picks its
+    road by index inside the compiled batch)."""
+
+    labels: tuple[dict, ...]
+    roads: object
+
+    def road(self, i):
+        return jax.tree_util.tree_map(lambda a: a[i], self.roads)
+
+
+def parse_road_variants(raw: dict, base_dir: Path) -> RoadVariants | None:
+    """The `[sweep.road]` table: `class` (list of ISO 8608 classes) and/or `seed` (list of
+    integers) of the config's `[road] type = "iso8608"`, crossed: every class with every seed
+    (class outer). None without the table."""
+    table = raw.get("sweep", {}).get("road")
+    if table is None:
+        return None
+    check_keys(table, ("class", "seed"), "sweep.road")
+    road = raw.get("road", {})
+    if road.get("type") != "iso8608":
+        raise ConfigError("[sweep.road] varies an ISO 8608 road: it needs [road] type = "
+                          f"\"iso8608\"; got type = {road.get('type', 'flat')!r}")  # fmt: skip
+    classes = table.get("class", [road.get("class", "C")])
+    seeds = table.get("seed", [road.get("seed", 0)])
+    for key, values in (("class", classes), ("seed", seeds)):
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"[sweep.road] {key} must be a non-empty list, e.g. "
+                              f"{key} = {['A', 'B', 'C'] if key == 'class' else [1, 2, 3]}")
+        if len(set(map(str, values))) != len(values):
+            raise ConfigError(f"[sweep.road] {key} lists a value twice: {values}")
+    labels, roads = [], []
+    for c in classes:
+        for s in seeds:
+            where = f"sweep.road (class {c!r}, seed {s!r})"
+            try:
+                roads.append(build_road(road | {"class": c, "seed": s}, base_dir))
+            except ConfigError as e:
+                raise ConfigError(f"[{where}] {e}") from e
+            labels.append({"class": str(c), "seed": int(s)})
+    stacked = jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *roads)
+    return RoadVariants(tuple(labels), stacked)
 
 
 def _integer(table: dict, key: str, where: str, minimum: int) -> int:
@@ -167,9 +221,18 @@ def parse_sweep_config(raw: dict, base_dir: Path = Path(".")) -> SweepConfig:
     if "sweep" not in raw:
         raise ConfigError("a sweep config needs a [sweep] table (plan = \"grid\" | \"lhs\" | "
                           "\"sobol\", [sweep.params])")  # fmt: skip
-    spec = parse_sweep(raw["sweep"], base_parameters(run),
-                       parameter_aliases(resolve_model(run.model)))  # fmt: skip
-    return SweepConfig(run, spec, plan_designs(spec, base_parameters(run)))
+    spec = parse_sweep({k: v for k, v in raw["sweep"].items() if k != "road"},
+                       base_parameters(run), parameter_aliases(resolve_model(run.model)))
+    designs = plan_designs(spec, base_parameters(run))
+    roads = parse_road_variants(raw, base_dir)
+    if roads is not None:  # every design on every road: road variant outer, design inner
+        if run.settings.batch_steps == "shared":
+            raise ConfigError("[sweep.road] gives each design its own road: it needs "
+                              "[solver] batch_steps = \"independent\" (the default)")  # fmt: skip
+        n, m = len(next(iter(designs.values()))), len(roads.labels)
+        designs = {k: np.tile(v, m) for k, v in designs.items()}
+        designs[ROAD_VARIANT] = np.repeat(np.arange(m, dtype=np.float64), n)
+    return SweepConfig(run, spec, designs, roads)
 
 
 def load_sweep(path: str | Path) -> SweepConfig:

@@ -14,6 +14,9 @@ import numpy as np
 from scipy.stats import qmc
 
 
+ROAD_VARIANT = "road_variant"  # a design table column: index into [sweep.road] variants
+
+
 @dataclasses.dataclass(frozen=True)
 class ParamSpec:
     """One swept parameter: `kind` "range" ([lo, hi] absolute) or "scale" (factors on the base

@@ -6,6 +6,7 @@ resume from it: designs already in the file are not recomputed, and a file writt
 config is refused unless `restart=True`.
 """
 
+import dataclasses
 import json
 import os
 import sys
@@ -29,6 +30,7 @@ from .config import (
     SweepConfig,
 )
 from .identity import canonical_json, changed_sections, config_hash, design_hash, sweep_identity
+from .plan import ROAD_VARIANT
 from .schema import make_layout, PENDING
 from .storage import FileStore, MemoryStore, read_state, verify_chunks
 from .validate import invalid_reasons
@@ -56,13 +58,14 @@ def _histories(save_histories: bool | Sequence[str]) -> tuple[str, ...]:
     return tuple(dict.fromkeys(save_histories))
 
 
-def _design_table(config: RunConfig, designs: Mapping) -> dict[str, np.ndarray]:
+def _design_table(config: RunConfig, designs: Mapping, roads=None) -> dict[str, np.ndarray]:
     base = base_parameters(config)
     if not designs:
         raise ConfigError("a sweep needs at least one swept parameter")
     table = {}
     for name, values in designs.items():
-        check_parameter(name, base, "designs:")
+        if not (name == ROAD_VARIANT and roads is not None):
+            check_parameter(name, base, "designs:")
         a = np.asarray(values, dtype=np.float64)
         if a.ndim != 1 or a.size == 0:
             raise ConfigError(f"designs[{name!r}] must be a 1-D array of values; "
@@ -98,8 +101,13 @@ def run_sweep(
     attrs = {"plan": spec.plan}
     if spec.samples is not None:
         attrs |= {"samples": spec.samples, "seed": spec.seed}
-    return _sweep(config.run, config.designs, spec.as_dict(), spec.save_histories, param_attrs,
-                  attrs, out_path, chunk_size, progress, restart, client)  # fmt: skip
+    sweep = spec.as_dict()
+    if config.roads is not None:
+        sweep |= {"road": list(config.roads.labels)}
+        param_attrs[ROAD_VARIANT] = {"units": "1", "long_name": "road variant of [sweep.road] "
+                                                                "(see road_class, road_seed)"}
+    return _sweep(config.run, config.designs, sweep, spec.save_histories, param_attrs,
+                  attrs, out_path, chunk_size, progress, restart, client, config.roads)
 
 
 def sweep_designs(
@@ -143,7 +151,7 @@ def sweep_designs(
 
 
 def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_size, progress,
-           restart, client=None) -> xr.Dataset:  # fmt: skip
+           restart, client=None, roads=None) -> xr.Dataset:  # fmt: skip
     if run.n_designs is not None:
         raise ConfigError("a sweep's base config must hold one design ([vehicle.params] single "
                           "values); the swept values go in the design table")  # fmt: skip
@@ -151,7 +159,7 @@ def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_s
         isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
     ):
         raise ConfigError(f"chunk_size must be a positive integer; got {chunk_size!r}")
-    table = _design_table(run, designs)
+    table = _design_table(run, designs, roads)
     identity = sweep_identity(run, base_parameters(run), sweep, histories)
     vehicle, n = run.vehicle, len(next(iter(table.values())))
     param_attrs = {k: a | parameter_labels(type(vehicle), k) for k, a in param_attrs.items()}
@@ -172,13 +180,23 @@ def _sweep(run, designs, sweep, histories, param_attrs, attrs, out_path, chunk_s
     } | hashes | design_attributes(vehicle) | attrs  # fmt: skip
     layout = make_layout(vehicle, np.asarray(run.scenario.save_times()), table, param_attrs,
                          histories, file_attrs)  # fmt: skip
+    if roads is not None:  # each design's road, by its variant's labels
+        index = table[ROAD_VARIANT].astype(int)
+        layout = dataclasses.replace(layout, label_coordinates=layout.label_coordinates | {
+            "road_class": ("design", np.array([roads.labels[i]["class"] for i in index],
+                                              dtype=object),
+                           {"units": "1", "long_name": "ISO 8608 road class"}),
+            "road_seed": ("design", np.array([roads.labels[i]["seed"] for i in index]),
+                          {"units": "1", "long_name": "seed of the road's random phases"}),
+        })  # fmt: skip
     if path is None:
         store = MemoryStore(layout)
     elif resume:
         store = FileStore(path, layout, _damaged(path, layout, size, n))
     else:
         store = FileStore.create(path, layout)
-    _run_chunks(run, table, store, size, histories, progress, client)
+    _run_chunks(run, table, store, size, histories, progress, client,
+                None if roads is None else roads.roads)  # fmt: skip
     return store.dataset()
 
 
@@ -232,11 +250,14 @@ def _check_existing(path: Path, identity: dict, hashes: dict, chunk_size, n: int
 
 
 def _run_chunks(run: RunConfig, table, store, size: int, histories, progress: bool,
-                client=None) -> None:  # fmt: skip
+                client=None, roads=None) -> None:  # fmt: skip
+    """`roads`: the stacked road variants that the table's `road_variant` column picks from
+    (None: the run's road for every design)."""
     names = tuple(table)
     values = np.stack([table[k] for k in names], axis=1)
     n = len(values)
-    invalid = invalid_reasons(resolve_model(run.model), table)
+    invalid = invalid_reasons(resolve_model(run.model),
+                              {k: v for k, v in table.items() if k != ROAD_VARIANT})  # fmt: skip
     done = store.done()
     starts = [s for s in range(0, n, size) if not done[s : s + size].all()]
     bar = tqdm(total=n, initial=int(done.sum()), unit="design", desc="sweep", file=sys.stderr,
@@ -244,8 +265,9 @@ def _run_chunks(run: RunConfig, table, store, size: int, histories, progress: bo
 
     def arguments(start):
         stop = min(start + size, n)
-        return (run.vehicle, names, values[start:stop], invalid[start:stop], size, run.road,
-                run.scenario, run.settings, histories)  # fmt: skip
+        return (run.vehicle, names, values[start:stop], invalid[start:stop], size,
+                run.road if roads is None else roads, run.scenario, run.settings,
+                histories)  # fmt: skip
 
     with bar:
         if starts:

@@ -137,7 +137,7 @@ def _define(nc, layout: Layout) -> None:
         v.setncatts(attrs)
         v[:] = values
     for name, (dim, values, attrs) in layout.label_coordinates.items():
-        v = nc.createVariable(name, str, (dim,))
+        v = nc.createVariable(name, str if values.dtype == object else values.dtype, (dim,))
         v.setncatts(attrs)
         v[:] = values
     for name, (value, attrs) in layout.constants.items():
