@@ -21,7 +21,7 @@ from jaxhaul._vehicle.adaptive_car import (
 )  # fmt: skip
 from jaxhaul._vehicle.base import AIR_DENSITY
 
-from .helpers import compiles, finite_difference_grad
+from .helpers import cf_label_problems, compiles, finite_difference_grad
 from .helpers_solver_bounds import EPS, fd_allowance, local_error, two_step_allowance
 
 CAR = AdaptiveCar()
@@ -376,6 +376,8 @@ def test_cli_simulates_and_sweeps_the_car_over_a_bump(tmp_path):
     assert bool((fx.values[normal.values == 0.0] == 0.0).all())
     assert bool((np.abs(fx.values) <= float(CAR.mu_road) * normal.values).all())
     assert json.loads(ds.attrs["vehicle_parameters"])["mu_road"] == 0.8
+    assert cf_label_problems(ds) == []  # every variable with a parseable unit and a long_name
+    assert ds["multipliers"].attrs["units"] == "N m"  # clutch and gearbox torques
     # the intervals add up to the time off the ground (each to within one save interval)
     durations = ds["separation_end"].values - ds["separation_start"].values
     assert durations.size == int(ds["liftoff_count"])

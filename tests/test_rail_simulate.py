@@ -17,7 +17,7 @@ import jaxhaul as jh
 from jaxhaul._cli import main
 from jaxhaul._config.rail import run_rail_simulation
 
-from .helpers import compiles
+from .helpers import cf_label_problems, compiles
 
 WHEELSET = Path(jh.__file__).parent / "presets" / "descriptions" / "restrained_wheelset.toml"
 SPEED, DURATION, SAMPLES = 20.0, 0.5, 51
@@ -178,6 +178,7 @@ atol = {ATOL}
     ds = xr.open_dataset(out)
     assert set(ds.coordinate.values) == {"y", "psi"}
     assert ds.creep_force_y_n.dims == ("time", "wheelset", "side")
+    assert cf_label_problems(ds) == []  # units a CF reader parses, long names, Conventions
     assert (tmp_path / "p" / "rail_run.png").stat().st_size > 10_000
     json.dumps(ds.attrs)  # plain attributes
 
@@ -202,6 +203,9 @@ def test_sweep_runs_a_rail_family_as_the_batch(folder, batch, tmp_path, capsys, 
     with xr.open_dataset(out) as ds:
         np.testing.assert_array_equal(ds.q.values, batch.q.values)
         assert list(ds.k_y.values) == [3.0e5, 5.0e5]
+        # every variable labelled but the swept k_y, whose unit the test's description file
+        # does not state (no unit is guessed)
+        assert cf_label_problems(ds) == ["k_y: no units"]
     # without a family, or with the chunked sweep's options: exit 2, naming the fix
     single_config = tmp_path / "single.toml"
     single_config.write_text("".join(lines[:4]) + "[scenario.initial]\ny = 0.001\n")

@@ -30,7 +30,8 @@ def run_config(config: RunConfig, *, throw: bool = False) -> xr.Dataset:
                                        config.settings)  # fmt: skip
     attrs = {"config": json.dumps(config.raw), "model_name": config.model,
              "grade": float(config.road.grade), "speed": float(config.scenario.speed),
-             "drive": config.scenario.drive}  # fmt: skip
+             "drive": config.scenario.drive,
+             "attribute_units": json.dumps({"grade": "1", "speed": "m s-1"})}  # fmt: skip
     ds = to_dataset(solution, config.vehicle, design_params=config.design_params, attrs=attrs)
     return add_metrics(ds, solution, config.vehicle, batched=config.n_designs is not None)
 
@@ -43,14 +44,15 @@ def _run_car(config: RunConfig) -> xr.Dataset:
     ride, sol = _car_runs(car, road, scenario, settings, batched)
     attrs = {"config": json.dumps(config.raw), "model_name": config.model,
              "grade": float(road.grade), "speed": float(scenario.speed),
-             "throttle": float(scenario.throttle), "drive": "throttle"}  # fmt: skip
+             "throttle": float(scenario.throttle), "drive": "throttle",
+             "attribute_units": json.dumps({"grade": "1", "speed": "m s-1",
+                                            "throttle": "1"})}  # fmt: skip
     ds = to_dataset(ride, car, design_params=config.design_params, attrs=attrs)
     lead = ("design",) if batched else ()
     ds["multipliers"].attrs.update({
-        "units": "N (slip_N1, slip_N2), N m (clutch, gearbox)",
-        "long_name": "constraint forces: tangential contact forces and the clutch and gearbox "
-                     "torques"})  # fmt: skip
-    ds["forward_speed"] = xr.Variable(lead + ("time",), np.asarray(sol.speed), {"units": "m/s"})
+        "units": "N m", "long_name": "constraint torques of the locked clutch and the gearbox"})
+    ds["forward_speed"] = xr.Variable(lead + ("time",), np.asarray(sol.speed),
+                                      {"units": "m/s", "long_name": "forward speed X'"})
     return add_metrics(ds, ride, car, batched=batched)
 
 

@@ -11,6 +11,8 @@ import xarray as xr
 from .._mechanics.suspend import SuspendedSystem
 from .._simulate.integrate import integrate
 from .._simulate.settings import SolverSettings
+from .._models import described
+from .._simulate.dataset import LABELS
 from .._simulate.status import NON_FINITE, reason
 
 OUTPUTS = {  # name: (unit, long name); per wheel (wheelset, side) unless noted
@@ -88,27 +90,43 @@ def rail_dataset(system, trajectory, outputs, *, design_params=None, attrs=None)
     ts = np.asarray(trajectory.ts[0] if batched else trajectory.ts)
     units = dict(zip(vehicle.coordinate_names, vehicle.coordinate_units, strict=True))
     names = list(system.coordinate_names)
+    per_coordinate = [units[n] for n in names]
+
+    def by_coordinate(long_name, per_entry, label):
+        """One unit if the coordinates share it, else per entry (`units_per_entry`)."""
+        if len(set(per_entry)) == 1:
+            return {"long_name": long_name, "units": per_entry[0]}
+        return {"long_name": long_name, "units_per_entry": label,
+                "units": " or ".join(dict.fromkeys(per_entry)) + f" ({label})"}
+
+    rates = [f"{u}/s" for u in per_coordinate]
     data = {
         "q": ((*lead, "time", "coordinate"), np.asarray(trajectory.q),
-              {"long_name": "generalized coordinates"}),
+              by_coordinate("generalized coordinates", per_coordinate, "coordinate_unit")),
         "qd": ((*lead, "time", "coordinate"), np.asarray(trajectory.qd),
-               {"long_name": "generalized velocities"}),
-        "status": (lead, status, {"long_name": "0 ok, else a diffrax RESULTS code"}),
-        "num_steps": (lead, np.asarray(trajectory.num_steps), {"long_name": "accepted steps"}),
-    }
+               by_coordinate("generalized velocities", rates, "coordinate_rate_unit")),
+        "status": (lead, status, LABELS["status"]),
+        "num_steps": (lead, np.asarray(trajectory.num_steps), LABELS["num_steps"]),
+    }  # fmt: skip
     for key, (unit, long_name) in OUTPUTS.items():
         value = np.asarray(outputs[key])
         dims = (*lead, "time", "wheelset", "side")[: value.ndim]
         data[key] = (dims, value, {"units": unit, "long_name": long_name})
-    coords = {"time": ("time", ts, {"units": "s"}), "coordinate": names,
-              "coordinate_unit": ("coordinate", [units[n] for n in names]),
-              "wheelset": [w.name for w in vehicle.description.wheelsets],
-              "side": ["left", "right"]}  # fmt: skip
+    coords = {"time": ("time", ts, LABELS["time"]),
+              "coordinate": ("coordinate", names, LABELS["coordinate"]),
+              "coordinate_unit": ("coordinate", per_coordinate, LABELS["coordinate_unit"]),
+              "coordinate_rate_unit": ("coordinate", rates, LABELS["coordinate_rate_unit"]),
+              "wheelset": ("wheelset", [w.name for w in vehicle.description.wheelsets],
+                           {"units": "1", "long_name": "wheelset"}),
+              "side": ("side", ["left", "right"], {"units": "1", "long_name": "rail side"})}
     for name, values in (design_params or {}).items():
-        coords[name] = ("design", np.asarray(values, dtype=float))
+        unit = described(type(vehicle), name)["unit"]  # where the vehicle's table states it
+        coords[name] = ("design", np.asarray(values, dtype=float),
+                        {"long_name": f"design parameter {name}"}
+                        | ({"units": unit} if unit else {}))  # fmt: skip
     ds = xr.Dataset({k: xr.Variable(d, v, a) for k, (d, v, a) in data.items()}, coords=coords)
     why = [reason(int(s)) for s in np.atleast_1d(status)]
-    ds["reason"] = (lead, np.asarray(why if batched else why[0], dtype=str))
+    ds["reason"] = (lead, np.asarray(why if batched else why[0], dtype=str), LABELS["reason"])
     ds.attrs.update({"model_kind": "rail", "speed_m_s": float(np.ravel(vehicle.speed)[0]),
-                     **(attrs or {})})  # fmt: skip
+                     "Conventions": "CF-1.10", "producer": "jaxhaul", **(attrs or {})})
     return ds
