@@ -339,6 +339,19 @@ def test_road_sweep_errors_name_the_field(change, message):
 # --- files, resume, progress -----------------------------------------------------------------
 
 
+def _count_solved_chunks(monkeypatch) -> list[int]:
+    """The sizes of the chunks the sweep solves from now on (a list that fills as it runs)."""
+    solved = []
+    real_solve = sweep_run.solve_chunk
+
+    def counting(base, names, values, *args):
+        solved.append(len(values))
+        return real_solve(base, names, values, *args)
+
+    monkeypatch.setattr(sweep_run, "solve_chunk", counting)
+    return solved
+
+
 def test_file_resumes_without_recomputing_and_equals_an_uninterrupted_run(tmp_path, monkeypatch):
     config = parse_sweep_config(_config(GRID))
     reference = run_sweep(config, chunk_size=4, progress=False)  # in memory
@@ -358,14 +371,7 @@ def test_file_resumes_without_recomputing_and_equals_an_uninterrupted_run(tmp_pa
     with xr.open_dataset(out) as partial:
         assert list(partial.status.values) == [0] * 4 + [-1] * 4
         assert np.all(np.isnan(partial.body_acc_rms.values[4:]))
-    solved = []
-    real_solve = sweep_run.solve_chunk
-
-    def counting(base, names, values, *args):
-        solved.append(len(values))
-        return real_solve(base, names, values, *args)
-
-    monkeypatch.setattr(sweep_run, "solve_chunk", counting)
+    solved = _count_solved_chunks(monkeypatch)
     with run_sweep(config, out, progress=False) as resumed:  # chunk size from the file
         assert solved == [4]  # only the missing chunk
         assert resumed.load().identical(reference)
@@ -387,14 +393,7 @@ def test_a_damaged_file_is_not_trusted_on_resume(tmp_path, monkeypatch, capsys):
     assert len(set(reference.checksum.values[:4])) == 1  # one checksum per chunk
     with netCDF4.Dataset(out, "a") as nc:
         nc.variables["body_acc_rms"][5] = 123.0
-    solved = []
-    real_solve = sweep_run.solve_chunk
-
-    def counting(base, names, values, *args):
-        solved.append(len(values))
-        return real_solve(base, names, values, *args)
-
-    monkeypatch.setattr(sweep_run, "solve_chunk", counting)
+    solved = _count_solved_chunks(monkeypatch)
     with run_sweep(config, out, progress=False) as resumed:
         assert solved == [4] and resumed.load().identical(reference)
     err = capsys.readouterr().err

@@ -135,6 +135,16 @@ class AbstractRideVehicle(eqx.Module):
         return jnp.zeros_like(s_rate)
 
 
+# descriptive names of the seed-000 trucks' rates (there `c_` is a stiffness and `mu_` a
+# damping, while the quarter car and the seed-002 car write `k_` and `c_`): alias -> name
+SEED000_TRUCK_ALIASES = {
+    "suspension_stiffness_front": "c_s1", "suspension_stiffness_rear": "c_s2",
+    "suspension_damping_front": "mu_s1", "suspension_damping_rear": "mu_s2",
+    "tire_stiffness_front": "c_w1", "tire_stiffness_rear": "c_w2",
+    "tire_damping_front": "mu_w1", "tire_damping_rear": "mu_w2",
+}  # fmt: skip
+
+
 class AbstractTruck(AbstractRideVehicle):
     """A ride vehicle with a longitudinal coordinate X, rolling wheels and a drive."""
 

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._force.tire import check_contact
-from .base import GRAVITY, check_kinematics, AbstractTruck
+from .base import GRAVITY, SEED000_TRUCK_ALIASES, check_kinematics, AbstractTruck
 
 
 def _f(x):
@@ -51,14 +51,8 @@ class PlanarDumpTruck(AbstractTruck):
     """
 
     # design parameter -> (unit, description): `jaxhaul list --json`, result files' units
-    # descriptive names a config may use instead (`c_` is a stiffness and `mu_` a damping here,
-    # while the quarter car and the seed-002 car write `k_` and `c_`)
-    parameter_aliases: ClassVar[dict[str, str]] = {
-        "suspension_stiffness_front": "c_s1", "suspension_stiffness_rear": "c_s2",
-        "suspension_damping_front": "mu_s1", "suspension_damping_rear": "mu_s2",
-        "tire_stiffness_front": "c_w1", "tire_stiffness_rear": "c_w2",
-        "tire_damping_front": "mu_w1", "tire_damping_rear": "mu_w2",
-    }  # fmt: skip
+    # descriptive names a config may use instead (docs/models.md)
+    parameter_aliases: ClassVar[dict[str, str]] = SEED000_TRUCK_ALIASES
     parameter_info: ClassVar[dict[str, tuple[str, str]]] = {
         "m_B": ("kg", "body (sprung) mass"),
         "J_YB": ("kg m^2", "body pitch inertia"),
