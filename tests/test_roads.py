@@ -127,3 +127,33 @@ def test_independent_tracks_draw_one_iso_profile_per_track():
     assert len(summed.left.parts) == 2
     with pytest.raises(ConfigError, match=r"track = \"independent\" draws a random profile"):
         build_road({"type": "bump", "height": 0.1, "length": 1.0, "track": "independent"})
+
+
+def test_an_iso_road_under_a_two_track_vehicle_is_one_draw_per_track_by_default():
+    # a spatial truck on an ISO 8608 road without `track` gets independent left and right
+    # realisations (identical tracks would give it no roll input); a single-track vehicle
+    # keeps one realisation (it sees the mean of the tracks: two draws would halve its
+    # roughness's variance); `track = "both"` asks for the same profile under both
+    road = {"type": "iso8608", "class": "D", "seed": 4}
+    x = jnp.linspace(0.0, 200.0, 41)
+    heights = jax.vmap(lambda p, x: p.height(x), in_axes=(None, 0))
+    truck = jh.parse_config({"vehicle": {"model": "spatial-dump-truck"}, "road": road}).road
+    independent = jh.parse_config({"vehicle": {"model": "spatial-dump-truck"},
+                                   "road": road | {"track": "independent"}}).road  # fmt: skip
+    for side in ("left", "right"):
+        np.testing.assert_array_equal(heights(getattr(truck, side), x),
+                                      heights(getattr(independent, side), x))  # fmt: skip
+    for model in ("quarter-car", "planar-dump-truck"):
+        single = jh.parse_config({"vehicle": {"model": model}, "road": road}).road
+        np.testing.assert_array_equal(heights(single.left, x), heights(single.right, x))
+    same = jh.parse_config({"vehicle": {"model": "spatial-dump-truck"},
+                            "road": road | {"track": "both"}}).road  # fmt: skip
+    np.testing.assert_array_equal(heights(same.left, x), heights(same.right, x))
+    # in a sum, an ISO part without a track follows the rule, an obstacle stays on both tracks
+    summed = jh.parse_config({"vehicle": {"model": "spatial-dump-truck"}, "road": {
+        "type": "sum", "parts": [road, {"type": "bump", "height": 0.2, "length": 0.5,
+                                        "position": 30.0}]}}).road  # fmt: skip
+    np.testing.assert_array_equal(heights(summed.right.parts[0], x),
+                                  heights(independent.right, x))  # fmt: skip
+    bump = heights(summed.left.parts[1], x)
+    np.testing.assert_array_equal(bump, heights(summed.right.parts[1], x))

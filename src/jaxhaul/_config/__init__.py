@@ -11,10 +11,9 @@ writes what these return; nothing here imports it.
 
 from .base import (
     ConfigError, check_keys, check_toml_integers, contract_names, read_toml, table_choice,
-    table_integer,
-    table_number, table_text,
+    table_integer, table_number, table_text,
 )  # fmt: skip
 from .ride import (
     MAX_SAVES, ROAD_TYPES, RunConfig, build_profile, build_road, build_scenario, build_solver,
-    build_vehicle, load_config, parse_config, single_ride_run, vehicle_parameters,
+    build_vehicle, is_two_track, load_config, parse_config, single_ride_run, vehicle_parameters,
 )  # fmt: skip

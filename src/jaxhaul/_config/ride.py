@@ -82,7 +82,8 @@ def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
     if model in BENCH_MODELS and {"amplitude", "frequency"} & set(scenario_table):
         road, scenario_table = _bench_support(raw, scenario_table)
     else:
-        road = build_road(raw.get("road", {"type": "flat"}), base_dir)
+        road = build_road(raw.get("road", {"type": "flat"}), base_dir,
+                          two_track=is_two_track(vehicle))  # fmt: skip
     scenario = build_scenario(scenario_table, vehicle)
     events = True if model in BENCH_MODELS else None  # the bench: every landing resolved
     settings = build_solver(raw.get("solver", {}), contact_events=events)
@@ -262,15 +263,24 @@ def _check_random(table: dict, where: str) -> None:
                           f"the same profile with track = \"both\")")  # fmt: skip
 
 
-def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
+def is_two_track(vehicle) -> bool:
+    """Whether a vehicle has wheels on both tracks (the spatial truck), so that an ISO 8608
+    road's default is a realisation per track."""
+    return {1, -1} <= set(getattr(vehicle, "tire_sides", ()))
+
+
+def build_road(table: dict, base_dir: Path = Path("."), *, two_track: bool = False) -> Road:
     """A Road from a [road] table.
 
     `track`: "both" (one profile under both tracks), "left" or "right" (the other flat), or
     "independent": an ISO 8608 profile drawn for each track (the left one the seed's, as with
     "both"; the right one independent of it: zero coherence), so a two-track vehicle gets roll
-    input. With type = "sum", each [[road.parts]] table may set its own `track` (default: the
-    [road] table's), so a random surface on both tracks and an obstacle under one side's wheels
-    can be combined.
+    input. Without `track`, an ISO 8608 profile is "independent" under a `two_track` vehicle
+    (two identical tracks would give it no roll input) and "both" otherwise (a single-track
+    vehicle sees the mean of the tracks: one realisation keeps the class's roughness); every
+    other type is "both". With type = "sum", each [[road.parts]] table may set its own `track`
+    (default: the [road] table's, or that rule), so a random surface on both tracks and an
+    obstacle under one side's wheels can be combined.
     """
     grade = table_number(table, "grade", "road", 0.0)
     if abs(grade) > 1.0:
@@ -278,7 +288,10 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
             f"[road] grade is rise over run (0.07 for 7 %); {grade!r} is over 100 %: "
             f"did you mean {grade / 100:g}?"
         )
-    track = table_choice(table, "track", "road", TRACKS, "both")
+    def default_track(part):
+        return "independent" if two_track and part.get("type") == "iso8608" else "both"
+
+    track = table_choice(table, "track", "road", TRACKS, default_track(table))
     if table.get("type") != "sum":
         if track == "independent":
             _check_random(table, "road")
@@ -295,7 +308,8 @@ def build_road(table: dict, base_dir: Path = Path(".")) -> Road:
         check_keys(part, tuple(part) if isinstance(part, dict) else (), where)
         if part.get("type") == "sum":
             raise ConfigError(f"[{where}] a part cannot itself be a sum; list its parts instead")
-        part_track = table_choice(part, "track", where, TRACKS, track)
+        part_track = table_choice(part, "track", where, TRACKS,
+                                  track if "track" in table else default_track(part))
         values = {k: v for k, v in part.items() if k != "track"}
         if part_track == "independent":
             _check_random(part, where)

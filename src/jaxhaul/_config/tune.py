@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from . import (
-    check_keys, table_integer, table_number, table_text, build_road, ConfigError, read_toml,
-    single_ride_run,
+    check_keys, table_integer, table_number, table_text, build_road, ConfigError, is_two_track,
+    read_toml, single_ride_run,
 )  # fmt: skip
 from .._models import parameter_defaults, STRUCTURAL_FIELDS
 from .._analysis.metrics import check_differentiable_metric
@@ -141,7 +141,8 @@ def parse_tune_config(raw: dict, base_dir: Path = Path(".")) -> TuneConfig:
         if not isinstance(table["roads"], list) or not table["roads"]:
             raise ConfigError(f"[tune] roads must be a non-empty list of road tables; "
                               f"got {table['roads']!r}")  # fmt: skip
-        roads = [build_road(r, base_dir) for r in table["roads"]]
+        two = is_two_track(run.vehicle)
+        roads = [build_road(r, base_dir, two_track=two) for r in table["roads"]]
     problem = TuneProblem(
         vehicle=run.vehicle, roads=roads, params=params, scenario=run.scenario,
         settings=run.settings, log=tuple(log), objective=objective, aggregate=agg,

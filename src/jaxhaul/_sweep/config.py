@@ -25,8 +25,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._config import (
-    build_road, check_keys, contract_names, table_choice, ConfigError, parse_config, read_toml,
-    RunConfig,
+    build_road, check_keys, contract_names, is_two_track, table_choice, ConfigError,
+    parse_config, read_toml, RunConfig,
 )  # fmt: skip
 from .._models import parameter_aliases, parameter_defaults, resolve_model
 from .plan import ROAD_VARIANT, ParamSpec, SweepSpec, plan_designs
@@ -67,7 +67,7 @@ class RoadVariants:
         return jax.tree_util.tree_map(lambda a: a[i], self.roads)
 
 
-def parse_road_variants(raw: dict, base_dir: Path) -> RoadVariants | None:
+def parse_road_variants(raw: dict, base_dir: Path, two_track: bool = False) -> RoadVariants | None:
     """The `[sweep.road]` table: `class` (list of ISO 8608 classes) and/or `seed` (list of
     integers) of the config's `[road] type = "iso8608"`, crossed: every class with every seed
     (class outer). None without the table."""
@@ -92,7 +92,8 @@ def parse_road_variants(raw: dict, base_dir: Path) -> RoadVariants | None:
         for s in seeds:
             where = f"sweep.road (class {c!r}, seed {s!r})"
             try:
-                roads.append(build_road(road | {"class": c, "seed": s}, base_dir))
+                roads.append(build_road(road | {"class": c, "seed": s}, base_dir,
+                                        two_track=two_track))  # fmt: skip
             except ConfigError as e:
                 raise ConfigError(f"[{where}] {e}") from e
             labels.append({"class": str(c), "seed": int(s)})
@@ -224,7 +225,7 @@ def parse_sweep_config(raw: dict, base_dir: Path = Path(".")) -> SweepConfig:
     spec = parse_sweep({k: v for k, v in raw["sweep"].items() if k != "road"},
                        base_parameters(run), parameter_aliases(resolve_model(run.model)))
     designs = plan_designs(spec, base_parameters(run))
-    roads = parse_road_variants(raw, base_dir)
+    roads = parse_road_variants(raw, base_dir, is_two_track(run.vehicle))
     if roads is not None:  # every design on every road: road variant outer, design inner
         if run.settings.batch_steps == "shared":
             raise ConfigError("[sweep.road] gives each design its own road: it needs "
