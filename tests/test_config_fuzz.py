@@ -44,6 +44,7 @@ PARSERS = {
     "planar_truck_grade.toml": RIDE,
     "quarter_bench.toml": parse_bench_config,
     "quarter_car_bump.toml": RIDE,
+    "quarter_car_road_sweep.toml": SWEEP,
     "quarter_car_sweep.toml": SWEEP,
     "spatial_truck_grade.toml": RIDE,
     "spatial_truck_tune.toml": lambda raw: parse_tune_config(raw, CONFIGS),
