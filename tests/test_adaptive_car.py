@@ -22,7 +22,9 @@ from jaxhaul._vehicle.adaptive_car import (
 from jaxhaul._vehicle.base import AIR_DENSITY
 
 from .helpers import cf_label_problems, compiles, finite_difference_grad
-from .helpers_solver_bounds import EPS, fd_allowance, local_error, two_step_allowance
+from .helpers_solver_bounds import (
+    EPS, fd_allowance, global_error, local_error, two_step_allowance,
+)  # fmt: skip
 
 CAR = AdaptiveCar()
 FLAT = jh.make_road(jh.FlatProfile())
@@ -72,11 +74,12 @@ def test_constant_throttle_accelerates_toward_the_speed_where_traction_equals_re
     assert abs(accelerations[1]) < 1e-4  # v*: traction equals resistance
 
 
-def _simulate_on_a_bump(road, speed, throttle, car=CAR):
+def _simulate_on_a_bump(road, speed, throttle, car=CAR, settings=jh.SolverSettings()):
     """simulate_car for 3 s with speed and throttle as arrays (traced, not static): the bump
-    tests below differ in those, the car's numbers and the bump's numbers only, so they share
-    one compile (a flat road is a bump of height 0)."""
-    return simulate_car(car, road, jnp.asarray(speed), jnp.asarray(throttle), duration=3.0)
+    tests below differ in those, the car's numbers, the bump's numbers and the tolerances
+    only, so they share one compile (a flat road is a bump of height 0)."""
+    return simulate_car(car, road, jnp.asarray(speed), jnp.asarray(throttle), duration=3.0,
+                        settings=settings)  # fmt: skip
 
 
 def test_constraints_hold_along_the_run_and_the_rear_tire_force_is_rolling_resistance():
@@ -87,10 +90,16 @@ def test_constraints_hold_along_the_run_and_the_rear_tire_force_is_rolling_resis
     # jitted: one compile, not op-by-op dispatch of the vmapped residual
     residuals = jax.jit(jax.vmap(lambda t, q, qd: constraint_residual(system, t, q, qd)))(
         sol.ts, sol.q, sol.qd)  # fmt: skip
-    # the locked clutch/gear hold to the solver's tolerance (rtol 1e-8 of ~300 rad/s)
-    assert float(jnp.max(jnp.abs(residuals))) < 1e-5
+    # the clutch and gearbox rows are linear with constant coefficients, so c = A q obeys the
+    # linear ODE c'' = -α c' - β c from c = c' = 0, whose solution is 0, and Runge-Kutta
+    # steps keep linear invariants exactly: what is left is rounding, a few ulps of the
+    # largest rate (angle) per step, accumulated over the accepted steps
+    steps = int(sol.num_steps)
+    rates, angles_max = float(jnp.max(jnp.abs(sol.qd))), float(jnp.max(jnp.abs(sol.q)))
+    assert float(jnp.max(jnp.abs(residuals))) <= steps * 4 * EPS * rates  # [rad/s]
     angles = sol.q[:, 6] - sol.q[:, 5], sol.q[:, 7] - CAR.i_k * sol.q[:, 8]
-    assert max(float(jnp.max(jnp.abs(a))) for a in angles) < 1e-8  # Baumgarte: no drift [rad]
+    drift = max(float(jnp.max(jnp.abs(a))) for a in angles)
+    assert drift <= steps * 4 * EPS * angles_max  # [rad]
     # rear wheels (rolling, not driven): the road's force is what turns them against rolling
     # resistance, F_x = -(f N tanh(phi'/w) + J_k2 phi'' / r), the rear patch's equation. Equal
     # to rounding: forces of ~1e4 N through ~100 operations, 1e4 x 1e-16 x 100 = 1e-10 N
@@ -130,9 +139,20 @@ def test_over_a_high_bump_the_airborne_wheel_feels_no_road_force_and_friction_bo
 @functools.cache
 def _spin():
     """A wheelspin run: full throttle on ice (mu_road 0.1) from 20 m/s on a flat road (a bump
-    of height 0: the compile of the bump tests); run once for the two tests below."""
+    of height 0), at rtol = atol = 1e-12 (`SPIN_SETTINGS`: the tolerances are traced, so this
+    is still the compile of the bump tests); run once for the two tests below."""
     car = dataclasses.replace(CAR, mu_road=0.1)
-    return car, _simulate_on_a_bump(jh.make_road(jh.CosineBump(0.0, 0.5, 5.0)), 20.0, 1.0, car)
+    road = jh.make_road(jh.CosineBump(0.0, 0.5, 5.0))
+    return car, _simulate_on_a_bump(road, 20.0, 1.0, car, SPIN_SETTINGS)
+
+
+SPIN_SETTINGS = jh.SolverSettings(rtol=1e-12, atol=1e-12)
+
+
+def _spin_errors(sol):
+    """Per component of x = (q, q̇), the run's global-error bound (`global_error`)."""
+    xs = np.concatenate([np.asarray(sol.q), np.asarray(sol.qd)], axis=1)
+    return global_error(int(sol.num_steps), SPIN_SETTINGS.rtol, SPIN_SETTINGS.atol, xs)
 
 
 def test_wheelspin_accelerates_the_car_as_the_sliding_friction_closed_form():
@@ -143,9 +163,11 @@ def test_wheelspin_accelerates_the_car_as_the_sliding_friction_closed_form():
     r, mu = float(car.r), float(car.mu_road)
     slip = r * np.asarray(sol.qd[:, 10]) - v
     later = ts >= 0.1
-    # the premise: the front wheel spins (slip > 5 m/s, slip ratio > 0.25), so tanh(15 κ / mu)
-    # = 1 to 1e-30 and F_x1 = mu N1; on a flat road N is the static load throughout
-    assert np.min(slip[later]) > 5.0
+    # the premise: the front wheel spins so fast that the law saturates, F_x1 = mu N1 tanh(x)
+    # with x = slip_stiffness κ / mu and 1 - tanh(x) <= 2 exp(-2x) <= 1e-12 once x >= 14.2;
+    # on a flat road N is the static load throughout
+    kappa = slip / np.sqrt(v**2 + float(car.slip_speed_floor) ** 2)
+    assert np.min(float(car.slip_stiffness) * kappa[later] / mu) >= 14.2
     np.testing.assert_allclose(fx[later, 0], mu * normal[later, 0], rtol=1e-12)
     n1, n2 = normal[0]
     # closed form: (M + J_k2 / r²) v' = mu N1 - f N2 - ½ ρ C_d A v² (the rear wheels roll, so
@@ -158,10 +180,10 @@ def test_wheelspin_accelerates_the_car_as_the_sliding_friction_closed_form():
     v_closed = np.sqrt(a / b) * np.tanh(np.sqrt(a * b) * (ts[later] - ts[k0])
                                         + np.arctanh(v[k0] * np.sqrt(b / a)))  # fmt: skip
     # what the closed form leaves out: the rear wheels' creep, whose change Δv_s2 carries a
-    # momentum J_k2 Δv_s2 / r² (so an error of that over m_e in v), and the run's error,
-    # rtol 1e-8 x 20 m/s, with a factor 10 for its accumulation over the steps
+    # momentum J_k2 Δv_s2 / r² (so an error of that over m_e in v); and the run's global
+    # error bound in X' (its accepted steps' local-error bounds added up, `global_error`)
     rear_slip = r * np.asarray(sol.qd[later, 11]) - v[later]
-    allowed = float(car.J_k2) * np.ptp(rear_slip) / r**2 / m_e + 10 * 1e-8 * 21.0
+    allowed = float(car.J_k2) * np.ptp(rear_slip) / r**2 / m_e + _spin_errors(sol)[12]
     np.testing.assert_allclose(v[later], v_closed, rtol=0, atol=allowed)
     assert v[-1] - v[0] > 0.5  # it does accelerate: about 0.43 m/s² on ice
 
@@ -199,7 +221,7 @@ def test_the_energy_balance_holds_with_the_slip_dissipation():
         def one(t0, t1, x0):
             rhs = lambda t, y: jnp.concatenate([field(t, y[:24]), powers(t, y[:24])])  # noqa: E731
             y1, _ = solve_end_state(rhs, t0, t1, jnp.concatenate([x0, jnp.zeros(3)]),
-                                    rtol=1e-11, atol=1e-11, max_steps=16_384)  # fmt: skip
+                                    rtol=1e-13, atol=1e-13, max_steps=65_536)  # fmt: skip
             return y1[24:]
 
         return jax.vmap(one)(ts[:-1], ts[1:], xs[:-1])
@@ -212,11 +234,15 @@ def test_the_energy_balance_holds_with_the_slip_dissipation():
                       + system.potential_energy(t, x[:12]))(ts, xs)  # fmt: skip
     delta = np.asarray(energy - energy[0])
     residual = delta - (w[:, 0] - w[:, 1] - w[:, 2])
-    # the residual is the run's own error in E: its rtol 1e-8 (atol 1e-9) on states whose
-    # energy is ~3e5 J, so ~3e-3 J per step-error budget; 1e-6 of the energy scale (the largest
-    # of |ΔE|, W_engine, W_dissipated) covers it as jaxhaul.testing's energy balance does
+    # the works are integrated from each saved state (rtol 1e-13, a tenth of the run's), so the
+    # residual is the run's own error carried into E: at most Σ_i max |∂E/∂x_i| e_i, with e_i
+    # the run's global-error bound of component i (`_spin_errors`)
+    every_state = jnp.concatenate([sol.q, sol.qd], axis=1)  # the max over all saved states
+    grads = jax.vmap(jax.grad(lambda x, t: system.kinetic_energy(t, x[:12], x[12:])
+                              + system.potential_energy(t, x[:12])))(every_state, sol.ts)
+    allowed = float(np.sum(np.max(np.abs(np.asarray(grads)), axis=0) * _spin_errors(sol)))
     scale = max(np.max(np.abs(delta)), np.max(np.abs(w)))
-    assert np.max(np.abs(residual)) <= 1e-6 * scale, (residual, scale)
+    assert np.max(np.abs(residual)) <= allowed < 1e-6 * scale, (residual, allowed, scale)
     # the slip's share: mu N1 v_s, some 900 N at 5-24 m/s over 3 s, tens of kJ, so the books
     # would not balance without it by far more than the allowance
     assert w[-1, 2] > 1e4 and w[-1, 2] > 1e3 * 1e-6 * scale

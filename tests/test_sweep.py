@@ -304,9 +304,12 @@ def test_the_road_class_and_seed_are_swept_with_the_designs():
     assert cf_label_problems(ds) == [] and list(ds.status.values) == [0] * 8
     rms = ds.body_acc_rms.values
     # a linear car (bilateral tire) on class C (Gd(n0) 256e-6 m³) against A (16e-6): the same
-    # phases, amplitudes 4x, so every response 4x; each run's error is of the order of its
-    # rtol (1e-8) accumulated over ~1e3 steps: 1e-5 relative covers both runs of a pair
-    np.testing.assert_allclose(rms[4:], 4.0 * rms[:4], rtol=1e-5)
+    # phases, amplitudes 4x, so every response 4x. Each run's error: its accepted steps' local
+    # errors added up, each at most sqrt(n) rtol relative to the response (n = 4 states; the
+    # system is linear, so errors scale with the response as the road does), both runs of a pair
+    steps = ds.num_steps.values
+    allowed = (steps[:4] + steps[4:]) * np.sqrt(4) * config.run.settings.rtol
+    assert np.all(np.abs(rms[4:] / (4.0 * rms[:4]) - 1.0) <= allowed)
     assert abs(rms[0] - rms[2]) > 0.01 * rms[0]  # another seed: another road
     # a design of the sweep is the single run on its own road (the gather picks the right one)
     raw = json.loads(json.dumps(ROADS))
@@ -314,9 +317,11 @@ def test_the_road_class_and_seed_are_swept_with_the_designs():
     raw["vehicle"]["params"] = {"c_s": 3000.0}
     del raw["sweep"]
     alone = jh.run_config(jh.parse_config(raw))
-    # two compiled programs (vmapped with a gather, and alone) of the same solve: equal but for
-    # XLA's different fusion, a few ulps per step; 1e-10 relative is far below any other road
-    np.testing.assert_allclose(rms[7], float(alone.body_acc_rms), rtol=1e-10)
+    # two compiled programs (vmapped with a gather, and alone) of the same solve: XLA's other
+    # fusion may flip a step decision, so the two may differ by both runs' error bounds (as
+    # above); another seed or class differs by far more (the 1 % and 4x above)
+    both = (steps[7] + int(alone.num_steps)) * np.sqrt(4) * config.run.settings.rtol
+    assert abs(rms[7] / float(alone.body_acc_rms) - 1.0) <= both
 
 
 @pytest.mark.parametrize("change, message", [
