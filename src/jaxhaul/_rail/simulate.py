@@ -12,7 +12,7 @@ from .._mechanics.suspend import SuspendedSystem
 from .._simulate.integrate import integrate
 from .._simulate.settings import SolverSettings
 from .._models import described
-from .._simulate.dataset import LABELS
+from .._simulate.dataset import LABELS, per_entry_units
 from .._simulate.status import NON_FINITE, reason
 
 OUTPUTS = {  # name: (unit, long name); per wheel (wheelset, side) unless noted
@@ -92,19 +92,12 @@ def rail_dataset(system, trajectory, outputs, *, design_params=None, attrs=None)
     names = list(system.coordinate_names)
     per_coordinate = [units[n] for n in names]
 
-    def by_coordinate(long_name, per_entry, label):
-        """One unit if the coordinates share it, else per entry (`units_per_entry`)."""
-        if len(set(per_entry)) == 1:
-            return {"long_name": long_name, "units": per_entry[0]}
-        return {"long_name": long_name, "units_per_entry": label,
-                "units": " or ".join(dict.fromkeys(per_entry)) + f" ({label})"}
-
     rates = [f"{u}/s" for u in per_coordinate]
     data = {
         "q": ((*lead, "time", "coordinate"), np.asarray(trajectory.q),
-              by_coordinate("generalized coordinates", per_coordinate, "coordinate_unit")),
+              per_entry_units("generalized coordinates", per_coordinate, "coordinate_unit")),
         "qd": ((*lead, "time", "coordinate"), np.asarray(trajectory.qd),
-               by_coordinate("generalized velocities", rates, "coordinate_rate_unit")),
+               per_entry_units("generalized velocities", rates, "coordinate_rate_unit")),
         "status": (lead, status, LABELS["status"]),
         "num_steps": (lead, np.asarray(trajectory.num_steps), LABELS["num_steps"]),
     }  # fmt: skip

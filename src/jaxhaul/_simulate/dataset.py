@@ -64,10 +64,17 @@ def history_attributes(name: str, vehicle) -> dict:
     if units is not None:
         return {"units": units, "long_name": long_name}
     label = _UNIT_COORDINATES[name]
-    per_entry = list(dict.fromkeys(coordinate_units(vehicle)[label]))
-    if len(per_entry) == 1:
-        return {"units": per_entry[0], "long_name": long_name}
-    return {"units": " or ".join(per_entry) + f" ({label})", "long_name": long_name,
+    return per_entry_units(long_name, coordinate_units(vehicle)[label], label)
+
+
+def per_entry_units(long_name: str, per_entry, label: str) -> dict:
+    """`units` and `long_name` of a variable over `coordinate` whose entries have the units
+    `per_entry`: the one unit if they share it, else (CF has no mixed unit) a text listing them
+    and `units_per_entry` naming the coordinate variable `label` that holds each one."""
+    units = list(dict.fromkeys(str(u) for u in per_entry))
+    if len(units) == 1:
+        return {"units": units[0], "long_name": long_name}
+    return {"units": " or ".join(units) + f" ({label})", "long_name": long_name,
             "units_per_entry": label}
 
 

@@ -63,9 +63,6 @@ class RoadVariants:
     labels: tuple[dict, ...]
     roads: object
 
-    def road(self, i):
-        return jax.tree_util.tree_map(lambda a: a[i], self.roads)
-
 
 def parse_road_variants(raw: dict, base_dir: Path, two_track: bool = False) -> RoadVariants | None:
     """The `[sweep.road]` table: `class` (list of ISO 8608 classes) and/or `seed` (list of

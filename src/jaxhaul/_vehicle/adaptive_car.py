@@ -320,13 +320,14 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         moves backwards over the road, as a driven wheel creeps)."""
         return self.car.r * jnp.stack([qd[10], qd[11]]) - qd[0]
 
-    def tire_longitudinal_forces(self, t, q, qd):
+    def tire_longitudinal_forces(self, t, q, qd, normal=None):
         """F_x [N] of the road on the front and rear tires along the road (+ forward):
         mu_road N tanh(slip_stiffness κ / mu_road), κ = v_s / sqrt(X'² + v₀²) (module
-        docstring); |F_x| < mu_road N, and 0 where N = 0."""
+        docstring); |F_x| < mu_road N, and 0 where N = 0. `normal`: the normal forces N
+        [N] if already formed (`normal_forces`)."""
         c = self.car
         kappa = self.slip_velocities(q, qd) / jnp.sqrt(qd[0] ** 2 + c.slip_speed_floor**2)
-        normal = self.normal_forces(t, q, qd)
+        normal = self.normal_forces(t, q, qd) if normal is None else normal
         return c.mu_road * normal * jnp.tanh(c.slip_stiffness * kappa / c.mu_road)
 
     def slip_powers(self, t, q, qd):
@@ -379,7 +380,7 @@ class AdaptiveCarSystem(AbstractConstrainedSystem):
         torques = torques.at[5].set(c.engine_torque(qd[5], self.throttle) - c.M_tr1 * sign(qd[5]))
         torques = torques.at[8].set(-c.M_tr2 * sign(qd[8]))
         # the road's pull on each tire: forward on X, against the patch's rotation
-        traction = self.tire_longitudinal_forces(t, q, qd)
+        traction = self.tire_longitudinal_forces(t, q, qd, normal)
         torques = torques.at[10].set(-c.f_roll * normal[0] * c.r * sign(qd[10]) - c.r * traction[0])
         torques = torques.at[11].set(-c.f_roll * normal[1] * c.r * sign(qd[11]) - c.r * traction[1])
         drag = 0.5 * AIR_DENSITY * c.drag_area * qd[0] * jnp.abs(qd[0])
