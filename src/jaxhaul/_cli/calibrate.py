@@ -47,12 +47,12 @@ def cmd_calibrate(args) -> int:
     if args.plot:
         from ..plotting import plot_calibration
 
-        from .._analysis.calibrate import output_unit
+        from .._analysis.calibrate import TIME_SHIFT, output_unit
         from .._models import described
 
         cls = type(config.vehicle)
         units = {o: output_unit(cls, o) for o in config.outputs}
-        units |= {p: "s" if p == "time_shift" else described(cls, p)["unit"]
+        units |= {p: "s" if p == TIME_SHIFT else described(cls, p)["unit"]
                   for p in config.params}  # fmt: skip
         paths = plot_calibration(result, args.plot, units)
         print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr if args.json else sys.stdout)

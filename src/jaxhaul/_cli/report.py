@@ -73,15 +73,9 @@ def emit_family_report(args, report: dict, n_members: int, table, plot) -> None:
     shown = single_member(report) if n_members == 1 else report
     print(json.dumps(shown) if args.json else table(report))
     if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        if out.suffix == ".nc":
-            from .._simulate.dataset import write_dataset
-            from .._simulate.report_dataset import family_dataset
+        from .._simulate.report_dataset import family_dataset
 
-            write_dataset(family_dataset(report), out)
-        else:
-            out.write_text(json.dumps(shown, indent=1))
+        write_results(shown, Path(args.out), lambda _: family_dataset(report))
     if args.plot:
         paths = plot(report, Path(args.plot))
         print(f"wrote {len(paths)} plots to {args.plot}", file=sys.stderr)
