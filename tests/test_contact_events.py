@@ -155,6 +155,28 @@ def test_gradient_across_lift_off(contact_events, runs):
         assert error > allowed, (error, allowed)
 
 
+IMPLICIT = dataclasses.replace(EVENTS, method="kvaerno5", rtol=1e-8, atol=1e-10)
+
+
+def test_an_implicit_method_steps_to_the_switches_too(runs):
+    # the event wrapper hides the solver from diffrax, which would give an implicit method's
+    # root finder the controller's tolerances: they are given here (a crash before)
+    _, events = runs
+    implicit = jh.simulate_ride(CAR, BUMP, SCENARIO, IMPLICIT)
+    assert int(implicit.status) == 0
+    # each run within its global-error bound of the exact solution; the implicit one's steps
+    # also carry the root finder's residual, which it stops at the same scaled RMS norm (at
+    # most 1), so one step's error is at most twice the local bound
+    xs = np.concatenate([np.asarray(implicit.q), np.asarray(implicit.qd)], axis=1)
+    error = 2 * global_error(implicit.num_steps, IMPLICIT.rtol, IMPLICIT.atol, xs)
+    error = error + _state_error(events)
+    n = events.q.shape[1]
+    for name, e in (("q", error[:n]), ("qd", error[n:])):
+        a, b = np.asarray(getattr(events, name)), np.asarray(getattr(implicit, name))
+        assert np.all(np.abs(b - a) <= e), (name, np.max(np.abs(b - a), axis=0), e)
+    assert float(implicit.tire_force.min()) == 0.0  # it too sees the wheel leave the road
+
+
 def test_contact_events_with_shared_steps_is_a_clear_error():
     with pytest.raises(jh.ConfigError, match=r"\[solver\] contact_events needs batch_steps"):
         jh.parse_config({"vehicle": {"model": "quarter-car"},

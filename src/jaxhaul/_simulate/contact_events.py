@@ -27,6 +27,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
+from diffrax._root_finder import use_stepsize_tol
 
 from .._custom_types import ScalarLike
 from .._mechanics.constraints import ConstrainedNormalForm
@@ -197,7 +198,14 @@ class ContactEventController(WrappedController):
 
 def contact_event_parts(field: AnyField, controller: dfx.AbstractAdaptiveStepSizeController,
                         solver, tol: ScalarLike):
-    """(term, solver, controller) for a diffrax solve with contact events."""
+    """(term, solver, controller) for a diffrax solve with contact events. An implicit
+    `solver`'s root finder gets the controller's tolerances and norm here, where diffrax would
+    give them to it (`use_stepsize_tol`): the wrapper hides the solver from diffrax."""
     term = dfx.ODETerm(lambda t, y, mode: field_in_mode(field, mode)(t, y))
+    if isinstance(solver, dfx.AbstractImplicitSolver):
+        finder = solver.root_finder
+        names = [a for a in ("rtol", "atol", "norm") if getattr(finder, a) is use_stepsize_tol]
+        solver = eqx.tree_at(lambda s: [getattr(s.root_finder, a) for a in names], solver,
+                             [getattr(controller, a) for a in names])  # fmt: skip
     return (term, ContactModeSolver(solver, field, tol),
             ContactEventController(controller, field, tol))  # fmt: skip
