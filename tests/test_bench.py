@@ -1,5 +1,6 @@
 """The bench stand (seed 002): separation onset, amplitudes and traces against closed forms."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -19,7 +20,7 @@ from jaxhaul._config.bench import parse_bench_config
 from jaxhaul._config import ConfigError
 from jaxhaul._vehicle.quarter_bench import QuarterBench
 
-from .helpers import cf_label_problems, finite_difference_grad
+from .helpers import cf_label_problems, compiles, finite_difference_grad
 from .helpers_solver_bounds import fd_allowance, global_error
 
 CAR = QuarterBench(c_t=200.0)  # tire damping on: force and R > R0 criteria differ slightly
@@ -95,6 +96,38 @@ def test_above_onset_the_wheel_separates_and_never_pulls(sweep):
     assert np.all(np.asarray(r.min_force_ratio)[above] == 0.0)
     assert float(np.min(np.asarray(r.tire_force))) >= 0.0  # a tire transmits no tension
     assert np.all(np.asarray(r.status) == 0)
+
+
+def test_another_design_and_amplitude_reuse_the_compiled_sweep(sweep):
+    # the design's numbers, the amplitude and the settling time are traced: one program per
+    # car structure and frequency count, however many designs a study sweeps
+    with compiles() as compiled:
+        other = bench_sweep(QuarterBench(c_t=200.0, c_s=1800.0), 0.04,
+                            np.geomspace(*SWEEP_RANGE, SWEEP_POINTS))  # fmt: skip
+    assert sum(compiled.values()) == 0, compiled
+    assert np.all(np.asarray(other.runs.status) == 0)
+
+
+def test_a_failed_frequency_is_masked_not_read_as_separated(sweep):
+    # a step budget that the frequencies below the onset meet and those above it do not: the
+    # failed runs' outputs are not results (their separated fraction read 1.0 once), so the
+    # report gives null for them and the onset search leaves them out, saying so
+    f = np.asarray(sweep.frequencies)
+    steps = np.asarray(sweep.runs.num_steps)
+    assert steps[f > sweep.onset_hz].min() > 1.05 * steps[f < sweep.onset_hz].max()
+    budget = int(1.02 * steps[f < sweep.onset_hz].max())  # accepted and rejected steps count
+    settings = dataclasses.replace(BENCH_SETTINGS, max_steps=budget)
+    cut = bench_sweep(CAR, AMPLITUDE, f, settings=settings)
+    failed = np.asarray(cut.runs.status) != 0
+    assert failed.any() and not failed.all()  # the check is real
+    assert np.all(failed[f > sweep.onset_hz])
+    report = cut.report()
+    for name in ("separated_fraction", "min_force_ratio", "body_acc_amplitude", "force_margin"):
+        assert [v is None for v in report[name]] == list(failed), name
+    assert all(report["separated_fraction"][i] == 0.0 for i in np.flatnonzero(~failed))
+    # no bracket is left: no onset is claimed, and the notes say why
+    assert cut.onset_hz is None
+    assert any(f"{int(failed.sum())} frequencies failed" in note for note in cut.notes)
 
 
 def test_separation_is_resolved_not_stepped_over():
