@@ -54,3 +54,30 @@ def test_no_import_cycles():
         back = [t for t in graph[name] if name in reach(t)]
         cycles += [(name, t) for t in back]
     assert cycles == []
+
+
+# scipy's stats and optimize cost ~0.5 s and ~0.4 s to import (measured with
+# `python -X importtime`), a quarter of `import jaxhaul` and of every CLI command's start: the
+# few functions that use them import them where they run
+DEFERRED_IMPORTS = ("scipy.stats", "scipy.optimize")
+
+
+def _module_level_imports(tree: ast.Module):
+    """The modules a module's own statements import (function and class bodies left out)."""
+    todo, found = list(tree.body), []
+    while todo:
+        node = todo.pop()
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            found += [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        elif isinstance(node, (ast.If, ast.Try, ast.With)):
+            todo += [n for n in ast.iter_child_nodes(node) if isinstance(n, ast.stmt)]
+    return found
+
+
+def test_slow_imports_wait_for_the_functions_that_need_them():
+    eager = [(str(path.relative_to(ROOT)), name) for path in ROOT.rglob("*.py")
+             for name in _module_level_imports(ast.parse(path.read_text()))
+             if name.startswith(DEFERRED_IMPORTS)]  # fmt: skip
+    assert eager == []

@@ -15,7 +15,6 @@ import equinox as eqx
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 import numpy as np
-import scipy.optimize
 from jaxtyping import Array, Complex, Float
 
 from .._road.base import Road
@@ -153,7 +152,9 @@ def modes(lin: Linearization, *, dominance: float = DOMINANCE) -> Modes:
     damped = _damped_modes(M, C, K)
     cost = np.array([[1.0 - max(_mac(M, V[:, a], x) for x in d[4]) for d in damped]
                      for a in range(V.shape[1])])  # fmt: skip
-    rows, cols = scipy.optimize.linear_sum_assignment(cost)
+    from scipy.optimize import linear_sum_assignment  # here: scipy.optimize costs 0.4 s
+
+    rows, cols = linear_sum_assignment(cost)
     pick = [damped[c] for c in cols[np.argsort(rows)]]
     energy = (V * (M @ V)).T
     energy = energy / energy.sum(axis=1, keepdims=True)

@@ -34,7 +34,6 @@ import math
 
 import jax.numpy as jnp
 import numpy as np
-from scipy.optimize import brentq
 
 from . import ConfigError, check_keys, table_choice, table_integer, table_number, read_toml
 from .family import json_ready, scenario_speeds
@@ -164,6 +163,8 @@ def _line_voltage_speed(loco, speeds, voltage):
 
     def f(v):
         return float(voltage_at_jit(loco, jnp.asarray(v))) - float(loco.motor.line_voltage)
+
+    from scipy.optimize import brentq  # here: scipy.optimize costs 0.4 s at import
 
     return float(brentq(f, speeds[i], speeds[i + 1], xtol=1e-10, rtol=1e-14))
 

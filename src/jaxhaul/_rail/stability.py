@@ -13,7 +13,6 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from scipy.optimize import brentq
 
 from .._analysis.linearize import linearize
 from .._mechanics.system import AbstractLagrangianSystem
@@ -67,6 +66,8 @@ def stability_over_speeds(system: AbstractLagrangianSystem, speeds) -> dict:
         critical = float(speeds[0])
     elif crossings.size:
         k = int(crossings[0])
+        from scipy.optimize import brentq  # here: scipy.optimize costs 0.4 s at import
+
         critical = float(brentq(largest, speeds[k], speeds[k + 1], xtol=1e-10, rtol=1e-14))
     if critical is not None:
         lam = np.asarray(eigenvalues_over_speeds(system, jnp.asarray([critical])))[0]

@@ -11,7 +11,6 @@ the unit cube from `seed`.
 import dataclasses
 
 import numpy as np
-from scipy.stats import qmc
 
 
 ROAD_VARIANT = "road_variant"  # a design table column: index into [sweep.road] variants
@@ -72,6 +71,8 @@ def unit_samples(spec: SweepSpec) -> np.ndarray:
     """(samples, n_params) points in the unit cube for an "lhs" or "sobol" plan."""
     d = len(spec.params)
     assert spec.samples is not None and spec.seed is not None
+    from scipy.stats import qmc  # here, not at import: scipy.stats costs 0.5 s
+
     if spec.plan == "lhs":
         return _engine(qmc.LatinHypercube, d, spec.seed).random(spec.samples)
     if spec.plan == "sobol":
