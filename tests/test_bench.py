@@ -15,13 +15,14 @@ import xarray as xr
 from scipy.optimize import brentq
 
 import jaxhaul as jh
-from jaxhaul._analysis.bench import bench_run, bench_sweep, BENCH_SETTINGS
+from jaxhaul._analysis.bench import bench_run, bench_sweep, BENCH_SETTINGS, settle_time
+from jaxhaul._mechanics.euler_lagrange import normal_form
 from jaxhaul._config.bench import parse_bench_config
 from jaxhaul._config import ConfigError
-from jaxhaul._vehicle.quarter_bench import QuarterBench
+from jaxhaul._vehicle.quarter_bench import QuarterBench, bench_speed, bench_support
 
 from .helpers import cf_label_problems, compiles, finite_difference_grad
-from .helpers_solver_bounds import fd_allowance, global_error
+from .helpers_solver_bounds import EPS, fd_allowance, global_error
 
 CAR = QuarterBench(c_t=200.0)  # tire damping on: force and R > R0 criteria differ slightly
 AMPLITUDE = 0.05
@@ -270,6 +271,15 @@ def test_config_errors_name_the_field():
         jh.parse_config({**one, "scenario": base["scenario"]})
     with pytest.raises(ConfigError, match="frequency must be > 0"):
         jh.parse_config({**one, "scenario": {"amplitude": 0.05, "frequency": 0.0}})
+    # the hard switch: a structure of the bench's damper, read from [vehicle]
+    on_off = {**one, "vehicle": {"model": "quarter-bench", "damper_law": "skyhook",
+                                 "control_switch": "on-off", "params": {"control_rate": 500.0}}}
+    vehicle = jh.parse_config(on_off).vehicle
+    assert vehicle.control_switch == "on-off" and float(vehicle.control_rate) == 500.0
+    with pytest.raises(ConfigError, match="control_switch must be one of"):
+        jh.parse_config({**one, "vehicle": {"model": "quarter-bench", "control_switch": "hard"}})
+    with pytest.raises(ConfigError, match="control_switch: model 'quarter-car' has no on-off"):
+        jh.parse_config({"vehicle": {"model": "quarter-car", "control_switch": "on-off"}})
 
 
 def test_simulate_and_sweep_run_the_bench_at_one_support_motion(tmp_path):
@@ -330,17 +340,20 @@ def test_cli_prints_the_contract_json(tmp_path, capsys, sweep):
     assert (tmp_path / "plots" / "bench_traces.png").stat().st_size > 10_000
 
 
-@pytest.mark.parametrize("law", ["factory", "skyhook", "groundhook"])
-def test_adaptive_suspension_keeps_the_energy_balance(law):
+@pytest.mark.parametrize("law, switch", [
+    ("factory", "smooth"), ("skyhook", "smooth"), ("groundhook", "smooth"), ("skyhook", "on-off"),
+])  # fmt: skip
+def test_adaptive_suspension_keeps_the_energy_balance(law, switch):
     """ΔE + W_dissipated = W_road with the seed-002 elements on: progressive spring with a bump
-    stop (engaged over the bump), adaptive damper and dry friction, the wheel lifting off."""
+    stop (engaged over the bump), adaptive damper and dry friction, the wheel lifting off; the
+    on-off damper's control as the ride system resolves it (`switch_controls`)."""
     from .test_energy import _balance, _check_balance, _ride_powers
 
     # s is measured from the spring-free length: the static compression is about 0.13 m here,
     # so a 0.16 m clearance engages the stop over the bump
     car = QuarterBench(c_s=500.0, c_max=4000.0, damper_law=law, control_width=0.05,
                        friction=150.0, friction_width=0.01, k_s3=1.0e5, bump_clearance=0.16,
-                       bump_rate=1.0e5, c_t=80.0)  # fmt: skip
+                       bump_rate=1.0e5, c_t=80.0, control_switch=switch)  # fmt: skip
     road = jh.make_road(jh.CosineBump(0.1, 0.6, 1.0))
     scenario = jh.Scenario(speed=12.0, duration=1.5)
     system = jh.ride_system(car, road, scenario)
@@ -359,6 +372,63 @@ def test_adaptive_suspension_keeps_the_energy_balance(law):
     assert float(np.min(np.diff(w_diss))) >= -2 * balance.w_diss_error
     # the solver's bound on ΔE + W_diss - W_in, as for the plain models (tests/test_energy.py)
     _check_balance(balance, scale)
+
+
+# -- the on-off damper (Karnopp's hard switch, `control_switch = "on-off"`): the skyhook corner
+# of docs/bench.md (c_s = 200, c_max = 10000 N s/m) on the 50 mm bench
+ON_OFF = QuarterBench(c_s=200.0, c_max=10000.0, damper_law="skyhook", control_switch="on-off")
+
+
+def _switch_rate(system, t, x, u):
+    """ġ at state x with the on-off damper's control held at u, from that system's own
+    accelerations (the test's, not `switch_controls`'s)."""
+    held = dataclasses.replace(system, switch_control=jnp.full(1, u))
+    n = system.n_dof
+    qdd = normal_form(held)(t, x)[n:]
+    return jax.jvp(system.vehicle.switch_guards, (x[:n], x[n:]), (x[n:], qdd))[1][0]
+
+
+def test_the_on_off_skyhook_slides_with_its_equivalent_control():
+    # at 2 Hz the body comes to rest in the sky while the support moves: where the hard side
+    # drives g = −ż_s ṡ down and the soft side drives it up, the control is Filippov's
+    # equivalent control with the layer's restoring rate: ġ = −α g exactly
+    run = bench_run(ON_OFF, AMPLITUDE, 2.0, 0.0, 3, 100)
+    assert int(run.status) == 0
+    system = jh.ride_system(ON_OFF, bench_support(AMPLITUDE),
+                            jh.Scenario(speed=bench_speed(jnp.asarray(2.0))))  # fmt: skip
+    xs = jnp.concatenate([run.q, run.qd], axis=1)
+    n = system.n_dof
+
+    def check(t, x):
+        soft, stiff = _switch_rate(system, t, x, 0.0), _switch_rate(system, t, x, 1.0)
+        u, in_layer = system.switch_controls(t, x[:n], x[n:], layers=True)
+        g = ON_OFF.switch_guards(x[:n], x[n:])[0]
+        rate = _switch_rate(system, t, x, u[0])
+        return soft, stiff, in_layer[0], g, rate
+
+    soft, stiff, in_layer, g, rate = map(np.asarray, jax.jit(jax.vmap(check))(run.ts, xs))
+    sliding = in_layer & (soft > 0) & (stiff < 0)
+    assert sliding.sum() >= 10  # the check is real: samples inside the sliding layer
+    # ġ is affine in u, so the identity is exact in real arithmetic; in floats each rate is a
+    # sum of products of the accelerations (M⁻¹ f, a few roundings of each force term) with
+    # the rates, so its error is a few hundred eps of the largest terms, |ġ(0)| + |ġ(1)|
+    alpha = float(ON_OFF.control_rate)
+    scale = np.abs(soft) + np.abs(stiff)
+    assert np.all(np.abs(rate + alpha * g)[sliding] <= 1e3 * EPS * scale[sliding])
+    # and the body is held: in the layer |g| = |ż_s ṡ| <= (|ġ(0)| + |ġ(1)|) / α
+    assert np.all(np.abs(g[sliding]) <= scale[sliding] / alpha)
+
+
+def test_the_on_off_skyhook_corner_needs_few_steps():
+    # a logistic switch of width w has a layer whose explicit step is ~ w²: at 10 Hz the
+    # skyhook corner with w = 0.01 m/s took 753264 steps for the bench's settle and window
+    # (docs/bench.md, measured); the on-off switch's layer has the rate α alone
+    settle = settle_time(ON_OFF)
+    assert settle > 40.0  # the lightly damped passive corner's 1e-6 settling: 425 periods
+    settings = dataclasses.replace(BENCH_SETTINGS, max_steps=100_000)
+    run = bench_run(ON_OFF, AMPLITUDE, 10.0, settle, 5, 200, settings)
+    assert int(run.status) == 0  # within the issue's 1e5 steps
+    assert float(run.separated_fraction) > 0.1  # the wheel leaves the support at 10 Hz
 
 
 def test_console_script_runs_the_bench(tmp_path):

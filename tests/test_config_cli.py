@@ -317,8 +317,9 @@ def test_list_json_gives_every_model_with_its_commands_and_parameters(capsys):
     for names, kind in ((RAIL_MODELS, "rail"), (TURN_MODELS, "fleet"),
                         (TRACTION_MODELS, "traction")):  # fmt: skip
         assert {(n, kind) for n in names} <= kinds
-    base = r"(kg|m|s|N|W|rad)(\^\d)?"  # SI: "1", or products of these over at most one of them
-    units = re.compile(rf"^(1|{base}( {base})*(/{base})?)$")
+    # SI: "1", or products of these (or 1, for a rate) over at most one of them
+    base = r"(kg|m|s|N|W|rad)(\^\d)?"
+    units = re.compile(rf"^(1|(1|{base}( {base})*)(/{base})?)$")
     for m in catalog["models"]:
         assert m["commands"], m["name"]
         if m["name"] in MODELS:  # the ride models, the bench and the car

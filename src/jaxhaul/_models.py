@@ -22,7 +22,8 @@ BENCH_MODELS = ("quarter-bench",)  # `jaxhaul bench`; simulate and sweep at one 
 
 CAR_MODELS = ("adaptive-car",)  # simulate and sweep; no linear analyses (modes) yet
 
-STRUCTURAL_FIELDS = ("tire_contact", "kinematics", "damper_law", "arrays")  # arrays: prepared()
+# fields that choose a structure (static), not design numbers; arrays: prepared()
+STRUCTURAL_FIELDS = ("tire_contact", "kinematics", "damper_law", "control_switch", "arrays")
 
 
 def parameter_defaults(cls: type[AnyVehicle]) -> dict[str, float]:
@@ -42,7 +43,7 @@ KINDS = {
     "rad": "angle", "deg": "angle", "s": "time", "1": "ratio", "W": "power", "kW": "power",
     "N/rad": "cornering stiffness", "rad/s": "angular speed", "rpm": "angular speed",
     "Pa": "pressure", "N/m^2": "pressure",
-    "m/s^2": "acceleration", "V": "voltage", "A": "current", "ohm": "resistance",
+    "m/s^2": "acceleration", "V": "voltage", "A": "current", "ohm": "resistance", "1/s": "rate",
 }  # fmt: skip
 
 

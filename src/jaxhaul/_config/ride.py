@@ -9,7 +9,7 @@ import jax.numpy as jnp
 import jax.random as jr
 import numpy as np
 
-from .._force.suspension import DAMPER_LAWS
+from .._force.suspension import CONTROL_SWITCHES, DAMPER_LAWS
 from .._models import BENCH_MODELS, parameter_aliases, parameter_defaults, resolve_model
 from .._road.base import make_road, Road
 from .._road.iso8608 import ISO8608_GD_N0, iso8608_profile
@@ -110,8 +110,8 @@ def _bench_support(raw: dict, table: dict):
 def vehicle_parameters(table: dict) -> tuple[str, dict]:
     """(model name, parameter name -> value or list of values) after preset and overrides (the
     overrides' descriptive aliases renamed to the contract names, `contract_names`)."""
-    check_keys(table, ("model", "preset", "params", "tire_contact", "kinematics", "damper_law"),
-                "vehicle")  # fmt: skip
+    check_keys(table, ("model", "preset", "params", "tire_contact", "kinematics", "damper_law",
+                       "control_switch"), "vehicle")  # fmt: skip
     params = {}
     if "preset" in table:
         try:
@@ -184,6 +184,12 @@ def build_vehicle(table: dict):
                               f"(adaptive dampers: quarter-bench, adaptive-car)")  # fmt: skip
         structure["damper_law"] = table_choice(table, "damper_law", "vehicle", DAMPER_LAWS,
                                                "passive")  # fmt: skip
+    if "control_switch" in table:
+        if "control_switch" not in fields:
+            raise ConfigError(f"[vehicle] control_switch: model {model!r} has no on-off damper "
+                              f"(quarter-bench: damper_law with control_switch)")  # fmt: skip
+        structure["control_switch"] = table_choice(table, "control_switch", "vehicle",
+                                                   CONTROL_SWITCHES, "smooth")  # fmt: skip
     if n is None:
         vehicle = cls(**values, **structure)
         return model, vehicle, {}, None

@@ -9,7 +9,8 @@ or through its energy E(s) in Π, F = dE/ds.
   stops past their clearances (piecewise: force continuous, stiffness steps at the stops).
 - `adaptive_damper_force`: a damper whose coefficient c(u) = c_min + (c_max − c_min) u is set by a
   control action u ∈ [0, 1] from a control law: passive, "factory tuning" (asymmetric bump and
-  rebound), skyhook or groundhook (semi-active, smoothed with an explicit width).
+  rebound), skyhook or groundhook (semi-active, smoothed with an explicit width, or on-off with
+  its sliding motion resolved).
 - `dry_friction_force`: P tanh(ṡ / v_f), a regularised P sign(ṡ); its Lipschitz constant in ṡ
   is P / v_f, which grows without bound as the width v_f → 0 (the exact sign is not Lipschitz).
 - `torsional_energy`: a torsional spring, such as the tire between rim and contact patch.
@@ -26,6 +27,16 @@ def check_damper_law(law: str) -> str:
     if law not in DAMPER_LAWS:
         raise ValueError(f"damper_law must be one of {DAMPER_LAWS}; got {law!r}")
     return law
+
+
+CONTROL_SWITCHES = ("smooth", "on-off")
+
+
+def check_control_switch(switch: str) -> str:
+    """`switch` if it is one of `CONTROL_SWITCHES`, else a ValueError naming them."""
+    if switch not in CONTROL_SWITCHES:
+        raise ValueError(f"control_switch must be one of {CONTROL_SWITCHES}; got {switch!r}")
+    return switch
 
 
 def progressive_spring_energy(s, k, k3=0.0, bump_clearance=jnp.inf, bump_rate=0.0,
@@ -48,7 +59,20 @@ def progressive_spring_force(s, *args, **kwargs):
     return jax.grad(lambda x: progressive_spring_energy(x, *args, **kwargs))(jnp.asarray(s, float))
 
 
-def damper_control(law: str, s_rate, body_velocity, wheel_velocity, width):
+def damper_switching_function(law: str, s_rate, body_velocity, wheel_velocity):
+    """g of an adaptive damper `law`, which asks for the hard end (u → 1) where g > 0:
+    "factory" ṡ [m/s]; "skyhook" −ż_body ṡ and "groundhook" ż_wheel ṡ [m²/s²] (`damper_control`)."""
+    if law == "factory":
+        return s_rate
+    if law == "skyhook":
+        return -body_velocity * s_rate
+    if law == "groundhook":
+        return wheel_velocity * s_rate
+    raise ValueError(f"damper law must be one of {DAMPER_LAWS}; got {law!r}")
+
+
+def damper_control(law: str, s_rate, body_velocity, wheel_velocity, width, *,
+                   switch: str = "smooth", mode=None):  # fmt: skip
     """Control action u ∈ [0, 1] of a semi-active damper.
 
     - "passive": u = 1 (the damper at c_max; use c_min = c_max for a plain linear damper).
@@ -57,18 +81,20 @@ def damper_control(law: str, s_rate, body_velocity, wheel_velocity, width):
     - "skyhook": u → 1 when the damper force opposes the body's absolute velocity
       (ż_body ṡ_ext > 0, with ṡ_ext = −ṡ the extension rate), else 0 (Karnopp's on-off law).
     - "groundhook": the same with the wheel's velocity.
-    The switch is a logistic function of the product over width², so u is smooth and its
-    derivatives are bounded by about 1 / (4 width²) (its Lipschitz constant).
+
+    `switch` "smooth": a logistic function of the switching function g
+    (`damper_switching_function`) over `width` (width² for the products), so u is smooth and its
+    derivatives are bounded by about 1 / (4 width²) (its Lipschitz constant). "on-off": u = 1
+    where g > 0, else 0 (`width` unused), or `mode` (u per switch, from the system that knows
+    the accelerations: `RideSystem.switch_controls`, which resolves the sliding motion on g = 0).
     """
     if law == "passive":
         return jnp.ones_like(s_rate)
-    if law == "factory":
-        return jax.nn.sigmoid(s_rate / width)
-    if law == "skyhook":
-        return jax.nn.sigmoid(-body_velocity * s_rate / width**2)
-    if law == "groundhook":
-        return jax.nn.sigmoid(wheel_velocity * s_rate / width**2)
-    raise ValueError(f"damper law must be one of {DAMPER_LAWS}; got {law!r}")
+    check_control_switch(switch)
+    g = damper_switching_function(law, s_rate, body_velocity, wheel_velocity)
+    if switch == "on-off":
+        return jnp.where(g > 0, 1.0, 0.0) if mode is None else mode
+    return jax.nn.sigmoid(g / (width if law == "factory" else width**2))
 
 
 def adaptive_damper_force(s_rate, c_min, c_max, u):

@@ -131,8 +131,20 @@ class AbstractRideVehicle(eqx.Module):
 
     def suspension_forces(self, q: Coordinates, qd, s_rate) -> Float[Array, " n_suspension"]:
         """Suspension forces beyond the linear dampers [N], > 0 pushing the bodies apart, from
-        the state and the compression rates `s_rate` [m/s] (only if `has_suspension_forces`)."""
+        the state and the compression rates `s_rate` [m/s] (only if `has_suspension_forces`).
+        A vehicle with `switch_guards` also takes `switch_mode=`: the control u per switch."""
         return jnp.zeros_like(s_rate)
+
+    def switch_guards(self, q: Coordinates, qd: Velocities) -> Float[Array, " n_switch"] | None:
+        """Switching functions g of the suspension's on-off switches (an on-off damper: u = 1
+        where g > 0, else 0), or None (the default: nothing in the suspension switches). The
+        ride system resolves their sliding motion on g = 0 (`RideSystem.switch_controls`) at
+        the rate `switch_rate()` [1/s]."""
+        return None
+
+    def switch_rate(self) -> Scalar:
+        """Rate [1/s] at which a sliding on-off switch holds g = 0 (`switch_guards`)."""
+        raise NotImplementedError(f"{type(self).__name__} has no on-off switches")
 
 
 # descriptive names of the seed-000 trucks' rates (there `c_` is a stiffness and `mu_` a

@@ -10,8 +10,8 @@ from jaxtyping import Array, Float
 from .._road.base import make_road, Road
 from .._road.profiles import Harmonic
 from .._force.suspension import (
-    adaptive_damper_force, check_damper_law, damper_control, dry_friction_force,
-    progressive_spring_energy,
+    adaptive_damper_force, check_control_switch, check_damper_law, damper_control,
+    damper_switching_function, dry_friction_force, progressive_spring_energy,
 )  # fmt: skip
 from .quarter_car import QuarterCar
 
@@ -48,7 +48,10 @@ class QuarterBench(QuarterCar):
       [N/m]: the stops.
     - `damper_law`: "passive" (the linear damper c_s), or "factory", "skyhook", "groundhook": an
       adaptive damper with c(u) = c_s + (c_max − c_s) u, u ∈ [0, 1] from the law, switched over
-      `control_width` [m/s]; `c_max` [N s/m] (no effect below c_s).
+      `control_width` [m/s]; `c_max` [N s/m] (no effect below c_s). `control_switch`
+      "smooth" (the default: the logistic over the width) or "on-off" (Karnopp's hard switch,
+      u ∈ {0, 1}, with its sliding motion resolved at the rate `control_rate` [1/s]:
+      `RideSystem.switch_controls`).
     - `friction` [N], `friction_width` [m/s]: dry friction P tanh(ṡ / v_f) in the suspension.
 
     The tire is unilateral by default: it cannot pull the wheel down, so the wheel separates from
@@ -66,6 +69,8 @@ class QuarterBench(QuarterCar):
         "rebound_rate": ("N/m", "rebound stop stiffness"),
         "c_max": ("N s/m", "adaptive damper's hard end (the soft end is c_s)"),
         "control_width": ("m/s", "velocity over which the adaptive damper switches"),
+        "control_rate": ("1/s", "rate at which an on-off damper holds its sliding motion on "
+                                "the switch (its valve's bandwidth)"),
         "friction": ("N", "suspension dry friction force P"),
         "friction_width": ("m/s", "dry friction's regularisation velocity v_f"),
     }  # fmt: skip
@@ -77,12 +82,15 @@ class QuarterBench(QuarterCar):
     rebound_rate: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     c_max: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     control_width: Float[Array, ""] = eqx.field(converter=_f, default=0.05)
+    control_rate: Float[Array, ""] = eqx.field(converter=_f, default=1000.0)
     friction: Float[Array, ""] = eqx.field(converter=_f, default=0.0)
     friction_width: Float[Array, ""] = eqx.field(converter=_f, default=0.01)
     damper_law: str = eqx.field(static=True, default="passive", converter=check_damper_law)
+    control_switch: str = eqx.field(static=True, default="smooth", converter=check_control_switch)
 
     def positive_parameters(self):
         return {**super().positive_parameters(), "control_width": self.control_width,
+                "control_rate": self.control_rate,
                 "friction_width": self.friction_width}  # fmt: skip
 
     def smoothing_rate(self, q, qd):
@@ -103,9 +111,20 @@ class QuarterBench(QuarterCar):
     def has_suspension_forces(self):
         return True
 
-    def suspension_forces(self, q, qd, s_rate):
+    def switch_guards(self, q, qd):
+        """The on-off damper's switching function (`damper_switching_function`), or None."""
+        if self.damper_law == "passive" or self.control_switch != "on-off":
+            return None
+        _, s_rate = jax.jvp(self.suspension_compression, (q,), (qd,))
+        return damper_switching_function(self.damper_law, s_rate, qd[0], qd[1])
+
+    def switch_rate(self):
+        return self.control_rate
+
+    def suspension_forces(self, q, qd, s_rate, switch_mode=None):
         extra = jnp.zeros_like(s_rate)
         if self.damper_law != "passive":
-            u = damper_control(self.damper_law, s_rate, qd[0], qd[1], self.control_width)
+            u = damper_control(self.damper_law, s_rate, qd[0], qd[1], self.control_width,
+                               switch=self.control_switch, mode=switch_mode)  # fmt: skip
             extra = adaptive_damper_force(s_rate, 0.0, jnp.maximum(self.c_max - self.c_s, 0.0), u)
         return extra + dry_friction_force(s_rate, self.friction, self.friction_width)

@@ -10,6 +10,7 @@ from jaxtyping import Array, Bool, Float
 from .._custom_types import Coordinates, Scalar, ScalarLike, TireVector, Velocities
 from .._force.tire import contact_guard, tire_damper_force, tire_elastic_energy, tire_force
 from .._mechanics.constraints import AbstractConstrainedSystem
+from .._mechanics.euler_lagrange import generalized_force_balance, mass_matrix
 from .._mechanics.suspend import SuspendedSystem
 from .._mechanics.system import AbstractLagrangianSystem
 from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
@@ -51,6 +52,8 @@ class RideSystem(AbstractLagrangianSystem):
     - `contact_mode`: None (the unilateral tires switch by themselves), or a bool per tire held
       fixed (True: in contact): the system over one step between contact events
       (`with_contact_modes`, `contact_guards`; `SolverSettings.contact_events`).
+    - `switch_control`: None, or the control u per on-off switch of the suspension held at
+      these values (what `switch_controls` evaluates the accelerations with).
     """
 
     vehicle: AbstractRideVehicle
@@ -62,6 +65,7 @@ class RideSystem(AbstractLagrangianSystem):
     contact_input: Float[Array, " n_tire"] | None = None
     contact_input_rate: Float[Array, " n_tire"] | None = None
     contact_mode: Bool[Array, " n_tire"] | None = None
+    switch_control: Float[Array, " n_switch"] | None = None
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
@@ -129,11 +133,66 @@ class RideSystem(AbstractLagrangianSystem):
         return contact_guard(delta, rate, v.tire_rates(), v.tire_damping())
 
     def smoothing_rate(self, t, q, qd):
-        return self.vehicle.smoothing_rate(q, qd)
+        rate = self.vehicle.smoothing_rate(q, qd)
+        if self.vehicle.switch_guards(q, qd) is None:
+            return rate
+        # in a sliding layer g decays at the switch rate: an explicit step's mode there
+        _, in_layer = self.switch_controls(t, q, qd, layers=True)
+        layer = jnp.where(jnp.any(in_layer), self.vehicle.switch_rate(), 0.0)
+        return layer if rate is None else jnp.maximum(rate, layer)
+
+    def switch_controls(self, t, q, qd, *, layers: bool = False):
+        """The control u ∈ [0, 1] of each on-off switch of the suspension (`switch_guards`) at
+        (t, q, q̇); None without switches. With `layers`, (u, in a sliding layer) per switch.
+
+        u = 1 where g > 0, else 0, away from the switch. Near it the control is set from the
+        rates ġ(0) and ġ(1) at the soft and the hard side (each with the other switches at
+        their own sides; ġ is affine in u, which scales a force): where the hard side drives g
+        down and the soft side drives it up, the trajectory slides on g = 0, and u is
+        Filippov's equivalent control, which keeps it there (the skyhook body held still);
+        where both drive g the same way, the trajectory crosses. With a = max(ġ(0), 0),
+        b = max(−ġ(1), 0) and α = `switch_rate()` [1/s], u = clip((α g + a) / (a + b), 0, 1)
+        gives ġ = −α g while sliding, a layer of width (a + b) / α in g, and meets the hard
+        law at the layer's edges, so u is continuous wherever a + b > 0 (where a + b = 0 the
+        switch repels and the hard law holds). The layer's dynamics are those of α alone, not
+        of the switch's sharpness: an explicit method steps through it at h ~ 1 / α, where a
+        logistic switch of width w needs h ~ w² (`damper_control`). For unconstrained
+        vehicles without a free X (accelerations M⁻¹ f)."""
+        v = self.vehicle
+        g = v.switch_guards(q, qd)
+        if g is None:
+            return None
+        if self.switch_control is not None:
+            return (self.switch_control, jnp.zeros(g.shape, bool)) if layers else \
+                self.switch_control
+        hard = jnp.where(g > 0, 1.0, 0.0)
+        M = mass_matrix(self, t, q)
+
+        def g_rate(u):
+            held = dataclasses.replace(self, switch_control=u)
+            qdd = jnp.linalg.solve(M, generalized_force_balance(held, t, q, qd))
+            return jax.jvp(v.switch_guards, (q, qd), (qd, qdd))[1]
+
+        eye = jnp.eye(g.shape[0], dtype=bool)
+        soft = jax.vmap(lambda e: g_rate(jnp.where(e, 0.0, hard)))(eye).diagonal()
+        stiff = jax.vmap(lambda e: g_rate(jnp.where(e, 1.0, hard)))(eye).diagonal()
+        a, b = jnp.maximum(soft, 0.0), jnp.maximum(-stiff, 0.0)
+        resolved = a + b > 0
+        x = (v.switch_rate() * g + a) / jnp.where(resolved, a + b, 1.0)
+        u = jnp.where(resolved, jnp.clip(x, 0.0, 1.0), hard)
+        in_layer = resolved & (x > 0) & (x < 1)
+        return (u, in_layer) if layers else u
 
     def with_contact_modes(self, mode) -> "RideSystem":
         """This system with each tire's contact state held at `mode` (bool per tire)."""
         return dataclasses.replace(self, contact_mode=mode)
+
+    def _suspension_forces(self, t, q, qd, s_rate):
+        """The vehicle's `suspension_forces`, its on-off switches at `switch_controls`."""
+        u = self.switch_controls(t, q, qd)
+        if u is None:
+            return self.vehicle.suspension_forces(q, qd, s_rate)
+        return self.vehicle.suspension_forces(q, qd, s_rate, switch_mode=u)
 
     def prepared(self) -> "RideSystem":
         """With the vehicle's constants evaluated once, where it has a `prepared()` (vehicles
@@ -165,7 +224,7 @@ class RideSystem(AbstractLagrangianSystem):
         Q = jnp.zeros_like(q)
         if v.has_suspension_forces():
             J_s = jax.jacfwd(v.suspension_compression)(q)  # s depends on q only: ṡ = J_s q̇
-            Q = Q + virtual_work(J_s, v.suspension_forces(q, qd, J_s @ qd))
+            Q = Q + virtual_work(J_s, self._suspension_forces(t, q, qd, J_s @ qd))
         longitudinal = isinstance(v, AbstractTruck) and self.longitudinal_free
         if v.tire_contact == "unilateral" or longitudinal:
             delta, ddt, J = deflection_jacobians(self.tire_compression, t, q)
@@ -198,7 +257,7 @@ class RideSystem(AbstractLagrangianSystem):
         damper = tire_damper_force(delta, rate, v.tire_rates(), v.tire_damping(), v.tire_contact)
         suspension = v.suspension_damping() * s_rate**2
         if v.has_suspension_forces():
-            suspension = suspension + v.suspension_forces(q, qd, s_rate) * s_rate
+            suspension = suspension + self._suspension_forces(t, q, qd, s_rate) * s_rate
         return suspension, damper * rate
 
 
