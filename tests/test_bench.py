@@ -22,7 +22,7 @@ from jaxhaul._config import ConfigError
 from jaxhaul._vehicle.quarter_bench import QuarterBench, bench_speed, bench_support
 
 from .helpers import cf_label_problems, compiles, finite_difference_grad
-from .helpers_solver_bounds import EPS, fd_allowance, global_error
+from .helpers_solver_bounds import EPS, fd_allowance, global_error, two_step_allowance
 
 CAR = QuarterBench(c_t=200.0)  # tire damping on: force and R > R0 criteria differ slightly
 AMPLITUDE = 0.05
@@ -417,6 +417,49 @@ def test_the_on_off_skyhook_slides_with_its_equivalent_control():
     assert np.all(np.abs(rate + alpha * g)[sliding] <= 1e3 * EPS * scale[sliding])
     # and the body is held: in the layer |g| = |ż_s ṡ| <= (|ġ(0)| + |ġ(1)|) / α
     assert np.all(np.abs(g[sliding]) <= scale[sliding] / alpha)
+
+
+ON_OFF_SETTINGS = dataclasses.replace(BENCH_SETTINGS, rtol=1e-10, atol=1e-12, adjoint="forward")
+
+
+@eqx.filter_jit
+def _on_off_end_state(c_max):
+    """(d/dc_max of (z_s, z_u, ż_s) at the end of 3 periods at 2 Hz, (those, run)) by forward
+    mode (the smaller program; the layer's control is the same in either mode)."""
+
+    def end(c):
+        run = bench_run(dataclasses.replace(ON_OFF, c_max=c), AMPLITUDE, 2.0, 0.0, 3, 100,
+                        ON_OFF_SETTINGS)  # fmt: skip
+        outputs = jnp.stack([run.q[-1, 0], run.q[-1, 1], run.qd[-1, 0]])
+        return outputs, (outputs, run)
+
+    return jax.jacfwd(end, has_aux=True)(c_max)
+
+
+def test_gradient_through_the_on_off_skyhook_matches_central_differences():
+    # through the sliding layers (u clipped at its edges: continuous, kinked) the derivative
+    # of the end state in c_max against central differences at h and 10 h
+    # (`two_step_allowance`). The noise: at the layer's kinks a change of c_max changes many
+    # of the error control's decisions, not one (the differences at h and 10 h differ by
+    # 1.2e-4 relative, 40 local errors over h), so each evaluation is bounded by the run's
+    # global error instead (`global_error`, rtol 1e-10)
+    c_max, h = 10000.0, 100.0
+    jac, (_, run) = _on_off_end_state(jnp.asarray(c_max))
+    assert int(run.status) == 0
+
+    def fd(step):
+        up = _on_off_end_state(jnp.asarray(c_max + step))[1][0]
+        down = _on_off_end_state(jnp.asarray(c_max - step))[1][0]
+        return np.asarray(up - down) / (2 * step)
+
+    fd_h, fd_10h = fd(h), fd(10 * h)
+    xs = np.concatenate([np.asarray(run.q), np.asarray(run.qd)], axis=1)
+    e = global_error(run.num_steps, ON_OFF_SETTINGS.rtol, ON_OFF_SETTINGS.atol, xs)
+    for k, (name, index) in enumerate((("z_s", 0), ("z_u", 1), ("z_s rate", 2))):
+        grad = float(jac[k])
+        allowed = two_step_allowance(grad, float(fd_h[k]), float(fd_10h[k]), h, float(e[index]))
+        assert allowed < 1e-2, (name, allowed)
+        assert abs(grad / fd_h[k] - 1) < allowed, (name, grad, fd_h[k], allowed)
 
 
 def test_the_on_off_skyhook_corner_needs_few_steps():
