@@ -165,6 +165,10 @@ class RideSystem(AbstractLagrangianSystem):
         if self.switch_control is not None:
             return (self.switch_control, jnp.zeros(g.shape, bool)) if layers else \
                 self.switch_control
+        if isinstance(self, AbstractConstrainedSystem) or v.longitudinal is not None:
+            raise ValueError(f"{type(v).__name__}: on-off switches (switch_guards) are resolved "
+                             "from the accelerations M⁻¹ f of a vehicle without constraints or a "
+                             "longitudinal coordinate; use control_switch = \"smooth\"")
         hard = jnp.where(g > 0, 1.0, 0.0)
         M = mass_matrix(self, t, q)
 
