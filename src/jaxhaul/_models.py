@@ -16,7 +16,7 @@ MODELS: dict[str, type[AnyVehicle]] = {
     "planar-dump-truck": PlanarDumpTruck,
     "spatial-dump-truck": SpatialDumpTruck,
     "quarter-bench": QuarterBench,
-    "adaptive-car": AdaptiveCar,  # constrained (drivetrain, no slip): simulated by simulate_car
+    "adaptive-car": AdaptiveCar,  # constrained drivetrain, slipping tires: simulated by simulate_car
 }
 BENCH_MODELS = ("quarter-bench",)  # `jaxhaul bench`; simulate and sweep at one support motion
 
