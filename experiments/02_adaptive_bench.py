@@ -75,6 +75,10 @@ START = {"c_s": 1000.0, "c_max": 4000.0, "control_width": 0.05}  # adaptive star
 # (groundhook with a 0.01 m/s switch chatters at 50 mm: over 1e6 steps at 15 of 37 frequencies)
 REFERENCES = {"skyhook": {"c_s": C_S_BOUNDS[0], "c_max": C_MAX_HI, "control_width": 0.01},
               "groundhook": {"c_s": C_S_BOUNDS[0], "c_max": C_MAX_HI, "control_width": 0.05}}
+# the same corners with the hard switch itself (`control_switch = "on-off"`, its sliding motion
+# resolved at control_rate 1000 1/s, docs/models.md): the limit the sharp logistic approaches
+ON_OFF_REFERENCES = {law: {"c_s": C_S_BOUNDS[0], "c_max": C_MAX_HI, "control_switch": "on-off"}
+                     for law in ("skyhook", "groundhook")}  # fmt: skip
 EVAL_SETTINGS = SolverSettings(max_steps=1_000_000)  # rtol 1e-8, atol 1e-9 (the defaults)
 
 
@@ -553,6 +557,8 @@ def main():
         if not args.no_references:  # the tuning box's corners, not tuned
             for law, p in REFERENCES.items():
                 designs[f"{law}, box corner"] = {"law": law, "reference": True, "params": p}
+            for law, p in ON_OFF_REFERENCES.items():
+                designs[f"{law}, on-off corner"] = {"law": law, "reference": True, "params": p}
         for label, d in designs.items():
             m, c = evaluate(design(d["law"], d["params"]), a, eval_f, args.eval_settle_min)
             d["metrics"], d["curves"] = m, c
@@ -603,7 +609,8 @@ def main():
          f"{REFERENCES['skyhook']['control_width']:g} (skyhook), "
          f"{REFERENCES['groundhook']['control_width']:g} m/s (groundhook; 0.01 chatters at 50 "
          f"mm) (dashed in the figures): the soft-minimum, hard-maximum regime a one-start local "
-         f"tuning does not reach.\n")
+         f"tuning does not reach; and the same corners with the hard switch itself "
+         f"(`control_switch = \"on-off\"`, its sliding motion resolved: docs/models.md).\n")
         + f"- Evaluation: `bench_sweep` on {eval_f.size} log-spaced held-out frequencies "
         f"({F_LO:g}-{F_HI:g} Hz; none coincides with a training frequency), its defaults "
         f"(5 periods x 200 samples, rtol 1e-8; max_steps {EVAL_SETTINGS.max_steps:g}), settling "
