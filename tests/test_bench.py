@@ -115,8 +115,11 @@ def test_a_failed_frequency_is_masked_not_read_as_separated(sweep):
     # report gives null for them and the onset search leaves them out, saying so
     f = np.asarray(sweep.frequencies)
     steps = np.asarray(sweep.runs.num_steps)
-    assert steps[f > sweep.onset_hz].min() > 1.05 * steps[f < sweep.onset_hz].max()
-    budget = int(1.02 * steps[f < sweep.onset_hz].max())  # accepted and rejected steps count
+    # the budget halfway between the most steps below the onset and the fewest above it: the
+    # runs above fail on their accepted steps alone (max_steps counts the rejected ones too)
+    low, high = steps[f < sweep.onset_hz].max(), steps[f > sweep.onset_hz].min()
+    assert high > low
+    budget = int((low + high) // 2)
     settings = dataclasses.replace(BENCH_SETTINGS, max_steps=budget)
     cut = bench_sweep(CAR, AMPLITUDE, f, settings=settings)
     failed = np.asarray(cut.runs.status) != 0
@@ -401,21 +404,34 @@ def test_the_on_off_skyhook_slides_with_its_equivalent_control():
 
     def check(t, x):
         soft, stiff = _switch_rate(system, t, x, 0.0), _switch_rate(system, t, x, 1.0)
-        u, in_layer = system.switch_controls(t, x[:n], x[n:], layers=True)
+        u, in_layer = system.switch_controls(t, x[:n], x[n:])
         g = ON_OFF.switch_guards(x[:n], x[n:])[0]
         rate = _switch_rate(system, t, x, u[0])
-        return soft, stiff, in_layer[0], g, rate
+        # the terms ġ = −(z̈_s ṡ + ż_s s̈) is summed from, at their largest (u = 1): each
+        # acceleration's force terms in absolute value (spring, damper at c_max, tire, weight)
+        z, zd = x[:n], x[n:]
+        s_, sd = z[1] - z[0], zd[1] - zd[0]
+        inner = jnp.abs(ON_OFF.k_s * s_) + jnp.abs(ON_OFF.c_max * sd)
+        body = (inner + ON_OFF.m_s * jh.GRAVITY) / ON_OFF.m_s
+        wheel = (inner + jnp.abs(system.tire_forces(t, z, zd)[0])
+                 + ON_OFF.m_u * jh.GRAVITY) / ON_OFF.m_u  # fmt: skip
+        terms = jnp.abs(sd) * body + jnp.abs(zd[0]) * (body + wheel)
+        return soft, stiff, in_layer[0], g, rate, terms
 
-    soft, stiff, in_layer, g, rate = map(np.asarray, jax.jit(jax.vmap(check))(run.ts, xs))
+    soft, stiff, in_layer, g, rate, terms = map(np.asarray,
+                                                jax.jit(jax.vmap(check))(run.ts, xs))  # fmt: skip
     sliding = in_layer & (soft > 0) & (stiff < 0)
     assert sliding.sum() >= 10  # the check is real: samples inside the sliding layer
-    # ġ is affine in u, so the identity is exact in real arithmetic; in floats each rate is a
-    # sum of products of the accelerations (M⁻¹ f, a few roundings of each force term) with
-    # the rates, so its error is a few hundred eps of the largest terms, |ġ(0)| + |ġ(1)|
+    # ġ is affine in u, so the identity is exact in real arithmetic. In floats: each of the
+    # three ġ evaluations (the test's at u, the control's at 0 and 1) rounds each force term
+    # formed by autodiff of Π, D and Q (≤ 10 operations), the division by the mass, the
+    # products with the rates and their sum: ≤ 25 eps of `terms`; α g adds the control's own
+    # few roundings of the same terms. 4 x 25 eps x terms
     alpha = float(ON_OFF.control_rate)
     scale = np.abs(soft) + np.abs(stiff)
-    assert np.all(np.abs(rate + alpha * g)[sliding] <= 1e3 * EPS * scale[sliding])
-    # and the body is held: in the layer |g| = |ż_s ṡ| <= (|ġ(0)| + |ġ(1)|) / α
+    assert np.all(np.abs(rate + alpha * g)[sliding] <= 100 * EPS * terms[sliding])
+    # and the body is held: in the layer 0 < α g + a < a + b (the layer's definition, a =
+    # ġ(0), b = −ġ(1) while sliding), so |g| = |ż_s ṡ| < (|ġ(0)| + |ġ(1)|) / α
     assert np.all(np.abs(g[sliding]) <= scale[sliding] / alpha)
 
 
@@ -458,7 +474,7 @@ def test_gradient_through_the_on_off_skyhook_matches_central_differences():
     for k, (name, index) in enumerate((("z_s", 0), ("z_u", 1), ("z_s rate", 2))):
         grad = float(jac[k])
         allowed = two_step_allowance(grad, float(fd_h[k]), float(fd_10h[k]), h, float(e[index]))
-        assert allowed < 1e-2, (name, allowed)
+        assert allowed < 1e-2, (name, allowed)  # the allowance itself small: a real check
         assert abs(grad / fd_h[k] - 1) < allowed, (name, grad, fd_h[k], allowed)
 
 

@@ -134,16 +134,17 @@ class RideSystem(AbstractLagrangianSystem):
 
     def smoothing_rate(self, t, q, qd):
         rate = self.vehicle.smoothing_rate(q, qd)
-        if self.vehicle.switch_guards(q, qd) is None:
+        controls = self.switch_controls(t, q, qd)
+        if controls is None:
             return rate
         # in a sliding layer g decays at the switch rate: an explicit step's mode there
-        _, in_layer = self.switch_controls(t, q, qd, layers=True)
+        _, in_layer = controls
         layer = jnp.where(jnp.any(in_layer), self.vehicle.switch_rate(), 0.0)
         return layer if rate is None else jnp.maximum(rate, layer)
 
-    def switch_controls(self, t, q, qd, *, layers: bool = False):
-        """The control u ∈ [0, 1] of each on-off switch of the suspension (`switch_guards`) at
-        (t, q, q̇); None without switches. With `layers`, (u, in a sliding layer) per switch.
+    def switch_controls(self, t, q, qd):
+        """(u, in a sliding layer) per on-off switch of the suspension (`switch_guards`) at
+        (t, q, q̇): its control u ∈ [0, 1]; None without switches.
 
         u = 1 where g > 0, else 0, away from the switch. Near it the control is set from the
         rates ġ(0) and ġ(1) at the soft and the hard side (each with the other switches at
@@ -163,8 +164,7 @@ class RideSystem(AbstractLagrangianSystem):
         if g is None:
             return None
         if self.switch_control is not None:
-            return (self.switch_control, jnp.zeros(g.shape, bool)) if layers else \
-                self.switch_control
+            return self.switch_control, jnp.zeros(g.shape, bool)
         if isinstance(self, AbstractConstrainedSystem) or v.longitudinal is not None:
             raise ValueError(f"{type(v).__name__}: on-off switches (switch_guards) are resolved "
                              "from the accelerations M⁻¹ f of a vehicle without constraints or a "
@@ -185,7 +185,7 @@ class RideSystem(AbstractLagrangianSystem):
         x = (v.switch_rate() * g + a) / jnp.where(resolved, a + b, 1.0)
         u = jnp.where(resolved, jnp.clip(x, 0.0, 1.0), hard)
         in_layer = resolved & (x > 0) & (x < 1)
-        return (u, in_layer) if layers else u
+        return u, in_layer
 
     def with_contact_modes(self, mode) -> "RideSystem":
         """This system with each tire's contact state held at `mode` (bool per tire)."""
@@ -193,10 +193,10 @@ class RideSystem(AbstractLagrangianSystem):
 
     def _suspension_forces(self, t, q, qd, s_rate):
         """The vehicle's `suspension_forces`, its on-off switches at `switch_controls`."""
-        u = self.switch_controls(t, q, qd)
-        if u is None:
+        controls = self.switch_controls(t, q, qd)
+        if controls is None:
             return self.vehicle.suspension_forces(q, qd, s_rate)
-        return self.vehicle.suspension_forces(q, qd, s_rate, switch_mode=u)
+        return self.vehicle.suspension_forces(q, qd, s_rate, switch_mode=controls[0])
 
     def prepared(self) -> "RideSystem":
         """With the vehicle's constants evaluated once, where it has a `prepared()` (vehicles
