@@ -40,6 +40,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from xla_flags import NO_YNN_REDUCE, set_cpu_flag
 
 # ---------------------------------------------------------------------------------------------
 # The problem (spec/benchmarks.md, B1)
@@ -62,7 +63,6 @@ REF_MAX_STEPS = 1_000_000
 DT0 = None  # diffrax initial step: None = Hairer's selection, the same for every JAX variant
 DTMAX = None  # no step-size cap, for every JAX variant
 FACTORS = np.geomspace(0.5, 2.0, 32)  # design grid axis (spec)
-NO_YNN_REDUCE = "--xla_cpu_experimental_ynn_fusion_type=-reduce"
 
 TS_NP = np.linspace(T0, T1, N_SAVE)
 
@@ -491,7 +491,7 @@ def build_jax():
             inputs = jax.vmap(lambda s: road_input_at(system_of(truck_of(s)), t))(scales)
 
             def one(s, mi, x, u):
-                return jh.NormalForm(on_road_input(system_of(truck_of(s)), u), mi)(t, x)
+                return jh.mechanics.NormalForm(on_road_input(system_of(truck_of(s)), u), mi)(t, x)
 
             return jax.vmap(one)(scales, inverse_masses, xs_, inputs)
 
@@ -501,7 +501,7 @@ def build_jax():
 
         def design_outputs(s, inverse_mass, x0, ys_):
             system = system_of(truck_of(s))
-            field = jh.NormalForm(system, inverse_mass)
+            field = jh.mechanics.NormalForm(system, inverse_mass)
             zdd = jax.vmap(field)(ts, ys_)[:, 4 + system.coordinate_names.index("Z")]
             front = jax.vmap(
                 lambda t, q: system.system.tire_compression(t, system.full_coordinates(t, q))[0]
@@ -716,8 +716,6 @@ def limit_xla_threads():
     os.sched_setaffinity(0, {min(cpus)})
     import jax.numpy as jnp
 
-    import jaxhaul  # noqa: F401  (sets its XLA flags before the client starts)
-
     jnp.zeros(1).block_until_ready()  # starts the CPU client (and its pool) while pinned
     os.sched_setaffinity(0, cpus)
     return "1 thread (affinity pinned while the XLA client starts)"
@@ -735,12 +733,11 @@ def main(argv=None):
     ap.add_argument("--jax-threads", choices=("1", "all"), default="1",
                     help="size of XLA's CPU thread pool: 1 (default; see README) or all cores")
     ap.add_argument("--xla-defaults", action="store_true",
-                    help=f"keep XLA's defaults: jaxhaul otherwise adds {NO_YNN_REDUCE} (README)")
+                    help=f"keep XLA's defaults: otherwise every program gets {NO_YNN_REDUCE} (README)")
     args = ap.parse_args(argv)
     t_script = time.perf_counter()
     load_start = os.getloadavg()
-    if args.xla_defaults:  # before jaxhaul is imported
-        os.environ["JAXHAUL_XLA_DEFAULTS"] = "1"
+    set_cpu_flag(args.xla_defaults)  # before JAX starts
     jax_pool = limit_xla_threads() if args.jax_threads == "1" else "XLA default (all cores)"
     xla_flags = os.environ.get("XLA_FLAGS", "")
 

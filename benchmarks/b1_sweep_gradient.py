@@ -19,6 +19,10 @@ import sys
 import time
 from pathlib import Path
 
+from xla_flags import set_cpu_flag  # noqa: E402
+
+set_cpu_flag()  # before JAX starts: the flag jaxhaul's own programs carry
+
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -51,6 +51,10 @@ import sys
 import time
 from pathlib import Path
 
+from xla_flags import set_cpu_flag  # noqa: E402
+
+set_cpu_flag()  # before JAX starts: the flag jaxhaul's own programs carry
+
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -505,7 +509,7 @@ def build():
         minv, minv_b = inv_one(p), inv_batch(pb)
 
         def eval_one(p, minv, t, x):
-            return jh.NormalForm(make_system(p), minv)(t, x)
+            return jh.mechanics.NormalForm(make_system(p), minv)(t, x)
 
         single = rhs_loop(lambda t, x: eval_one(p, minv, t, x))
         batched = rhs_loop(

@@ -28,6 +28,10 @@ import sys
 import time
 from pathlib import Path
 
+from xla_flags import set_cpu_flag  # noqa: E402
+
+set_cpu_flag()  # before JAX starts: the flag jaxhaul's own programs carry
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "experiments" / "trailer_truck"))
 

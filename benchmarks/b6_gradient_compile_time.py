@@ -16,6 +16,10 @@ between runs on a shared 2-core machine.
 
 import time
 
+from xla_flags import set_cpu_flag  # noqa: E402
+
+set_cpu_flag()  # before JAX starts: the flag jaxhaul's own programs carry
+
 import diffrax as dfx
 import equinox as eqx
 import jax

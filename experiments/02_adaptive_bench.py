@@ -20,7 +20,7 @@ vibration amplitude falls by more than 2x. This script checks it on the bench st
            [+ w_disp  * mean_f disp(f) / disp_std(f)]                  (optional, default off)
    with travel_std the standard's max travel over the sweep of step 1. The best iterate is kept.
 3. Evaluation on a denser held-out frequency grid (`bench_sweep`, 5 periods x 200 samples,
-   settling for the design's `settle_time`) of the standard, the tuned designs and two
+   settling for the design's `bench_settle_time`) of the standard, the tuned designs and two
    references at the tuning box's corner, not tuned (skyhook and groundhook with c_s = 200,
    c_max = 10000 N s/m, widths 0.01 and 0.05 m/s: the soft-minimum, hard-maximum regime): onset,
    separated fraction, body acceleration and displacement amplitudes [m/s², m], suspension
@@ -58,8 +58,13 @@ import numpy as np
 import optax
 from matplotlib.figure import Figure
 
-from jaxhaul import QuarterBench, SolverSettings, bench_run, bench_sweep  # float64 on import
-from jaxhaul._analysis.bench import settle_time  # not public
+from jaxhaul import (  # float64 on import
+    bench_run,
+    bench_settle_time,
+    bench_sweep,
+    QuarterBench,
+    SolverSettings,
+)
 
 F_LO, F_HI = 0.5, 20.0  # [Hz]: the frequency range of the claim
 C_S_BOUNDS = (200.0, 6000.0)  # [N s/m]
@@ -211,10 +216,10 @@ def tune(law, amplitude, ref, value_and_grad, args):
 
 def evaluate(car, amplitude, freqs, settle_min=0.0):
     """`bench_sweep` (5 periods x 200 samples, `EVAL_SETTINGS`) and the scalar metrics of the
-    claims [SI], over the frequencies that ran (status 0). Settling: the car's `settle_time`
+    claims [SI], over the frequencies that ran (status 0). Settling: the car's `bench_settle_time`
     (which takes an adaptive damper at its softest, c_s), at least `settle_min` [s]."""
     t0 = time.perf_counter()
-    res = bench_sweep(car, amplitude, freqs, settle=max(settle_time(car), settle_min),
+    res = bench_sweep(car, amplitude, freqs, settle=max(bench_settle_time(car), settle_min),
                       settings=EVAL_SETTINGS)  # fmt: skip
     r = res.runs
     ok = np.asarray(r.status) == 0
@@ -505,7 +510,7 @@ def main():
     eval_f = np.geomspace(F_LO, F_HI, args.eval_points)
     if np.any(np.isclose(eval_f[:, None], train_f[None, :], rtol=1e-3)):
         eval_f = np.geomspace(F_LO, F_HI, args.eval_points + 1)
-    settle = settle_time(STANDARD)  # [s], once, from the standard car (tuning only)
+    settle = bench_settle_time(STANDARD)  # [s], once, from the standard car (tuning only)
     settings = SolverSettings(rtol=args.train_rtol, atol=1e-3 * args.train_rtol)
     weights = {"margin_target": args.margin_target, "sep": args.w_sep, "travel": args.w_travel,
                "travel_limit": args.travel_limit, "disp": args.w_disp}  # fmt: skip
@@ -591,7 +596,7 @@ def main():
         f"iterations per design and amplitude, jax.grad through a vmap of `bench_run` over "
         f"{train_f.size} training frequencies {np.round(train_f, 2).tolist()} Hz; "
         f"{args.train_periods} periods x {args.train_samples} samples, rtol {args.train_rtol:g}, "
-        f"settle {settle:.2f} s (the standard's `settle_time`). Best iterate kept.",
+        f"settle {settle:.2f} s (the standard's `bench_settle_time`). Best iterate kept.",
         f"- Parameters: laws {', '.join(laws)}; c_s in [{C_S_BOUNDS[0]:g}, {C_S_BOUNDS[1]:g}] "
         f"N s/m, c_max in [c_s, {C_MAX_HI:g}] N s/m, control_width in [{WIDTH_BOUNDS[0]:g}, "
         f"{WIDTH_BOUNDS[1]:g}] m/s, friction 0"
@@ -613,7 +618,7 @@ def main():
         + f"- Evaluation: `bench_sweep` on {eval_f.size} log-spaced held-out frequencies "
         f"({F_LO:g}-{F_HI:g} Hz; none coincides with a training frequency), its defaults "
         f"(5 periods x 200 samples, rtol 1e-8; max_steps {EVAL_SETTINGS.max_steps:g}), settling "
-        f"for max(the design's `settle_time` (adaptive damper at its softest, c_s), "
+        f"for max(the design's `bench_settle_time` (adaptive damper at its softest, c_s), "
         f"{args.eval_settle_min:g} s). Metrics over the frequencies that ran (status 0).",
         "- Travel: half range of the suspension compression s = z_u − z_s = h + "
         "wheel_support_distance − body_disp (+ const). Amplitudes are half peak-to-peak. "

@@ -73,9 +73,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 import jaxhaul as jh  # float64 on import
-from jaxhaul._analysis.metrics import ride_metrics
-from jaxhaul._simulate.car import simulate_car_ride
-from jaxhaul._vehicle.adaptive_car import AdaptiveCar
+from jaxhaul import AdaptiveCar, ride_metrics, simulate_car_ride
 
 ADAPTIVE = ("skyhook", "groundhook", "factory")
 STANDARD = AdaptiveCar()  # passive, c_s1 = 4000, c_s2 = 3600 N s/m

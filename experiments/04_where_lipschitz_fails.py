@@ -3,7 +3,7 @@
 Seed 002 (Dubrovskiy et al., Machines 2021, section 2.5) extends results computed at single
 designs to the whole family by Picard's theorem, asserting that the right-hand side of the car's
 normal form is Lipschitz; its equations carry sign(ṡ) P dry-friction terms. This script computes,
-with `jh.lipschitz_constants` and the designer's bound (`jaxhaul._analysis.generalize`):
+with `jh.lipschitz_constants` and the designer's bound (`jh.metric_bound`, `jh.check_bound`):
 
 1. Dry friction, `QuarterBench(friction=P, friction_width=v_f)` (P = 200 N, bilateral tire so
    the tire spring is on at every sample): L_x = sup ||dF/dx||₂ and the element shares at
@@ -41,6 +41,7 @@ On 2 shared CPU cores (load about 5) the parts took 2-8 minutes each (docs/lipsc
 """
 
 import argparse
+import dataclasses
 import json
 import time
 import tomllib
@@ -53,9 +54,9 @@ import numpy as np
 from scipy.stats import qmc
 
 import jaxhaul as jh
-from jaxhaul._analysis.generalize import check_bound, evaluate_designs, gronwall_factor, metric_bound
-from jaxhaul._analysis.lipschitz import make_rhs
-from jaxhaul._vehicle.adaptive_car import SIGN_WIDTH
+from jaxhaul import check_bound, evaluate_designs, gronwall_factor, metric_bound
+
+SIGN_WIDTH = jh.AdaptiveCar.sign_width  # [m/s]: the car's regularisation of its friction signs
 
 FLAT = jh.make_road(jh.FlatProfile())
 LIP_SCENARIO = jh.Scenario(duration=1.0)
@@ -105,7 +106,10 @@ def energy_constants(bench, widths, key):
     M = np.diag([float(bench.m_s), float(bench.m_u)])
     sq = lambda A: (lambda e, V: V @ np.diag(np.sqrt(e)) @ V.T)(*np.linalg.eigh(A))  # noqa: E731
     W = jnp.asarray(np.block([[sq(K), np.zeros((2, 2))], [np.zeros((2, 2)), sq(M)]]))
-    rhs = make_rhs(bench, FLAT, LIP_SCENARIO, ("friction", "c_s", "friction_width"))
+    def rhs(t, x, p):  # the ride field F(t, x) with (friction, c_s, friction_width) = p
+        v = dataclasses.replace(bench, friction=p[0], c_s=p[1], friction_width=p[2])
+        return jh.vector_field(t, x, jh.ride_system(v, FLAT, LIP_SCENARIO))
+
     u = jax.random.uniform(key, (512, 4), minval=-1.0, maxval=1.0)
     x_eq, _ = jh.initial_state(bench, FLAT, LIP_SCENARIO)
 

@@ -42,9 +42,8 @@ import jax.numpy as jnp
 import numpy as np
 
 import jaxhaul as jh
-from jaxhaul._analysis.tune import aggregate, member_grid  # not public
-from jaxhaul._cli.tune import format_tune_table  # not public: the CLI's table
-from jaxhaul._config.tune import load_tune_config, tune_response_runs  # the CLI's config
+from jaxhaul.cli import format_tune_table  # the table `jaxhaul tune` prints
+from jaxhaul.config import load_tune_config, tune_response_runs  # the command's config
 from jaxhaul.plotting import plot_tune, plot_tune_response
 
 CONFIG = Path(__file__).resolve().parent / "configs" / "spatial_truck_tune.toml"
@@ -66,7 +65,7 @@ def held_out_roads(problem: jh.TuneProblem, designs: dict) -> dict:
 
     The road is an argument of one compiled function (not a constant, as in `problem.metrics`),
     and the design values are arrays, so every road and design reuses one executable."""
-    grid = {k: np.concatenate([member_grid(problem.members)[k], member_grid(problem.held_out)[k]])
+    grid = {k: np.concatenate([problem.member_grid()[k], problem.member_grid(held_out=True)[k]])
             for k in problem.members}  # fmt: skip
     run = eqx.filter_jit(
         lambda road, d, g: dataclasses.replace(problem, roads=[road]).metrics(d, g))
@@ -128,7 +127,7 @@ def _aggregate_row(name, problem, before, after):
 
     def cvar(rows):
         v = jnp.asarray(values(rows, KEYS[0]))
-        return float(aggregate(v, "cvar", cvar_fraction=problem.cvar_fraction))
+        return float(problem.aggregate_values(v))  # the config's: CVaR
 
     cb, ca = cvar(before), cvar(after)
     cells = [name, _fmt(cb), _fmt(ca), f"{100 * (ca / cb - 1):+.1f} %",
@@ -206,7 +205,7 @@ def main(argv=None) -> int:
     for table in tables_raw:  # labels: class and seeds
         parts = table["parts"]
         road_names.append(f"{parts[0]['class']} (seeds {'/'.join(str(p['seed']) for p in parts)})")
-    n = len(member_grid(problem.members)["speed"]) * len(problem.roads)
+    n = len(problem.member_grid()["speed"]) * len(problem.roads)
     print(f"tuning {list(problem.params)} of {config.model}: {problem.aggregate} "
           f"{problem.objective} over {n} members, {config.iterations} iterations", flush=True)
     stamps = []

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import jaxhaul as jh
-from jaxhaul._cli import main
+from jaxhaul.cli import main
 
 CONFIG = Path(__file__).resolve().parent / "configs" / "quarter_car_calibrate.toml"
 TRUTH = {"c_s": 1500.0, "k_s": 2.0e4, "time_shift": 0.013}

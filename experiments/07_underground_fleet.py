@@ -5,7 +5,7 @@ Seed 003 (a database of underground haulage vehicles, for the question whether p
 detection gives a worker time to get clear) prints masses, power, turning radii and dimensions
 of 6 category means and 14 representatives; the presets (docs/underground_fleet.md) derive what
 the models need. This script runs the configs in experiments/configs through the same code as
-the CLI (`jh.run_stop`, `jh.run_turn`, `jh.run_ramp`):
+the CLI (`jh.fleet.run_stop`, `jh.fleet.run_turn`, `jh.fleet.run_ramp`):
 
 1. `fleet_stop_all.toml`: every preset loaded and empty, 1-8 m/s and 10 mph, level and 1 in 7
    up and down, friction-limited braking (mu 0.6, rolling resistance 0.03) after the 30 CFR
@@ -54,7 +54,7 @@ def _select(report: dict, **where) -> list[int]:
 
 
 def stopping(out: Path) -> dict:
-    report = jh.run_stop(CONFIGS / "fleet_stop_all.toml")
+    report = jh.fleet.run_stop(CONFIGS / "fleet_stop_all.toml")
     mem = report["members"]
     names = list(dict.fromkeys(mem["preset"]))
     # stopping distance at 10 mph, loaded, each grade, against the M-1 limit
@@ -89,8 +89,8 @@ def stopping(out: Path) -> dict:
                     [np.nan if report["distance_m"][i] is None else report["distance_m"][i]
                      for i in idx], "o-", color=f"C{k}", ms=3,
                     label=f"{gross} ({len(members)} presets)")  # fmt: skip
-            mass = jh.fleet_vehicle(members[0])["derived"]["m_loaded"]
-            ax.plot(speeds, [jh.msha_limit_m(mass, v)[0] for v in speeds], "--", color=f"C{k}",
+            mass = jh.fleet.fleet_vehicle(members[0])["derived"]["m_loaded"]
+            ax.plot(speeds, [jh.fleet.msha_limit_m(mass, v)[0] for v in speeds], "--", color=f"C{k}",
                     lw=0.8)  # fmt: skip
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("initial speed [m/s]")
@@ -124,15 +124,15 @@ def stopping(out: Path) -> dict:
 
 
 def turning(out: Path) -> dict:
-    art = jh.run_turn(CONFIGS / "fleet_turn_articulated.toml")
-    tires = jh.run_turn(CONFIGS / "fleet_turn_articulated_tires.toml")
-    shuttle = jh.run_turn(CONFIGS / "fleet_turn_shuttle.toml")
+    art = jh.fleet.run_turn(CONFIGS / "fleet_turn_articulated.toml")
+    tires = jh.fleet.run_turn(CONFIGS / "fleet_turn_articulated_tires.toml")
+    shuttle = jh.fleet.run_turn(CONFIGS / "fleet_turn_shuttle.toml")
     rows = []
     for report, angle in ((art, "articulation_deg"), (shuttle, "steer_deg")):
         mem = report["members"]
         full = max(mem[angle])
         for i in _select(report, **{angle: full}):
-            si = jh.fleet_vehicle(mem["preset"][i])["si"]
+            si = jh.fleet.fleet_vehicle(mem["preset"][i])["si"]
             rows.append({
                 "preset": mem["preset"][i], "angle_deg": full, "input": angle,
                 "front_axle_radius_m": report["front_axle_radius_m"][i],
@@ -190,7 +190,7 @@ def turning(out: Path) -> dict:
 
 
 def ramp(out: Path) -> dict:
-    report = jh.run_ramp(CONFIGS / "fleet_ramp_all.toml")
+    report = jh.fleet.run_ramp(CONFIGS / "fleet_ramp_all.toml")
     mem = report["members"]
     names = list(dict.fromkeys(mem["preset"]))
     fig = Figure(figsize=(7.5, 5.0), layout="constrained")

@@ -2,7 +2,7 @@
 sweep, traction and braking, and the hunting stability of its lateral sub-model.
 
 The track files in experiments/data are generated irregularities (FRA track-class spectra, sum
-of harmonics with random phases: `jaxhaul._rail.irregularity.generate_track`; each file's
+of harmonics with random phases: `jaxhaul.rail.generate_track`; each file's
 header says how): `track_fra_class2.csv` (a poor mine track), `track_fra_class4.csv`, and
 `track_fra_class2_alignment.csv` (the class-2 alignment with level rails, for the lateral
 sub-model) and `track_fra_class2_profile.csv` (the class-2 profile, the mean of the two rails,
@@ -11,7 +11,7 @@ suspended coordinates at zero, the wheelsets' roll among them in the vertical on
 cross-level under it would press one wheel of each wheelset into its rail).
 `--regenerate-tracks` writes them again (they are deterministic). The script runs
 the configs in experiments/configs through the same code as the CLI (`run_rail_simulation` of
-`jaxhaul simulate`, `jh.run_traction`, `jh.run_stability`):
+`jaxhaul simulate`, `jh.rail.run_traction`, `jh.rail.run_stability`):
 
 a. `loco_track_vertical.toml`, `loco_track_lateral.toml`, `loco_track_full.toml`: the 28 t
    four-axle locomotive (model "mine-locomotive") at 5 m/s over the class-2 track as its
@@ -54,18 +54,18 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 import jaxhaul as jh
-from jaxhaul._config import read_toml
-from jaxhaul._rail.irregularity import (
-    FRA_CLASSES,
+from jaxhaul.config import read_toml, run_rail_simulation
+from jaxhaul.plotting import plot_rail_run, plot_stability
+from jaxhaul.rail import (
     band_variance,
+    FRA_CLASSES,
     fra_psd,
     generate_track,
+    read_track_csv,
+    TabulatedTrack,
     track_header,
+    write_track_csv,
 )
-from jaxhaul._config.rail import run_rail_simulation
-from jaxhaul._rail.track import TabulatedTrack, read_track_csv, write_track_csv
-from jaxhaul.plotting import plot_stability
-from jaxhaul.plotting._rail import plot_rail_run
 
 HERE = Path(__file__).resolve().parent
 CONFIGS, DATA = HERE / "configs", HERE / "data"
@@ -279,8 +279,8 @@ def kpz_sweep(out: Path, duration: float | None) -> dict:
 
 
 def traction(out: Path) -> dict:
-    reports = {"constant 0.17": jh.run_traction(CONFIGS / "traction_mine_locomotive.toml"),
-               "Curtius-Kniffler": jh.run_traction(
+    reports = {"constant 0.17": jh.rail.run_traction(CONFIGS / "traction_mine_locomotive.toml"),
+               "Curtius-Kniffler": jh.rail.run_traction(
                    CONFIGS / "loco_traction_curtius_kniffler.toml")}  # fmt: skip
     fig = Figure(figsize=(11.0, 4.2), layout="constrained")
     force, volt = fig.subplots(1, 2)
@@ -322,7 +322,7 @@ def braking(out: Path) -> dict:
             raw = copy.deepcopy(base)
             raw["braking"].update(cargo=cargo, trailing_mass=mass,
                                   braked_trailing_fraction=fraction, grade=-float(grade))
-            b = jh.run_traction(raw)["braking"]
+            b = jh.rail.run_traction(raw)["braking"]
             rows[name].append({"grade_per_mille": round(1e3 * float(grade), 6), **b})
     fig = Figure(figsize=(8.0, 4.8), layout="constrained")
     ax = fig.add_subplot()
@@ -351,7 +351,7 @@ def braking(out: Path) -> dict:
 
 def stability(out: Path) -> dict:
     start = time.perf_counter()
-    report = jh.run_stability(CONFIGS / "loco_stability_lateral.toml")
+    report = jh.rail.run_stability(CONFIGS / "loco_stability_lateral.toml")
     seconds = time.perf_counter() - start
     plot_stability(report, out / "stability")
     shutil.copy(out / "stability" / "stability.png", out / "loco_stability.png")

@@ -57,7 +57,7 @@ def ride_outputs(vehicle, road, scenario, settings, coordinates):
     dt [J] of the suspension dampers over the run, what the gradient checks across contact
     switches differentiate."""
     sol = jh.simulate_ride(vehicle, road, scenario, settings)
-    energy = jnp.sum(jh.dissipated_energy(sol.suspension_power, scenario.save_every))
+    energy = jnp.sum(jh.metrics.dissipated_energy(sol.suspension_power, scenario.save_every))
     return jnp.stack([sol.q[-1, i] for i in coordinates] + [energy]), sol
 
 

@@ -15,7 +15,7 @@ import xarray as xr
 from scipy.optimize import brentq
 
 import jaxhaul as jh
-from jaxhaul._analysis.bench import bench_run, bench_sweep, BENCH_SETTINGS, settle_time
+from jaxhaul._analysis.bench import bench_run, bench_sweep, BENCH_SETTINGS, bench_settle_time
 from jaxhaul._mechanics.euler_lagrange import normal_form
 from jaxhaul._config.bench import parse_bench_config
 from jaxhaul._config import ConfigError
@@ -482,7 +482,7 @@ def test_the_on_off_skyhook_corner_needs_few_steps():
     # a logistic switch of width w has a layer whose explicit step is ~ w²: at 10 Hz the
     # skyhook corner with w = 0.01 m/s took 753264 steps for the bench's settle and window
     # (docs/bench.md, measured); the on-off switch's layer has the rate α alone
-    settle = settle_time(ON_OFF)
+    settle = bench_settle_time(ON_OFF)
     assert settle > 40.0  # the lightly damped passive corner's 1e-6 settling: 425 periods
     settings = dataclasses.replace(BENCH_SETTINGS, max_steps=100_000)
     run = bench_run(ON_OFF, AMPLITUDE, 10.0, settle, 5, 200, settings)

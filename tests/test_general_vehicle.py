@@ -103,14 +103,14 @@ def test_described_wheelset_is_the_wheelset_model():
     t = jnp.asarray(0.0)
     for speed in (8.0, 30.0, 90.0):
         v = jnp.asarray(speed)  # traced: the three speeds share one program per model
-        a, b = described(speed=v), jh.Wheelset(speed=v)
+        a, b = described(speed=v), jh.rail.Wheelset(speed=v)
         # 1e-12: the same five terms per row (two creep forces, two springs, inertia) in another
         # order: ~5 eps x the terms' size over the result's (creep and spring partly cancel,
         # < 1e2 here) ~ 1e-13
         np.testing.assert_allclose(_accelerations(a, t, q, qd), _accelerations(b, t, q, qd),
                                    rtol=1e-12)  # fmt: skip
     report = stability_over_speeds(described(), np.linspace(5.0, 120.0, 24))
-    w = jh.Wheelset()
+    w = jh.rail.Wheelset()
     closed = critical_speed_closed_form(w.m, w.I, w.r0, w.l0, w.gamma, w.k_y, w.k_psi, w.f11,
                                         w.f22)  # fmt: skip
     # 1e-8: Brent's method to 1e-10 m/s on the eigenvalues; the closed form is exact

@@ -33,7 +33,7 @@ def _imports() -> dict[str, set[str]]:
 def test_the_library_never_imports_the_command_line():
     cli = [(m, t) for m, targets in _imports().items() for t in targets
            if t.startswith("jaxhaul._cli") and not m.startswith("jaxhaul._cli")
-           and m != "jaxhaul.__main__"]  # fmt: skip
+           and m not in ("jaxhaul.__main__", "jaxhaul.cli")]  # the command's own entry points
     assert cli == []
 
 
@@ -81,3 +81,41 @@ def test_slow_imports_wait_for_the_functions_that_need_them():
              for name in _module_level_imports(ast.parse(path.read_text()))
              if name.startswith(DEFERRED_IMPORTS)]  # fmt: skip
     assert eager == []
+
+
+PUBLIC_SUBMODULES = ("cli", "config", "described", "fleet", "mechanics", "metrics", "rail")
+
+
+def test_the_public_api_is_at_most_120_names_with_none_renamed():
+    assert len(jaxhaul.__all__) <= 120, len(jaxhaul.__all__)
+    assert sorted(dir(jaxhaul)) == sorted(jaxhaul.__all__)
+    for module in (jaxhaul, *(getattr(jaxhaul, m) for m in PUBLIC_SUBMODULES)):
+        for name in getattr(module, "__all__", [n for n in vars(module) if not n.startswith("_")]):
+            obj = getattr(module, name)
+            own = getattr(obj, "__name__", None)  # functions and classes know their name
+            if own is not None and not isinstance(obj, type(jaxhaul)):
+                assert own == name, f"{module.__name__}.{name} is {own} renamed on import"
+
+
+def test_names_that_moved_still_resolve_with_a_warning_naming_their_new_place():
+    import pytest
+
+    for old, (module, new) in jaxhaul._MOVED.items():
+        with pytest.warns(DeprecationWarning, match=old):
+            obj = getattr(jaxhaul, old)
+        if not module.startswith("_"):
+            assert obj is getattr(getattr(jaxhaul, module), new)
+    with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
+        jaxhaul.not_a_name  # noqa: B018
+
+
+def test_import_sets_no_process_wide_xla_flag():
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    code = "import os, jaxhaul; print(repr(os.environ.get('XLA_FLAGS')))"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True)  # fmt: skip
+    assert out.stdout.strip() == "None"

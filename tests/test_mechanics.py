@@ -40,7 +40,7 @@ class Oscillator(jh.AbstractLagrangianSystem):
             return jnp.zeros_like(q)
         # the same linear damper as an element between the wall and the mass (B8):
         # compression s = -x, force F = c s' pushing the ends apart
-        s, ds_dt, J = jh.deflection_jacobians(lambda t, q: -q, t, q)
+        s, ds_dt, J = jh.mechanics.deflection_jacobians(lambda t, q: -q, t, q)
         return jh.virtual_work(J, self.damping * (ds_dt + J @ qd))
 
     def has_constant_mass_matrix(self):

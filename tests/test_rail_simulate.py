@@ -29,8 +29,8 @@ N_STATE = 4  # (y, psi, y', psi')
 def _track(path: Path) -> Path:
     s = np.arange(0.0, 40.0, 0.05)
     y = ALIGN_AMPLITUDE * np.sin(2 * np.pi * s / ALIGN_WAVELENGTH)
-    track = jh.TabulatedTrack(s, 0.001 * np.sin(2 * np.pi * s / 5.0), np.zeros_like(s), y)
-    return jh.write_track_csv(path, track, header="alignment 2 mm at 8 m; left rail 1 mm at 5 m")
+    track = jh.rail.TabulatedTrack(s, 0.001 * np.sin(2 * np.pi * s / 5.0), np.zeros_like(s), y)
+    return jh.rail.write_track_csv(path, track, header="alignment 2 mm at 8 m; left rail 1 mm at 5 m")
 
 
 def _config(tmp_path: Path, **extra) -> dict:
@@ -60,7 +60,7 @@ def batch(folder):
                                                                                     5.0e5]}}}))
 
 
-def _reference(ts, track: jh.TabulatedTrack, k_y=5.0e5):
+def _reference(ts, track: jh.rail.TabulatedTrack, k_y=5.0e5):
     """The wheelset equations written by hand, with the track's alignment y_t as jaxhaul sees
     it (the CSV's table, linearly interpolated in s = V t):
     m y'' + 2 f22 (y' - y_t')/V - 2 f22 psi + k_y y = 0 (linear creep on y - y_t for the lateral
@@ -69,7 +69,7 @@ def _reference(ts, track: jh.TabulatedTrack, k_y=5.0e5):
     Between two table points y_t is linear in t and y_t' constant, so the equations are linear
     with the augmented state (y, psi, y', psi', y_t, 1) and each interval is stepped exactly by
     a matrix exponential (scipy.linalg.expm): rounding only, ~1e-14 of the motion."""
-    w = jh.Wheelset()
+    w = jh.rail.Wheelset()
     m, I, r0, l0, g = float(w.m), float(w.I), float(w.r0), float(w.l0), float(w.gamma)
     f11, f22, k_psi = float(w.f11), float(w.f22), float(w.k_psi)
     s_tab, y_tab = np.asarray(track.s), np.asarray(track.y)
@@ -112,7 +112,7 @@ def test_wheelset_over_a_track_matches_an_exact_solution(folder, single):
     ds = single
     assert int(ds.status) == 0
     ts = ds.time.values
-    track = jh.read_track_csv(folder / "track.csv")  # the table the run read (9 digits)
+    track = jh.rail.read_track_csv(folder / "track.csv")  # the table the run read (9 digits)
     expected = _reference(ts, track)
     # the reference is exact to rounding; the run's error is bounded by its tolerances
     # (_solver_bound: accepted steps x sqrt(4) x (atol + rtol max|x|))
@@ -131,7 +131,7 @@ def test_wheelset_over_a_track_matches_an_exact_solution(folder, single):
 def test_rail_batch_equals_single_runs(folder, single, batch):
     assert batch.sizes["design"] == 2 and list(batch.k_y.values) == [3.0e5, 5.0e5]
     assert np.all(batch.status.values == 0)
-    track = jh.read_track_csv(folder / "track.csv")
+    track = jh.rail.read_track_csv(folder / "track.csv")
     bound = _solver_bound(batch, _scale(batch))
     for i, k_y in enumerate((3.0e5, 5.0e5)):
         # each design against the exact solution, within its solver bound (_solver_bound)
@@ -233,14 +233,14 @@ def test_rail_config_errors_name_the_field(tmp_path):
 def test_track_files_csv_and_xlsx_read_the_same(tmp_path):
     openpyxl = pytest.importorskip("openpyxl")
     csv = _track(tmp_path / "t.csv")
-    a = jh.read_track_csv(csv)
+    a = jh.rail.read_track_csv(csv)
     book = openpyxl.Workbook()
     sheet = book.active
     sheet.append(["s [m]", "z_left [m]", "z_right [m]", "y [m]"])
     for row in zip(*(np.asarray(v) for v in (a.s, a.z_left, a.z_right, a.y)), strict=True):
         sheet.append([float(v) for v in row])
     book.save(tmp_path / "t.xlsx")
-    b = jh.read_track_csv(tmp_path / "t.xlsx")
+    b = jh.rail.read_track_csv(tmp_path / "t.xlsx")
     for name in ("s", "z_left", "z_right", "y"):
         # the XLSX holds the values read from the CSV as doubles: equal up to float conversion
         np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-15, atol=0)
@@ -248,4 +248,4 @@ def test_track_files_csv_and_xlsx_read_the_same(tmp_path):
     np.testing.assert_allclose(b.rail_heights(x), a.rail_heights(x), rtol=1e-15, atol=0)
     (tmp_path / "bad.csv").write_text("s,zl,zr,y\n0,0,0,0\n1,0,0\n")
     with pytest.raises(ValueError, match="line 3: needs 4 columns"):
-        jh.read_track_csv(tmp_path / "bad.csv")
+        jh.rail.read_track_csv(tmp_path / "bad.csv")

@@ -209,7 +209,7 @@ def as_jax(tt, q, qd):
 def _eom(system, tt, q, qd):
     """One compiled program per model, kinematics and contact: the draws' designs, roads,
     times and states are arrays, so they reuse it."""
-    return (jh.mass_matrix(system, tt, q), jh.generalized_force_balance(system, tt, q, qd),
+    return (jh.mass_matrix(system, tt, q), jh.mechanics.generalized_force_balance(system, tt, q, qd),
             jh.accelerations(system, tt, q, qd))  # fmt: skip
 
 
@@ -298,6 +298,6 @@ def test_unilateral_tire_equals_bilateral_when_pushing(model, kinematics, seed):
     unilateral = make_system(model, kinematics, values, "unilateral")
     assert np.all(np.asarray(unilateral.tire_compression(*args[:2])) > 0)
     assert np.all(np.asarray(bilateral.tire_forces(*args)) > 0)
-    f_uni = np.asarray(jh.generalized_force_balance(unilateral, *args))
-    f_bi = np.asarray(jh.generalized_force_balance(bilateral, *args))
+    f_uni = np.asarray(jh.mechanics.generalized_force_balance(unilateral, *args))
+    f_bi = np.asarray(jh.mechanics.generalized_force_balance(bilateral, *args))
     assert_rel(f_uni, f_bi, 1e-12, "unilateral vs bilateral force balance")

@@ -27,6 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import ArrayLike
 
+from ._compile import filter_jit, jit
 from ._mechanics.euler_lagrange import (
     accelerations,
     generalized_force_balance,
@@ -42,7 +43,7 @@ from ._simulate.ride import (
 )  # fmt: skip
 from ._simulate.integrate import solve_end_state
 from ._simulate.settings import Scenario, SolverSettings
-from ._simulate.status import reason
+from ._simulate.status import status_reason
 from ._vehicle.base import AbstractRideVehicle, AbstractTruck
 from ._vehicle.kinds import AnyVehicle
 from ._vehicle.ride_system import ride_core
@@ -262,7 +263,7 @@ def _power_rates(system):
     return rates
 
 
-@eqx.filter_jit
+@filter_jit
 def _interval_works(system, ts, xs):
     """Work dissipated and put in over each save interval [J], (n_time − 1, 2), integrated with
     the state from each saved state of the run (so the integrand's kinks, contact changes and
@@ -325,7 +326,7 @@ def assert_energy_balance(
         )
     status = int(solution.status)
     if status != 0:
-        raise AssertionError(f"the run failed (status {status}: {reason(status)}); no balance")
+        raise AssertionError(f"the run failed (status {status}: {status_reason(status)}); no balance")
     ts = jnp.asarray(solution.ts)
     free = np.asarray([vehicle.coordinate_names.index(n) for n in system.coordinate_names])
     q, qd = jnp.asarray(solution.q)[:, free], jnp.asarray(solution.qd)[:, free]
@@ -409,7 +410,7 @@ def assert_grad_matches_fd(
         raise ValueError(f"x must be a float or a 1-D array; got shape {x.shape}")
     # one compiled program for the gradient (an eager grad of a function that runs a simulation
     # compiles and runs its pieces separately)
-    grad = np.asarray(jax.jit(jax.grad(f))(jnp.asarray(x)), dtype=float)
+    grad = np.asarray(jit(jax.grad(f))(jnp.asarray(x)), dtype=float)
     if grad.shape != x.shape:
         raise ValueError(f"jax.grad(f) has shape {grad.shape}, x has shape {x.shape}")
     failures = []
@@ -641,8 +642,8 @@ def assert_batch_equals_single(
         single = simulate_ride(design, road, scenario, settings, throw=False)
         status_b, status_s = int(batch.status[i]), int(single.status)
         if status_b != status_s:
-            failures.append(f"design {i}: status in the batch {status_b} ({reason(status_b)}), "
-                            f"alone {status_s} ({reason(status_s)})")  # fmt: skip
+            failures.append(f"design {i}: status in the batch {status_b} ({status_reason(status_b)}), "
+                            f"alone {status_s} ({status_reason(status_s)})")  # fmt: skip
             continue
         for field in fields:
             b, s = np.asarray(getattr(batch, field)[i]), np.asarray(getattr(single, field))

@@ -22,14 +22,13 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, Int
 
+from .._compile import filter_jit
 from .._custom_types import ScalarLike
 from .._mechanics.virtual_work import deflection_rate
-from .._road.base import make_road
-from .._road.profiles import Harmonic
 from .._simulate.integrate import integrate
 from .._simulate.ride import _solution, _start
 from .._simulate.settings import Scenario, SolverSettings
-from .._vehicle.quarter_bench import bench_speed, bench_support, SUPPORT_WAVELENGTH  # noqa: F401
+from .._vehicle.quarter_bench import bench_speed, bench_support
 from .._vehicle.quarter_car import QuarterCar
 from .linearize import linearize_ride
 
@@ -77,7 +76,7 @@ class BenchRun(eqx.Module):
     num_steps: Int[Array, ""]
 
 
-def settle_time(car: QuarterCar) -> float:
+def bench_settle_time(car: QuarterCar) -> float:
     """Settling time [s] before measuring: the slowest linear mode decays to `SETTLE_DECAY`.
 
     From the eigenvalues of the linearized car (bilateral tire) on a flat support: the slowest
@@ -99,7 +98,7 @@ def settle_time(car: QuarterCar) -> float:
     return math.log(1.0 / SETTLE_DECAY) / sigma
 
 
-@eqx.filter_jit
+@filter_jit
 def bench_run(
     car: QuarterCar,
     amplitude,
@@ -205,7 +204,7 @@ class BenchResult:
         }
 
 
-@eqx.filter_jit
+@filter_jit
 def _bench_batch(car, amplitude, frequencies, settle, periods, samples, settings):
     """`bench_run` vmapped over `frequencies`: one compilation per car structure and shapes
     (the amplitude and settling time are traced, so a new design or amplitude reuses it)."""
@@ -239,7 +238,7 @@ def bench_sweep(
     frequencies = np.asarray(frequencies, dtype=float)
     if frequencies.ndim != 1 or frequencies.size < 2 or np.any(np.diff(frequencies) <= 0):
         raise ValueError("bench frequencies must be increasing, at least 2")
-    settle = settle_time(car) if settle is None else float(settle)
+    settle = bench_settle_time(car) if settle is None else float(settle)
     run = _sweep_fn(car, amplitude, settle, periods, samples_per_period, settings)
     runs = run(jnp.asarray(frequencies))
     margins = np.asarray(runs.force_margin)

@@ -25,12 +25,12 @@ import dataclasses
 import math
 from collections.abc import Sequence
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._compile import filter_jit
 from .._simulate.ride import simulate_ride
 from .._simulate.settings import Scenario, SolverSettings
 
@@ -192,10 +192,10 @@ class CalibrationProblem:
         self.vehicle_params = [p for p in params if p != TIME_SHIFT]
         self.max_steps = max_steps
         self._solver = optx.LevenbergMarquardt(rtol=rtol, atol=atol)
-        self._solve = eqx.filter_jit(self._solve_impl)
+        self._solve = filter_jit(self._solve_impl)
         # the statistics at an estimate in one program: J by forward mode, with the residuals,
         # the parameters, the fitted outputs and the run's status from the same primal pass
-        self._statistics = eqx.filter_jit(jax.jacfwd(self._residuals_and_fit, has_aux=True))
+        self._statistics = filter_jit(jax.jacfwd(self._residuals_and_fit, has_aux=True))
 
     # θ -> p: exp where log_mask, identity elsewhere
     def _physical(self, theta, log_mask):

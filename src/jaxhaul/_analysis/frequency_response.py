@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Complex, Float
 
+from .._compile import filter_jit
 from .._mechanics.suspend import SuspendedSystem
 from .._road.base import Road
 from .._road.base import FlatProfile
@@ -154,7 +155,7 @@ def _output_matrices(system, q_eq):
     return S, F
 
 
-@eqx.filter_jit
+@filter_jit
 def frequency_response(
     vehicle: AbstractRideVehicle,
     road: Road,

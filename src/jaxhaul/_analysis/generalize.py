@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._compile import jit
 from .gradient import value_and_grad
 
 
@@ -74,7 +75,7 @@ def evaluate_designs(metric: Callable, designs, *, forward: bool = False):
     """(values, gradients) of `metric` at `designs` (n, n_p): one vmapped `jax.value_and_grad`
     through the solver. `forward`: by forward mode instead (the metric's runs must then use
     `adjoint = "forward"`), the cheaper one for a few parameters (`gradient.py`)."""
-    batched = jax.jit(jax.vmap(value_and_grad(metric, forward=forward)))  # one program
+    batched = jit(jax.vmap(value_and_grad(metric, forward=forward)))  # one program
     values, grads = batched(jnp.asarray(designs, dtype=float))
     return np.asarray(values), np.asarray(grads)
 
@@ -84,7 +85,7 @@ def designs_evaluator(metric: Callable, chunk: int, *, forward: bool = False) ->
     vmapped `jax.value_and_grad` (`forward`: as in `evaluate_designs`) in chunks of `chunk`, the
     last one padded by repeating its final point. Designs added one at a time (`adapt_designs`)
     and check points then reuse the one compilation instead of compiling per batch size."""
-    batched = jax.jit(jax.vmap(value_and_grad(metric, forward=forward)))
+    batched = jit(jax.vmap(value_and_grad(metric, forward=forward)))
 
     def evaluate(points):
         points = np.asarray(points, dtype=float)

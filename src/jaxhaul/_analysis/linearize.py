@@ -5,7 +5,7 @@ For small deviations q from the equilibrium q_eq and a small extra road height u
     M q̈ + C q̇ + K q = K_u u + C_u u̇,
 
 with M = ∂²T/∂q̇², K = −∂f/∂q, C = −∂f/∂q̇, K_u = ∂f/∂u, C_u = ∂f/∂u̇, where f is the
-right-hand side of M q̈ = f (`jaxhaul.generalized_force_balance`) and u, u̇ enter through
+right-hand side of M q̈ = f (`jaxhaul.mechanics.generalized_force_balance`) and u, u̇ enter through
 `RideSystem`'s `contact_input` and `contact_input_rate`. Nobody writes M, C or K by hand.
 
 A constrained system (A(q) q̇ = b, `AbstractConstrainedSystem`) is linearized on its
@@ -26,6 +26,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Inexact
 
+from .._compile import filter_jit
 from .._custom_types import Coordinates, ScalarLike
 from .._mechanics.constraints import AbstractConstrainedSystem, constrained_accelerations
 from .._mechanics.euler_lagrange import generalized_force_balance, mass_matrix
@@ -88,7 +89,7 @@ class Linearization(eqx.Module):
                 )
 
 
-@eqx.filter_jit
+@filter_jit
 def linearize(
     system: AbstractLagrangianSystem, q_eq: Coordinates, t: ScalarLike = 0.0
 ) -> Linearization:
@@ -182,7 +183,7 @@ def linear_ride_system(
     return suspended_system(full, (name,), scenario.x0[None], jnp.zeros(1))
 
 
-@eqx.filter_jit
+@filter_jit
 def linearize_ride(
     vehicle: AbstractRideVehicle, road: Road, scenario: Scenario = Scenario()
 ) -> Linearization:

@@ -24,6 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from .._compile import jit
 from .._simulate.ride import initial_state, ride_field, ride_system
 from .._simulate.settings import Scenario
 
@@ -244,7 +245,7 @@ def lipschitz_constants(
     rates = slice(1 + nx // 2, 1 + nx)  # the q̇ block of (t, x, p)
     at_rest = np.array(u)
     at_rest[:, rates] = np.clip((0.0 - lo[rates]) / (hi[rates] - lo[rates]), 0.0, 1.0)
-    vals, jxs = jax.jit(jax.vmap(norms))(u)
+    vals, jxs = jit(jax.vmap(norms))(u)
     vals, jxs = np.asarray(vals), np.asarray(jxs)
     notes = []
     if not np.all(np.isfinite(vals)):
@@ -275,7 +276,7 @@ def lipschitz_constants(
             final = norms(u)[0][which]
             return jnp.where(final > best, final, best), jnp.where(final > best, u, best_u)
 
-        best, best_u = jax.jit(jax.vmap(run))(starts_u)
+        best, best_u = jit(jax.vmap(run))(starts_u)
         i = int(jnp.argmax(best))
         return float(best[i]), np.asarray(best_u[i])
 

@@ -14,11 +14,11 @@ vehicle at t = 0 on the road as given, X at x0. How X is treated:
 
 import dataclasses
 
-import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from .._compile import filter_jit
 from .._mechanics.constraints import AbstractConstrainedSystem, constrained_accelerations
 from .._mechanics.euler_lagrange import generalized_force_balance
 from .._mechanics.suspend import SuspendedSystem, suspended_system
@@ -71,7 +71,7 @@ def equilibrium_system(vehicle: AbstractRideVehicle, road: Road, scenario: Scena
     return suspended_system(full, (vehicle.longitudinal,), scenario.x0[None], jnp.zeros(1))
 
 
-@eqx.filter_jit
+@filter_jit
 def _solve(vehicle, road, scenario):
     """Equilibrium (bilateral guess, polished with the vehicle's own contact) and its forces."""
     bilateral = dataclasses.replace(vehicle, tire_contact="bilateral")

@@ -23,6 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._compile import jit
 from .._simulate.ride import simulate_ride
 from .._simulate.settings import Scenario, SolverSettings
 from .gradient import settings_for_gradient, uses_forward_mode, value_and_grad
@@ -229,7 +230,13 @@ class TuneProblem:
     def metrics(self, design: Mapping, grid: Mapping) -> dict:
         return family_metrics(self.vehicle, self.roads, self.scenario, self.settings, design, grid)
 
-    def _aggregate(self, values, scale):
+    def member_grid(self, *, held_out: bool = False) -> dict[str, np.ndarray]:
+        """The members (or the held-out ones) as a grid: name -> values (n_members,)."""
+        return member_grid(self.held_out if held_out else self.members)
+
+    def aggregate_values(self, values, scale=1.0):
+        """The members' values (1-D) aggregated as this problem does (`aggregate`,
+        `cvar_fraction`; `temperature` times `scale`, the mean metric, for "worst")."""
         return aggregate(values, self.aggregate, cvar_fraction=self.cvar_fraction,
                          temperature=self.temperature * scale)  # fmt: skip
 
@@ -240,7 +247,7 @@ class TuneProblem:
 
         def loss(u, scale, tau_scale):
             m = self.metrics(self.design(u), grid)
-            obj = self._aggregate(m[self.objective], tau_scale)
+            obj = self.aggregate_values(m[self.objective], tau_scale)
             pen = constraint_penalty(m, self.constraints)
             return obj / scale + self.penalty * pen, (obj, pen, m)
 
@@ -271,7 +278,7 @@ class TuneResult:
         def side(design, metrics, grid):
             if not metrics:
                 return None
-            agg = float(p._aggregate(jnp.asarray(metrics[p.objective]), self.tau_scale))
+            agg = float(p.aggregate_values(jnp.asarray(metrics[p.objective]), self.tau_scale))
             viol = constraint_violations({k: np.asarray(metrics[k]) for k in p.constraints},
                                          p.constraints)  # fmt: skip
             return {
@@ -350,14 +357,14 @@ def tune(problem: TuneProblem, iterations: int = 100, learning_rate: float = 0.1
     n = len(problem.params)  # a few parameters: forward mode, the cheaper one (gradient.py)
     settings = settings_for_gradient(problem.settings, n)
     loss = dataclasses.replace(problem, settings=settings).loss_fn(grid)
-    step = jax.jit(value_and_grad(loss, forward=uses_forward_mode(n, problem.settings),
+    step = jit(value_and_grad(loss, forward=uses_forward_mode(n, problem.settings),
                                   has_aux=True))  # fmt: skip
     # the baseline's metrics from the same program (unit scales: only its metrics are used)
     (_, (_, _, base_metrics)), _ = step(u, 1.0, 1.0)
     base_values = np.asarray(base_metrics[problem.objective])
     mean0 = float(np.nanmean(base_values)) if np.isfinite(base_values).any() else 1.0
     tau_scale = abs(mean0) if mean0 else 1.0
-    agg0 = float(problem._aggregate(jnp.asarray(base_values), tau_scale))
+    agg0 = float(problem.aggregate_values(jnp.asarray(base_values), tau_scale))
     scale = abs(agg0) if math.isfinite(agg0) and agg0 != 0 else 1.0
 
     opt = optax.adam(learning_rate)
@@ -391,7 +398,7 @@ def tune(problem: TuneProblem, iterations: int = 100, learning_rate: float = 0.1
     held_grid = member_grid(problem.held_out)
     held_base = held_tuned = {}
     if held_grid:
-        evaluate = jax.jit(problem.metrics)
+        evaluate = jit(problem.metrics)
         held_base = _np(evaluate(base_clipped, held_grid))
         held_tuned = _np(evaluate(tuned, held_grid))
     return TuneResult(

@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from .._config.bench import load_bench_config, run_bench_config
-from .._simulate.status import reason as status_reason
+from .._simulate.status import status_reason
 from .report import study_dataset, write_results
 
 

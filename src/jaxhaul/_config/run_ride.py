@@ -8,6 +8,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
+from .._compile import filter_jit
 from .._analysis.metrics import (dissipated_energy, metric_attributes, ride_metrics,
                                 separation_intervals)
 from .ride import RunConfig
@@ -86,7 +87,7 @@ def add_metrics(ds: xr.Dataset, solution, vehicle, *, batched: bool) -> xr.Datas
 
 # Module-level programs (jit caches by function and argument structure): a config run again, or
 # another with the same structure, reuses them instead of compiling a fresh closure per call.
-@eqx.filter_jit
+@filter_jit
 def _car_runs(car, road, scenario, settings, batched: bool):
     """The adaptive car's ride solution and its own, for one design or a batch (vmap)."""
 
@@ -98,7 +99,7 @@ def _car_runs(car, road, scenario, settings, batched: bool):
     return (eqx.filter_vmap(one) if batched else one)(car)
 
 
-@eqx.filter_jit
+@filter_jit
 def _metrics(solution, vehicle, batched: bool):
     """`ride_metrics` and the energy dissipated per damper [J] of one run or a batch (vmap)."""
 

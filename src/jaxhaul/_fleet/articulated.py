@@ -42,6 +42,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array
 
+from .._compile import filter_jit
 from .._custom_types import Scalar
 from .._force.slip_tire import (adhesion_margin, check_tire_model, lateral_force, linear_demand,
                                 slips)
@@ -404,7 +405,7 @@ def _solve(vehicle, speed, duration, n_saves, rtol, atol, baumgarte, max_steps,
     return field, ts, sol.ys
 
 
-@eqx.filter_jit
+@filter_jit
 def simulate_articulated(vehicle: AbstractArticulated, speed, duration, *, n_saves: int = 41,
                          rtol: float = 1e-9, atol: float = 1e-9,
                          baumgarte: tuple = (2.0, 0.0), max_steps: int = 4096):
@@ -459,7 +460,7 @@ def circle_radius(p1, p2, p3):
 RADIUS_METHODS = ("curvature", "circle")
 
 
-@eqx.filter_jit
+@filter_jit
 def _steady_run(vehicle, speed, duration, n_saves, rtol, atol, baumgarte, max_steps, method,
                 adjoint):  # fmt: skip
     field, ts, ys = _solve(vehicle, speed, duration, n_saves, rtol, atol, baumgarte, max_steps,

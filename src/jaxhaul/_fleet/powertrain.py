@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from .._compile import jit
 from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix
 from .._mechanics.system import AbstractLagrangianSystem
 from .._simulate.integrate import solve_end_state
@@ -139,7 +140,7 @@ def engine_curve(power, rated_speed_rpm, torque_rise, peak_torque_speed_fraction
     return curve
 
 
-@jax.jit
+@jit
 def _power_grid(curve: EngineCurve):
     """Power [W] on 2001 engine speeds from 0 to high idle (one compiled program)."""
     omega = jnp.linspace(0.0, 1.0 + curve.governor_droop, 2001) * curve.omega_rated
@@ -479,7 +480,7 @@ def _ramp_one(dt: Drivetrain, m, grade, rolling_resistance, drag_area, air_densi
     }
 
 
-@jax.jit
+@jit
 def _ramp_batch(dt, m, grade, rolling_resistance, drag_area, air_density):
     return jax.vmap(_ramp_one)(dt, m, grade, rolling_resistance, drag_area, air_density)
 

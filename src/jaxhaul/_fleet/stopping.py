@@ -37,6 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from .._compile import jit
 from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix
 from .._mechanics.system import AbstractLagrangianSystem
 from .._simulate.integrate import solve_end_state
@@ -219,7 +220,7 @@ STOP_INPUTS = ("m", "m_r", "grade", "rolling_resistance", "speed", "delay", "bra
                "a", "h_cg")  # fmt: skip
 
 
-@jax.jit
+@jit
 def _stop_batch(inputs):
     return jax.vmap(lambda d: stop_one(**d))(inputs)
 

@@ -21,6 +21,7 @@ import jax
 import jax.numpy as jnp
 import optimistix as optx
 
+from .._compile import jit
 from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix
 from .derived import G
 from .rigid import RigidVehicle
@@ -190,7 +191,7 @@ def steady_turn(vehicle: RigidVehicle, speed) -> dict:
     return out
 
 
-@jax.jit
+@jit
 def steady_turn_batch(vehicles: RigidVehicle, speeds) -> dict:
     """`steady_turn` over a batch of vehicles (every leaf with a leading member axis, e.g. from
     `jax.vmap` over the constructor) and speeds, in one compiled call."""

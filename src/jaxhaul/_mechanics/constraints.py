@@ -28,6 +28,7 @@ import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 from jaxtyping import Array, Float
 
+from .._compile import filter_jit
 from .._custom_types import Coordinates, MassMatrix, ScalarLike, State, Velocities
 from .euler_lagrange import (
     check_coordinates, generalized_force_balance, inverse_mass_matrix, mass_cholesky, mass_matrix,
@@ -289,7 +290,7 @@ class ConstrainedNormalForm(eqx.Module):
         return jnp.concatenate([x[self.system.n_dof :], qdd])
 
 
-@eqx.filter_jit
+@filter_jit
 def _constrained_accelerations(field: ConstrainedNormalForm, t, x: State):
     """(q̈, λ), traced once per field structure (as `euler_lagrange._evaluate`)."""
     n = field.system.n_dof

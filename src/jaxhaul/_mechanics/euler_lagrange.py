@@ -13,6 +13,7 @@ import jax
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 
+from .._compile import filter_jit
 from .._custom_types import Coordinates, MassMatrix, Scalar, ScalarLike, State, Velocities
 from .system import AbstractLagrangianSystem
 
@@ -136,7 +137,7 @@ class NormalForm(eqx.Module):
         return _evaluate(self, jnp.asarray(t, dtype=x.dtype), x)
 
 
-@eqx.filter_jit
+@filter_jit
 def _evaluate(field: NormalForm, t, x: State) -> State:
     """F(t, x), traced once per field structure: a solver evaluates the field many times in
     one program (stages, events, the adjoint's re-traces of a step), and each of those calls
@@ -158,7 +159,7 @@ def normal_form(
     if system.constrained:
         raise TypeError(
             f"normal_form would drop the constraints {system.constraint_names} of "
-            f"{type(system).__name__}; use jaxhaul.constrained_normal_form (or jaxhaul.integrate)"
+            f"{type(system).__name__}; use jaxhaul.mechanics.constrained_normal_form (or jaxhaul.integrate)"
         )
     system = system.prepared()
     if system.has_constant_mass_matrix():

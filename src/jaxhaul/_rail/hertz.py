@@ -35,6 +35,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from .._compile import filter_jit
 from .._custom_types import Scalar, ScalarLike
 
 STEEL_YOUNGS_MODULUS = 2.1e11  # [Pa], wheel and rail steel (EN 13262, EN 13674-1 typical)
@@ -96,7 +97,7 @@ def hertz_axis_ratio(curvature_ratio: ScalarLike) -> Scalar:
     return _axis_ratio(jnp.asarray(curvature_ratio, dtype=float))
 
 
-@eqx.filter_jit  # called with arrays only, so one compilation per shape
+@filter_jit  # called with arrays only, so one compilation per shape
 def _axis_ratio(curvature_ratio):
     target = jnp.log(curvature_ratio)
     target = eqx.error_if(target, target < 0, "hertz_axis_ratio: curvature_ratio must be >= 1")
@@ -155,7 +156,7 @@ def hertz_ellipse(normal_load: ScalarLike, A: ScalarLike, B: ScalarLike,
     return _ellipse(*(jnp.asarray(v, dtype=float) for v in (normal_load, A, B, contact_modulus)))
 
 
-@eqx.filter_jit
+@filter_jit
 def _ellipse(N, A, B, Es):
     A = eqx.error_if(A, (A <= 0) | (B <= 0), "hertz: curvature sums A and B must both be > 0")
     N = eqx.error_if(N, N <= 0, "hertz: normal_load must be > 0")

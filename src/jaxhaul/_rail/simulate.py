@@ -8,12 +8,13 @@ import jax.numpy as jnp
 import numpy as np
 import xarray as xr
 
+from .._compile import filter_jit
 from .._mechanics.suspend import SuspendedSystem
 from .._simulate.integrate import integrate
 from .._simulate.settings import SolverSettings
 from .._models import described
 from .._simulate.dataset import LABELS, per_entry_units
-from .._simulate.status import NON_FINITE, reason
+from .._simulate.status import NON_FINITE, status_reason
 
 OUTPUTS = {  # name: (unit, long name); per wheel (wheelset, side) unless noted
     "normal_load_n": ("N", "wheel-rail normal load"),
@@ -50,7 +51,7 @@ def initial_state(system, initial: dict[str, float] | None = None):
     return jnp.concatenate([q0, jnp.zeros_like(q0)])
 
 
-@eqx.filter_jit
+@filter_jit
 def _run(system, ts, x0, settings):
     traj = integrate(system, ts, x0, settings, throw=False)
     vehicle = rail_vehicle_of(system)
@@ -118,7 +119,7 @@ def rail_dataset(system, trajectory, outputs, *, design_params=None, attrs=None)
                         {"long_name": f"design parameter {name}"}
                         | ({"units": unit} if unit else {}))  # fmt: skip
     ds = xr.Dataset({k: xr.Variable(d, v, a) for k, (d, v, a) in data.items()}, coords=coords)
-    why = [reason(int(s)) for s in np.atleast_1d(status)]
+    why = [status_reason(int(s)) for s in np.atleast_1d(status)]
     ds["reason"] = (lead, np.asarray(why if batched else why[0], dtype=str), LABELS["reason"])
     ds.attrs.update({"model_kind": "rail", "speed_m_s": float(np.ravel(vehicle.speed)[0]),
                      "Conventions": "CF-1.10", "producer": "jaxhaul", **(attrs or {})})

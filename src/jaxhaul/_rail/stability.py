@@ -14,6 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._compile import jit
 from .._analysis.linearize import linearize
 from .._mechanics.system import AbstractLagrangianSystem
 
@@ -35,7 +36,7 @@ def _at_speed(system, speed):
     return eqx.tree_at(lambda s: _speed_holder(s).speed, system, jnp.asarray(speed, dtype=float))
 
 
-@jax.jit
+@jit
 def eigenvalues_over_speeds(system: AbstractLagrangianSystem, speeds):
     """Eigenvalues (n_speed, 2n) [1/s] of the linearized system at each speed [m/s]."""
     return jax.vmap(lambda v: jnp.linalg.eigvals(state_matrix(_at_speed(system, v))))(speeds)

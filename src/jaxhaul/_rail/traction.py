@@ -37,6 +37,7 @@ import jax.numpy as jnp
 import optimistix as optx
 from jaxtyping import Array, ArrayLike, Float
 
+from .._compile import filter_jit
 from .._fleet.derived import G
 from .adhesion import AbstractAdhesion, ConstantAdhesion, CurtiusKniffler, KMH, falling_adhesion
 
@@ -190,7 +191,7 @@ def motor_operating_point(loco: LocomotiveTraction, speed: Float[ArrayLike, "*s"
             "voltage_v": voltage}  # fmt: skip
 
 
-@eqx.filter_jit
+@filter_jit
 def traction_curves(loco: LocomotiveTraction, speeds: Float[Array, " n"]) -> dict:
     """Everything `jaxhaul traction` reports, in one compiled call: the limits and the available
     force over `speeds` [m/s], the critical speed and its torque per axle, and the motor's
@@ -223,4 +224,4 @@ def voltage_at(loco: LocomotiveTraction, speed) -> Scalar:
     return motor_operating_point(loco, speed)["voltage_v"]
 
 
-voltage_at_jit = eqx.filter_jit(voltage_at)
+voltage_at_jit = filter_jit(voltage_at)

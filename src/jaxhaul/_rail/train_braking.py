@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
+from .._compile import filter_jit
 from .._fleet.derived import G
 from .._fleet.stopping import friction_brake_force
 from .adhesion import AbstractAdhesion
@@ -90,7 +91,7 @@ def braking_deceleration(train: TrainBraking,
     return brake / (train.rotating_mass_factor * total) + _resist_deceleration(train)
 
 
-@eqx.filter_jit
+@filter_jit
 def braking_distance(train: TrainBraking, speed: Float[ArrayLike, ""]) -> dict:
     """The stop from `speed` [m/s]: `braking_distance_m` (reaction plus braked),
     `reaction_distance_m`, `braked_distance_m`, `speed_at_brakes_m_s`,

@@ -9,6 +9,7 @@ import jax.numpy as jnp
 import optimistix as optx
 from jaxtyping import Array, Float, Int
 
+from .._compile import filter_jit
 from .._mechanics.constraints import constrained_accelerations, constrained_normal_form
 from .._road.base import Road
 from .._vehicle.adaptive_car import AdaptiveCar, AdaptiveCarSystem
@@ -89,7 +90,7 @@ def simulate_car(
                          jnp.asarray(throttle, dtype=float), duration, save_every, settings)  # fmt: skip
 
 
-@eqx.filter_jit
+@filter_jit
 def _simulate_car(car, road, speed, throttle, duration, save_every, settings) -> CarSolution:
     system = AdaptiveCarSystem(car, road, throttle)
     x0, ok = car_initial_state(car, road, speed, throw=False)

@@ -11,7 +11,7 @@ from jaxtyping import ArrayLike
 from .._models import parameter_defaults, parameter_labels
 from .._vehicle.kinds import AnyVehicle
 from .ride import RideSolution
-from .status import reasons
+from .status import status_reasons
 
 # units and long names of the labels and bookkeeping variables every result file has
 LABELS = {
@@ -118,7 +118,7 @@ def to_dataset(
                                 "total power dissipated"),
         "body_acc": var(("time",), s.qdd[..., heave], "m/s^2", "body centre-of-mass vertical acceleration"),
         "status": xr.Variable(lead, s.status.astype(np.int32), LABELS["status"]),
-        "reason": xr.Variable(lead, reasons(s.status).astype(str), LABELS["reason"]),
+        "reason": xr.Variable(lead, status_reasons(s.status).astype(str), LABELS["reason"]),
         "num_steps": xr.Variable(lead, s.num_steps.astype(np.int64), LABELS["num_steps"]),
     }  # fmt: skip
     coords = {

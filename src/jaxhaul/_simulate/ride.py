@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float, Int
 
+from .._compile import filter_jit
 from .._mechanics.constraints import (
     AbstractConstrainedSystem, ConstrainedNormalForm, constrained_normal_form, project_velocities,
 )  # fmt: skip
@@ -176,7 +177,7 @@ def _solution(system, field, ts, xs, result, num_steps, eq_ok) -> RideSolution:
     return RideSolution(ts, *outs[:-1], status=status, num_steps=num_steps, multipliers=outs[-1])
 
 
-@eqx.filter_jit
+@filter_jit
 def simulate_ride(
     vehicle: AbstractRideVehicle,
     road: Road,
@@ -259,7 +260,7 @@ def simulate_ride_shared(
     return jax.vmap(solution)(params, constants, xs, eq_oks)
 
 
-@eqx.filter_jit
+@filter_jit
 def simulate_ride_batch(
     vehicles: AbstractRideVehicle,
     road: Road,

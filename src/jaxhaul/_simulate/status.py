@@ -32,7 +32,7 @@ def _diffrax_reasons() -> dict[int, str]:
     return reasons
 
 
-def reason(code: int) -> str:
+def status_reason(code: int) -> str:
     """Human-readable reason of a status code ('' for success)."""
     code = int(code)
     if code in _OWN:
@@ -40,6 +40,6 @@ def reason(code: int) -> str:
     return _diffrax_reasons().get(code, f"unknown status {code}")
 
 
-def reasons(codes) -> np.ndarray:
-    """Vectorised `reason` over an array of codes."""
-    return np.array([reason(int(c)) for c in np.ravel(codes)], dtype=object).reshape(np.shape(codes))
+def status_reasons(codes) -> np.ndarray:
+    """Vectorised `status_reason` over an array of codes."""
+    return np.array([status_reason(int(c)) for c in np.ravel(codes)], dtype=object).reshape(np.shape(codes))

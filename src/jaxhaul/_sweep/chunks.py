@@ -11,11 +11,11 @@ designs come out bit-identical to a sweep without the others.
 import dataclasses
 import functools
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .._compile import filter_jit
 from .._analysis.metrics import NAN_MEANS_NONE, ride_metrics
 from .._road.base import Road
 from .._simulate.car import simulate_vehicle
@@ -23,7 +23,7 @@ from .._simulate.ride import simulate_ride_shared
 from .._vehicle.adaptive_car import AdaptiveCar
 from .._simulate.settings import Scenario, SolverSettings
 from .._simulate.status import INVALID_PARAMETERS, NON_FINITE, OK
-from .._simulate.status import reason as status_reason
+from .._simulate.status import status_reason
 from .._vehicle.kinds import AnyVehicle
 from .plan import ROAD_VARIANT
 from .schema import METRIC_NAMES
@@ -32,7 +32,7 @@ _reason = functools.lru_cache(status_reason)
 TRACES = {"solve_rows": 0}  # times `solve_rows` was traced (compiled): one per distinct shape
 
 
-@eqx.filter_jit
+@filter_jit
 def solve_rows(
     base: AnyVehicle,
     names: tuple[str, ...],

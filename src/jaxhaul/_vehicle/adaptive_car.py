@@ -196,6 +196,7 @@ class AdaptiveCar(eqx.Module):
     suspension_names: ClassVar[tuple[str, ...]] = ("front", "rear")
     coordinate_units: ClassVar[tuple[str, ...]] = ("m", "m", "rad", "m", "m") + ("rad",) * 7
     body_heave: ClassVar[str] = "Z"
+    sign_width: ClassVar[float] = SIGN_WIDTH  # [m/s or rad/s]: its friction and rolling signs
     kinematics: ClassVar[str] = "small-angle"  # the seed's pitch-plane model, as it writes it
 
     def positive_parameters(self):
