@@ -733,7 +733,7 @@ def main(argv=None):
     ap.add_argument("--jax-threads", choices=("1", "all"), default="1",
                     help="size of XLA's CPU thread pool: 1 (default; see README) or all cores")
     ap.add_argument("--xla-defaults", action="store_true",
-                    help=f"keep XLA's defaults: otherwise every program gets {NO_YNN_REDUCE} (README)")
+                    help=f"keep XLA's defaults (otherwise every program gets {NO_YNN_REDUCE})")
     args = ap.parse_args(argv)
     t_script = time.perf_counter()
     load_start = os.getloadavg()

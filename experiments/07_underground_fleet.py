@@ -90,8 +90,8 @@ def stopping(out: Path) -> dict:
                      for i in idx], "o-", color=f"C{k}", ms=3,
                     label=f"{gross} ({len(members)} presets)")  # fmt: skip
             mass = jh.fleet.fleet_vehicle(members[0])["derived"]["m_loaded"]
-            ax.plot(speeds, [jh.fleet.msha_limit_m(mass, v)[0] for v in speeds], "--", color=f"C{k}",
-                    lw=0.8)  # fmt: skip
+            limit = [jh.fleet.msha_limit_m(mass, v)[0] for v in speeds]
+            ax.plot(speeds, limit, "--", color=f"C{k}", lw=0.8)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("initial speed [m/s]")
         ax.grid(alpha=0.3)

@@ -306,17 +306,15 @@ def test_list_json_gives_every_model_with_its_commands_and_parameters(capsys):
     import json
     import re
 
-    from jaxhaul._config.traction import TRACTION_MODELS
-    from jaxhaul._config.turn import TURN_MODELS
-    from jaxhaul._models import MODELS, parameter_defaults
-    from jaxhaul._rail.rail_models import RAIL_MODELS
+    from jaxhaul._models import MODELS, parameter_defaults, REGISTRY
 
     assert main(["list", "--json"]) == 0
     catalog = json.loads(capsys.readouterr().out)
-    kinds = {(m["name"], m["kind"]) for m in catalog["models"]}
-    for names, kind in ((RAIL_MODELS, "rail"), (TURN_MODELS, "fleet"),
-                        (TRACTION_MODELS, "traction")):  # fmt: skip
-        assert {(n, kind) for n in names} <= kinds
+    # the catalog is the registry, entry by entry, with the commands each model runs
+    assert [(m["name"], m["kind"], m["commands"]) for m in catalog["models"]] == [
+        (m.name, m.kind, list(m.commands)) for m in REGISTRY]
+    assert {m["kind"] for m in catalog["models"]} == {"ride", "bench", "car", "fleet", "rail",
+                                                        "traction"}  # fmt: skip
     # SI: "1", or products of these (or 1, for a rate) over at most one of them
     base = r"(kg|m|s|N|W|rad)(\^\d)?"
     units = re.compile(rf"^(1|(1|{base}( {base})*)(/{base})?)$")

@@ -30,7 +30,8 @@ def _track(path: Path) -> Path:
     s = np.arange(0.0, 40.0, 0.05)
     y = ALIGN_AMPLITUDE * np.sin(2 * np.pi * s / ALIGN_WAVELENGTH)
     track = jh.rail.TabulatedTrack(s, 0.001 * np.sin(2 * np.pi * s / 5.0), np.zeros_like(s), y)
-    return jh.rail.write_track_csv(path, track, header="alignment 2 mm at 8 m; left rail 1 mm at 5 m")
+    header = "alignment 2 mm at 8 m; left rail 1 mm at 5 m"
+    return jh.rail.write_track_csv(path, track, header=header)
 
 
 def _config(tmp_path: Path, **extra) -> dict:

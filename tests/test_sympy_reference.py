@@ -209,8 +209,8 @@ def as_jax(tt, q, qd):
 def _eom(system, tt, q, qd):
     """One compiled program per model, kinematics and contact: the draws' designs, roads,
     times and states are arrays, so they reuse it."""
-    return (jh.mass_matrix(system, tt, q), jh.mechanics.generalized_force_balance(system, tt, q, qd),
-            jh.accelerations(system, tt, q, qd))  # fmt: skip
+    balance = jh.mechanics.generalized_force_balance(system, tt, q, qd)
+    return jh.mass_matrix(system, tt, q), balance, jh.accelerations(system, tt, q, qd)
 
 
 def jaxhaul_eom(system, tt, q, qd):

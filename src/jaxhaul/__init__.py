@@ -71,7 +71,10 @@ from ._road.table import read_profile_table as read_profile_table
 
 # vehicles (ride models; the registry of every model kind)
 from ._models import MODELS as MODELS, parameter_defaults as parameter_defaults
-from ._vehicle.adaptive_car import AdaptiveCar as AdaptiveCar, AdaptiveCarSystem as AdaptiveCarSystem
+from ._vehicle.adaptive_car import (
+    AdaptiveCar as AdaptiveCar,
+    AdaptiveCarSystem as AdaptiveCarSystem,
+)
 from ._vehicle.base import (
     AbstractRideVehicle as AbstractRideVehicle,
     AbstractTruck as AbstractTruck,
@@ -84,9 +87,15 @@ from ._vehicle.ride_system import RideSystem as RideSystem
 from ._vehicle.spatial_truck import SpatialDumpTruck as SpatialDumpTruck
 
 # simulate: the one integrator, ride runs, results
-from ._simulate.car import simulate_car as simulate_car, simulate_car_ride as simulate_car_ride
+from ._simulate.car import (
+    simulate_car as simulate_car,
+    simulate_car_ride as simulate_car_ride,
+)
 from ._simulate.dataset import to_dataset as to_dataset, write_dataset as write_dataset
-from ._simulate.equilibrium import Equilibrium as Equilibrium, static_equilibrium as static_equilibrium
+from ._simulate.equilibrium import (
+    Equilibrium as Equilibrium,
+    static_equilibrium as static_equilibrium,
+)
 from ._simulate.fused_rk import FusedERK as FusedERK
 from ._simulate.integrate import (
     integrate as integrate,

@@ -1,7 +1,9 @@
-"""The registry of model names (interface contract) and their vehicle classes."""
+"""The one registry of models (interface contract): every name a config can give, its kind,
+its class and the commands that take it; and the parameter tables of the vehicle classes."""
 
 import dataclasses
 import importlib
+from collections.abc import Callable
 
 from ._vehicle.adaptive_car import AdaptiveCar
 from ._vehicle.base import AbstractRideVehicle
@@ -11,16 +13,95 @@ from ._vehicle.quarter_bench import QuarterBench
 from ._vehicle.quarter_car import QuarterCar
 from ._vehicle.spatial_truck import SpatialDumpTruck
 
-MODELS: dict[str, type[AnyVehicle]] = {
-    "quarter-car": QuarterCar,
-    "planar-dump-truck": PlanarDumpTruck,
-    "spatial-dump-truck": SpatialDumpTruck,
-    "quarter-bench": QuarterBench,
-    "adaptive-car": AdaptiveCar,  # constrained drivetrain, slipping tires: simulated by simulate_car
-}
-BENCH_MODELS = ("quarter-bench",)  # `jaxhaul bench`; simulate and sweep at one support motion
+RIDE_COMMANDS = ("simulate", "sweep", "modes", "lipschitz", "bound", "tune", "calibrate")
 
-CAR_MODELS = ("adaptive-car",)  # simulate and sweep; no linear analyses (modes) yet
+
+def _lazy(module: str, name: str) -> Callable[[], type]:
+    """A class loaded on first use (the fleet, rail and traction models: their modules are
+    imported only by the commands that run them)."""
+    return lambda: getattr(importlib.import_module(f"jaxhaul.{module}"), name)
+
+
+def _locomotive() -> type:
+    from ._general.locomotive import mine_locomotive_class
+
+    return mine_locomotive_class()
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelEntry:
+    """A model a config can name: its kind, its class (`load`, called on first use), the
+    commands that take it, and why the others refuse it."""
+
+    name: str
+    kind: str  # ride, bench, car, fleet, rail, traction
+    load: Callable[[], type]
+    commands: tuple[str, ...]
+    description: str = ""
+    refusal: str = ""  # said by a command not in `commands`
+
+    @property
+    def cls(self) -> type:
+        return self.load()
+
+
+# The one registry: `jaxhaul list`, the config loaders and every command read it.
+REGISTRY: tuple[ModelEntry, ...] = (
+    ModelEntry("quarter-car", "ride", lambda: QuarterCar, RIDE_COMMANDS),
+    ModelEntry("planar-dump-truck", "ride", lambda: PlanarDumpTruck, RIDE_COMMANDS),
+    ModelEntry("spatial-dump-truck", "ride", lambda: SpatialDumpTruck, RIDE_COMMANDS),
+    ModelEntry("quarter-bench", "bench", lambda: QuarterBench, ("bench", *RIDE_COMMANDS)),
+    ModelEntry("adaptive-car", "car", lambda: AdaptiveCar, ("simulate", "sweep"),
+               refusal="the constrained car is not supported: its linearization about a "
+                       "steady run is not built yet (simulate and sweep run it)"),
+    ModelEntry("rigid-vehicle", "fleet", _lazy("_fleet.rigid", "RigidVehicle"), ("turn",)),
+    ModelEntry("articulated-vehicle", "fleet", _lazy("_fleet.articulated", "ArticulatedVehicle"),
+               ("turn",)),
+    ModelEntry("wheelset", "rail", _lazy("_rail.wheelset", "Wheelset"),
+               ("stability", "simulate", "sweep"),
+               "a conical wheelset on linear creep, held by lateral and yaw springs (2 dof)"),
+    ModelEntry("mine-locomotive", "rail", _locomotive, ("stability", "simulate", "sweep"),
+               "four-axle bogie mine locomotive from its description, 69 coordinates "
+               "(presets/descriptions/mine_locomotive.toml)"),
+    ModelEntry("mine-locomotive", "traction", _lazy("_rail.traction", "LocomotiveTraction"),
+               ("traction",)),
+)  # fmt: skip
+
+
+def registered(*, kind: str | None = None, command: str | None = None) -> list[ModelEntry]:
+    """The registry's entries of a kind, or that a command takes (registry order)."""
+    return [m for m in REGISTRY if (kind is None or m.kind == kind)
+            and (command is None or command in m.commands)]  # fmt: skip
+
+
+def model_names(*, kind: str | None = None, command: str | None = None) -> list[str]:
+    """The names of `registered(kind=..., command=...)`, each once."""
+    return list(dict.fromkeys(m.name for m in registered(kind=kind, command=command)))
+
+
+def model_class(name: str, kind: str) -> type:
+    """The class of the registered model `name` of `kind` (KeyError if there is none)."""
+    for m in REGISTRY:
+        if m.name == name and m.kind == kind:
+            return m.cls
+    raise KeyError(f"no {kind} model {name!r}; {kind} models: {model_names(kind=kind)}")
+
+
+def check_command(name: str, command: str) -> None:
+    """Raise ValueError when the registered model `name` does not run `jaxhaul command` (its
+    refusal, and the models that do); a user's model by import path is a ride model."""
+    entries = [m for m in REGISTRY if m.name == name]
+    if not entries or any(command in m.commands for m in entries):
+        return
+    why = "; ".join(m.refusal for m in entries if m.refusal)
+    raise ValueError(f"model {name!r}: `jaxhaul {command}` does not run it"
+                     + (f" ({why})" if why else "")
+                     + f"; models it runs: {model_names(command=command)}")
+
+
+# the models `[vehicle] model` names in the ride pipeline (simulate, sweep, the ride analyses)
+MODELS: dict[str, type[AnyVehicle]] = {m.name: m.cls for m in REGISTRY
+                                       if m.kind in ("ride", "bench", "car")}  # fmt: skip
 
 # fields that choose a structure (static), not design numbers; arrays: prepared()
 STRUCTURAL_FIELDS = ("tire_contact", "kinematics", "damper_law", "control_switch", "arrays")

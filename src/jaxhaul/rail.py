@@ -1,6 +1,6 @@
 """Rail vehicles and wheel-rail contact (seed 001): wheelsets, tracks, Hertz and Kalker contact,
-creep saturation, adhesion, traction, braking, hunting stability and FRA track irregularity (docs/rail.md,
-docs/rail_traction.md, docs/rail_contact.md)."""
+creep saturation, adhesion, traction, braking, hunting stability and FRA track irregularity
+(docs/rail.md, docs/rail_traction.md, docs/rail_contact.md)."""
 
 from ._config.rail import run_rail_simulation as run_rail_simulation
 from ._config.stability import run_stability as run_stability

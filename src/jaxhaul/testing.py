@@ -37,7 +37,6 @@ from ._mechanics.euler_lagrange import (
 from ._mechanics.suspend import SuspendedSystem
 from ._mechanics.system import AbstractLagrangianSystem
 from ._road.base import Road
-from ._mechanics.constraints import AbstractConstrainedSystem
 from ._simulate.ride import (
     ride_field, ride_system, RideSolution, simulate_ride, simulate_ride_batch,
 )  # fmt: skip
@@ -231,7 +230,7 @@ def _power_rates(system):
     (the force that keeps it at constant speed) times its speed, λ v.
     """
     full, to_full = ride_core(system), _to_full(system)
-    constrained = isinstance(system, AbstractConstrainedSystem)
+    constrained = system.constrained
     field = ride_field(system, full.vehicle)
     truck_free_x = isinstance(full.vehicle, AbstractTruck) and full.longitudinal_free
     suspended = isinstance(system, SuspendedSystem)
@@ -326,7 +325,8 @@ def assert_energy_balance(
         )
     status = int(solution.status)
     if status != 0:
-        raise AssertionError(f"the run failed (status {status}: {status_reason(status)}); no balance")
+        raise AssertionError(f"the run failed (status {status}: {status_reason(status)}); no "
+                             f"balance")  # fmt: skip
     ts = jnp.asarray(solution.ts)
     free = np.asarray([vehicle.coordinate_names.index(n) for n in system.coordinate_names])
     q, qd = jnp.asarray(solution.q)[:, free], jnp.asarray(solution.qd)[:, free]
@@ -642,8 +642,9 @@ def assert_batch_equals_single(
         single = simulate_ride(design, road, scenario, settings, throw=False)
         status_b, status_s = int(batch.status[i]), int(single.status)
         if status_b != status_s:
-            failures.append(f"design {i}: status in the batch {status_b} ({status_reason(status_b)}), "
-                            f"alone {status_s} ({status_reason(status_s)})")  # fmt: skip
+            failures.append(f"design {i}: status in the batch {status_b} "
+                            f"({status_reason(status_b)}), alone {status_s} "
+                            f"({status_reason(status_s)})")  # fmt: skip
             continue
         for field in fields:
             b, s = np.asarray(getattr(batch, field)[i]), np.asarray(getattr(single, field))

@@ -5,8 +5,8 @@ For small deviations q from the equilibrium q_eq and a small extra road height u
     M q̈ + C q̇ + K q = K_u u + C_u u̇,
 
 with M = ∂²T/∂q̇², K = −∂f/∂q, C = −∂f/∂q̇, K_u = ∂f/∂u, C_u = ∂f/∂u̇, where f is the
-right-hand side of M q̈ = f (`jaxhaul.mechanics.generalized_force_balance`) and u, u̇ enter through
-`RideSystem`'s `contact_input` and `contact_input_rate`. Nobody writes M, C or K by hand.
+right-hand side of M q̈ = f (`jaxhaul.mechanics.generalized_force_balance`) and u, u̇ enter
+through `RideSystem`'s `contact_input` and `contact_input_rate`. Nobody writes M, C or K by hand.
 
 A constrained system (A(q) q̇ = b, `AbstractConstrainedSystem`) is linearized on its
 constraints. Its `dependent_coordinates` d (one per constraint) are eliminated: the constraints
@@ -116,7 +116,7 @@ def linearize(
     core = ride_core(system)
     names = () if core is None else core.vehicle.tire_names
     zero_q, zero_u = jnp.zeros(n), jnp.zeros(len(names))
-    constrained = isinstance(system, AbstractConstrainedSystem)
+    constrained = system.constrained
     if constrained:
         basis, independent = _elimination_basis(system, t, q_eq)
         lam = constrained_accelerations(system, t, q_eq, zero_q)[1]

@@ -19,7 +19,7 @@ import numpy as np
 import optimistix as optx
 
 from .._compile import filter_jit
-from .._mechanics.constraints import AbstractConstrainedSystem, constrained_accelerations
+from .._mechanics.constraints import constrained_accelerations
 from .._mechanics.euler_lagrange import generalized_force_balance
 from .._mechanics.suspend import SuspendedSystem, suspended_system
 from .._road.base import Road
@@ -94,7 +94,7 @@ def _solve(vehicle, road, scenario):
     springs = vehicle.suspension_rates() * vehicle.suspension_compression(q)
     balance = generalized_force_balance(full, 0.0, q, qd)
     lam = jnp.zeros(0)
-    if isinstance(system, AbstractConstrainedSystem):  # the constraint forces balance too
+    if system.constrained:  # the constraint forces balance too
         lam = constrained_accelerations(system, 0.0, eq.q, jnp.zeros_like(eq.q))[1]
         balance = balance + full.constraint_matrix(0.0, q).T @ lam
     return q, tires, springs, balance, ok, guess_tires, lam

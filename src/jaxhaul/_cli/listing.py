@@ -44,13 +44,13 @@ def cmd_list(args) -> int:
           "docs/underground_handling.md):")  # fmt: skip
     for line in fleet_model_listing():
         print(line)
-    from .._rail.rail_models import RAIL_MODELS, model_parameters, rail_model_class
-    from .._config.traction import TRACTION_MODELS
+    from .._models import model_names, registered
+    from .._rail.rail_models import model_parameters
 
     print("\nRail models (jaxhaul stability and simulate; docs/rail.md, "
           "docs/general_vehicle.md):")  # fmt: skip
-    for name, text in RAIL_MODELS.items():
-        cls = rail_model_class(name)
+    for model in registered(kind="rail"):
+        name, text, cls = model.name, model.description, model.cls
         v = cls()
         params = ", ".join(f"{k}={float(getattr(v, k)):g}" for k in model_parameters(cls))
         names = v.coordinate_names
@@ -59,5 +59,5 @@ def cmd_list(args) -> int:
         print(f"\n  {name}  ({cls.__name__}): {text}\n    coordinates: {shown}"
               f"\n    parameters:  {params}")
     print("\nTraction models (jaxhaul traction; docs/rail_traction.md): "
-          + ", ".join(TRACTION_MODELS))
+          + ", ".join(model_names(kind="traction")))
     return 0

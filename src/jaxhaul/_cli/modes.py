@@ -8,7 +8,7 @@ import sys
 def cmd_modes(args) -> int:
     from .._analysis.modes import format_modes_table, ride_modes
     from .._config import ConfigError, load_config
-    from .._models import CAR_MODELS
+    from .._config.ride import check_model_runs
 
     config = load_config(args.config)
     if config.n_designs is not None:
@@ -16,11 +16,7 @@ def cmd_modes(args) -> int:
             "[vehicle.params] lists several designs; `jaxhaul modes` analyses one design "
             "(give single values, or use `jaxhaul sweep`)"
         )
-    if config.model in CAR_MODELS:
-        raise ConfigError(
-            f"[vehicle] model {config.model!r}: `jaxhaul modes` linearizes ride models; the "
-            f"car's constrained linearization is not built yet (simulate and sweep run it)"
-        )
+    check_model_runs(config.model, "modes")
     result = ride_modes(config.vehicle, config.road, config.scenario)
     if args.out:
         from pathlib import Path

@@ -25,7 +25,7 @@ from . import (
     check_keys, table_choice, table_integer, table_number, build_solver, build_vehicle,
     ConfigError, read_toml,
 )  # fmt: skip
-from .._models import BENCH_MODELS
+from .._models import model_names
 
 SCENARIO_KEYS = ("amplitude", "frequencies", "settle", "periods", "samples_per_period")
 
@@ -75,9 +75,9 @@ def parse_bench_config(raw: dict) -> BenchConfig:
     if "vehicle" not in raw:
         raise ConfigError("[vehicle] table is required (model = \"quarter-bench\")")
     model, vehicle, _, n = build_vehicle(raw["vehicle"])
-    if model not in BENCH_MODELS:
-        raise ConfigError(f"[vehicle] model must be one of {list(BENCH_MODELS)} for `jaxhaul "
-                          f"bench`; got {model!r}")  # fmt: skip
+    if model not in model_names(command="bench"):
+        raise ConfigError(f"[vehicle] model must be one of {model_names(command='bench')} for "
+                          f"`jaxhaul bench`; got {model!r}")  # fmt: skip
     if n is not None:
         raise ConfigError("[vehicle.params] lists several designs; the bench runs one design "
                           "over a frequency range (give single values)")  # fmt: skip

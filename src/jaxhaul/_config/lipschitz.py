@@ -22,7 +22,8 @@ import dataclasses
 from pathlib import Path
 
 from . import check_keys, table_integer, ConfigError, parse_config, read_toml
-from .._models import CAR_MODELS, parameter_defaults, STRUCTURAL_FIELDS
+from .._models import parameter_defaults, STRUCTURAL_FIELDS
+from .ride import check_model_runs
 
 LIPSCHITZ_KEYS = ("samples", "state_box", "param_box", "ascent_steps", "seed", "bootstrap")
 
@@ -61,9 +62,7 @@ def parse_lipschitz_config(raw: dict, base_dir: Path = Path(".")) -> LipschitzCo
     if run.n_designs is not None:
         raise ConfigError("[vehicle.params] lists several designs; `jaxhaul lipschitz` takes one "
                           "design and a [lipschitz] param_box (give single values)")  # fmt: skip
-    if run.model in CAR_MODELS:
-        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul lipschitz` analyses the ride "
-                          f"models' normal form; the constrained car is not supported")  # fmt: skip
+    check_model_runs(run.model, "lipschitz")
     table = raw.get("lipschitz", {})
     check_keys(table, LIPSCHITZ_KEYS, "lipschitz")
     names = ride_system(run.vehicle, run.road, run.scenario).coordinate_names

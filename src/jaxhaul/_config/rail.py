@@ -33,7 +33,8 @@ from . import (
 )  # fmt: skip
 from .family import sweep_values
 from .._simulate.settings import SolverSettings
-from .._rail.rail_models import RAIL_MODELS, build_rail_vehicle, model_parameters, rail_model_class
+from .._models import model_names
+from .._rail.rail_models import build_rail_vehicle, model_parameters, rail_model_class
 from .._rail.simulate import rail_dataset, rail_vehicle_of, simulate_rail
 from .._rail.track import PerfectTrack, read_track_csv
 
@@ -41,7 +42,7 @@ from .._rail.track import PerfectTrack, read_track_csv
 def is_rail_config(raw: dict) -> bool:
     """True when a config's [vehicle] model is a rail model (or a [track] table is given)."""
     model = raw.get("vehicle", {}).get("model") if isinstance(raw.get("vehicle"), dict) else None
-    return (isinstance(model, str) and model in RAIL_MODELS) or "track" in raw
+    return (isinstance(model, str) and model in model_names(kind="rail")) or "track" in raw
 
 
 def _track(raw: dict, base_dir: Path):

@@ -10,7 +10,9 @@ import jax.random as jr
 import numpy as np
 
 from .._force.suspension import CONTROL_SWITCHES, DAMPER_LAWS
-from .._models import BENCH_MODELS, parameter_aliases, parameter_defaults, resolve_model
+from .._models import (
+    check_command, model_names, parameter_aliases, parameter_defaults, resolve_model,
+)  # fmt: skip
 from .._road.base import make_road, Road
 from .._road.iso8608 import ISO8608_GD_N0, iso8608_profile
 from .._road.base import FlatProfile
@@ -47,18 +49,23 @@ def single_ride_run(raw: dict, where: str, base_dir: Path, *, required: str, des
     """(the [where] table, the run config of the other tables) for a command that analyses one
     design of a ride model (`jaxhaul lipschitz`, `bound`, `tune`, `calibrate`): the table must
     be there (`required`: what to put in it), the vehicle must be one design (`designs`: what
-    to do instead) and not the constrained car."""
-    from .._models import CAR_MODELS
+    to do instead) and a model the command runs (the registry's)."""
 
     if where not in raw:
         raise ConfigError(f"[{where}] table is required ({required})")
     run = parse_config({k: v for k, v in raw.items() if k != where}, base_dir)
     if run.n_designs is not None:
         raise ConfigError(f"[vehicle.params] lists several designs; `jaxhaul {where}` {designs}")
-    if run.model in CAR_MODELS:
-        raise ConfigError(f"[vehicle] model {run.model!r}: `jaxhaul {where}` analyses the ride "
-                          f"models; the constrained car is not supported")  # fmt: skip
+    check_model_runs(run.model, where)
     return raw[where], run
+
+
+def check_model_runs(model: str, command: str) -> None:
+    """ConfigError where the registry says `jaxhaul command` does not run `model`."""
+    try:
+        check_command(model, command)
+    except ValueError as e:
+        raise ConfigError(f"[vehicle] {e}") from None
 
 
 def load_config(path: str | Path) -> RunConfig:
@@ -79,13 +86,14 @@ def parse_config(raw: dict, base_dir: Path = Path(".")) -> RunConfig:
             sys.path.insert(0, folder)
     model, vehicle, design_params, n = build_vehicle(raw["vehicle"])
     scenario_table = raw.get("scenario", {})
-    if model in BENCH_MODELS and {"amplitude", "frequency"} & set(scenario_table):
+    bench = model in model_names(kind="bench")
+    if bench and {"amplitude", "frequency"} & set(scenario_table):
         road, scenario_table = _bench_support(raw, scenario_table)
     else:
         road = build_road(raw.get("road", {"type": "flat"}), base_dir,
                           two_track=is_two_track(vehicle))  # fmt: skip
     scenario = build_scenario(scenario_table, vehicle)
-    events = True if model in BENCH_MODELS else None  # the bench: every landing resolved
+    events = True if bench else None  # the bench: every landing resolved
     settings = build_solver(raw.get("solver", {}), contact_events=events)
     return RunConfig(model, vehicle, design_params, road, scenario, settings, raw, n)
 

@@ -37,6 +37,7 @@ import numpy as np
 
 from . import ConfigError, check_keys, table_choice, table_integer, table_number, read_toml
 from .family import json_ready, scenario_speeds
+from .._models import model_class, model_names
 from .._rail.adhesion import parse_adhesion
 from .._rail.traction import (
     DCSeriesMotor,
@@ -47,7 +48,6 @@ from .._rail.traction import (
 )
 from .._rail.train_braking import BRAKING_LIMITS_M, TrainBraking, braking_check
 
-TRACTION_MODELS = {"mine-locomotive": LocomotiveTraction}
 _PARAMS = ("adhesive_mass", "n_axles", "wheel_radius", "wheel_power", "adhesion")
 _MOTOR = ("flux_constant", "resistance", "gear_ratio", "gear_efficiency", "n_motors",
           "line_voltage")  # fmt: skip
@@ -124,11 +124,12 @@ def parse_traction_config(raw: dict):
     check_keys(raw, ("vehicle", "scenario", "braking"), "top level")
     vehicle = raw.get("vehicle")
     if not isinstance(vehicle, dict) or "model" not in vehicle:
-        raise ConfigError(f"[vehicle] model is required: one of {list(TRACTION_MODELS)}")
+        raise ConfigError(f"[vehicle] model is required: one of {model_names(command='traction')}")
     check_keys(vehicle, ("model", "params", "motor", "creep"), "vehicle")
-    if not isinstance(vehicle["model"], str) or vehicle["model"] not in TRACTION_MODELS:
-        raise ConfigError(f"[vehicle] model must be one of {list(TRACTION_MODELS)} for `jaxhaul "
-                          f"traction`; got {vehicle['model']!r}")  # fmt: skip
+    names = model_names(command="traction")
+    if not isinstance(vehicle["model"], str) or vehicle["model"] not in names:
+        raise ConfigError(f"[vehicle] model must be one of {names} for `jaxhaul traction`; got "
+                          f"{vehicle['model']!r}")  # fmt: skip
     params = vehicle.get("params", {})
     check_keys(params, _PARAMS, "vehicle.params")
     where = "vehicle.params"
@@ -139,7 +140,7 @@ def parse_traction_config(raw: dict):
                           "\"curtius-kniffler\"")  # fmt: skip
     n_axles = table_integer(params, "n_axles", where, None, 1)
     motor = _motor(vehicle["motor"], n_axles) if "motor" in vehicle else None
-    loco = TRACTION_MODELS[vehicle["model"]](
+    loco = model_class(vehicle["model"], "traction")(
         adhesive_mass=table_number(params, "adhesive_mass", where, positive=True),
         n_axles=float(n_axles),
         wheel_radius=table_number(params, "wheel_radius", where, positive=True),

@@ -41,8 +41,8 @@ from .._fleet.turning import (
     rigid_swept_path, steady_turn_batch, understeer_gradient_formula,
 )  # fmt: skip
 from .._fleet.vehicle import fleet_vehicle
+from .._models import model_names
 
-TURN_MODELS = ("rigid-vehicle", "articulated-vehicle")
 RIGID_FIELDS = tuple(f.name for f in dataclasses.fields(RigidVehicle)
                      if f.name not in ("steer", "steer_time", "drive_torque"))  # fmt: skip
 RIGID_STATIC = ("steering", "tire_model")
@@ -152,9 +152,9 @@ def parse_turn_config(raw: dict) -> TurnConfig:
             raise ConfigError(f"[vehicle] presets mix models {sorted(models)}; run the rigid and "
                               f"the articulated ones in separate configs")  # fmt: skip
         model = models.pop()
-    if model not in TURN_MODELS:
-        raise ConfigError(f"[vehicle] model must be one of {list(TURN_MODELS)} for `jaxhaul "
-                          f"turn`; got {model!r}")  # fmt: skip
+    if model not in model_names(command="turn"):
+        raise ConfigError(f"[vehicle] model must be one of {model_names(command='turn')} for "
+                          f"`jaxhaul turn`; got {model!r}")  # fmt: skip
     if models and models != {model}:
         raise ConfigError(f"[vehicle] model {model!r} does not fit the presets' model "
                           f"{sorted(models)}")  # fmt: skip

@@ -376,7 +376,7 @@ def front_axle_radius_transient(L_f, L_r, gamma, gamma_rate, speed):
 def articulated_field(vehicle: AbstractArticulated, baumgarte=(2.0, 0.0)):
     """x' = F(t, x), x = (q, q'): `constrained_normal_form` (with Baumgarte rates `baumgarte`
     [1/s]) for the no-slip model, `normal_form` for the stiff-tire one."""
-    if isinstance(vehicle, AbstractConstrainedSystem):
+    if vehicle.constrained:
         return constrained_normal_form(vehicle, baumgarte=baumgarte)
     return normal_form(vehicle)
 
@@ -398,7 +398,7 @@ def _solve(vehicle, speed, duration, n_saves, rtol, atol, baumgarte, max_steps,
     y0 = initial_state(vehicle, speed)
     settings = SolverSettings(rtol=rtol, atol=atol, max_steps=max_steps, adjoint=adjoint,
                               dtmax=UNCAPPED)  # fmt: skip
-    constrained = isinstance(vehicle, AbstractConstrainedSystem)
+    constrained = vehicle.constrained
     sol = solve_field(field, ts, y0, settings, throw=True,
                       events=has_contact_events(field, 0.0, y0),
                       solver=solver_of(settings, constrained=constrained))  # fmt: skip

@@ -18,7 +18,12 @@ motor speed over the axle's) and gear-wheelset quill. Each motor drives with a t
 Parameter values: a 28 t locomotive on 900 mm gauge with 680 mm wheels (assumed, docs).
 """
 
+import functools
+from pathlib import Path
+
 GRAVITY = 9.80665
+DESCRIPTION_FILE = Path(__file__).resolve().parent.parent / "presets" / "descriptions" / (
+    "mine_locomotive.toml")
 
 PARAMETERS = {
     "m_frame": 14000.0, "I_frame_x": 9.0e3, "I_frame_y": 6.0e4, "I_frame_z": 6.2e4,
@@ -227,3 +232,13 @@ def description_toml(raw: dict, header: str = "") -> str:
             for entry in value:
                 lines += ["", f"[[{key}]]"] + [f"{k} = {_toml_value(v)}" for k, v in entry.items()]
     return "\n".join(lines) + "\n"
+
+
+@functools.cache
+def mine_locomotive_class() -> type:
+    """The locomotive's class (`MineLocomotive`), built once from the shipped description with
+    its parameters' units and meanings (`PARAMETER_INFO`)."""
+    from .rail_vehicle import described_rail_vehicle
+
+    return described_rail_vehicle(DESCRIPTION_FILE, class_name="MineLocomotive",
+                                  parameter_info=PARAMETER_INFO)  # fmt: skip

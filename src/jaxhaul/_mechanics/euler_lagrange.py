@@ -159,7 +159,8 @@ def normal_form(
     if system.constrained:
         raise TypeError(
             f"normal_form would drop the constraints {system.constraint_names} of "
-            f"{type(system).__name__}; use jaxhaul.mechanics.constrained_normal_form (or jaxhaul.integrate)"
+            f"{type(system).__name__}; use jaxhaul.mechanics.constrained_normal_form (or "
+            f"jaxhaul.integrate)"
         )
     system = system.prepared()
     if system.has_constant_mass_matrix():

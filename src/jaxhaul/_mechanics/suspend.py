@@ -157,7 +157,7 @@ def suspended_system(system: AbstractLagrangianSystem, suspended: tuple[str, ...
                      velocity) -> SuspendedSystem:  # fmt: skip
     """`SuspendedSystem(system, suspended, position, velocity)`, constrained
     (`ConstrainedSuspendedSystem`) when `system` is."""
-    constrained = isinstance(system, AbstractConstrainedSystem)
+    constrained = system.constrained
     cls = ConstrainedSuspendedSystem if constrained else SuspendedSystem
     return cls(system, suspended, position, velocity)
 

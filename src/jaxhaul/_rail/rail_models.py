@@ -17,16 +17,13 @@ from pathlib import Path
 
 from .._config import ConfigError, check_keys, table_number, table_text
 from .._general.description import DescriptionError
+from .._general.locomotive import mine_locomotive_class
 from .._general.rail_vehicle import AbstractDescribedRailVehicle, described_rail_vehicle
 from .._general.submodels import SUBMODELS, submodel, submodel_coordinates
+from .._models import model_names
 from .wheelset import Wheelset
 
 DESCRIPTIONS = Path(__file__).resolve().parent.parent / "presets" / "descriptions"
-RAIL_MODELS = {
-    "wheelset": "a conical wheelset on linear creep, held by lateral and yaw springs (2 dof)",
-    "mine-locomotive": "four-axle bogie mine locomotive from its description, 69 coordinates "
-                       "(presets/descriptions/mine_locomotive.toml)",
-}  # fmt: skip
 _FIXED = ("speed", "track", "arrays",  # set by the analysis, the [track] table, prepared()
           "contact_mode")  # and by contact events (flanges held over a step)
 
@@ -37,15 +34,6 @@ def _described_wheelset_class():
                                   class_name="DescribedWheelset")  # fmt: skip
 
 
-@functools.cache
-def _locomotive_class():
-    from .._general.locomotive import PARAMETER_INFO
-
-    return described_rail_vehicle(DESCRIPTIONS / "mine_locomotive.toml",
-                                  class_name="MineLocomotive",
-                                  parameter_info=PARAMETER_INFO)  # fmt: skip
-
-
 def rail_model_class(model: str, base_dir: Path = Path("."), *, described=False) -> type:
     """The class of a rail model name, or of a description file (relative to `base_dir`).
 
@@ -54,14 +42,15 @@ def rail_model_class(model: str, base_dir: Path = Path("."), *, described=False)
     if model == "wheelset":
         return _described_wheelset_class() if described else Wheelset
     if model == "mine-locomotive":
-        return _locomotive_class()
+        return mine_locomotive_class()
     if isinstance(model, str) and model.endswith(".toml"):
         path = Path(model) if Path(model).is_absolute() else Path(base_dir) / model
         try:
             return described_rail_vehicle(path)
         except DescriptionError as e:
             raise ConfigError(f"[vehicle] model = {model!r}: {e}") from e
-    raise ConfigError(f"[vehicle] model must be one of {list(RAIL_MODELS)} or a rail vehicle "
+    raise ConfigError(f"[vehicle] model must be one of {model_names(kind='rail')} or a rail "
+                      f"vehicle "
                       f"description file (*.toml); got {model!r}")  # fmt: skip
 
 
@@ -74,7 +63,7 @@ def build_rail_vehicle(vehicle, base_dir: Path = Path("."), **fixed):
     """(system, model name) from a `[vehicle]` table; `fixed` sets speed or track (a `track`
     makes it a time run: described models only, `rail_model_class(described=True)`)."""
     if not isinstance(vehicle, dict) or "model" not in vehicle:
-        raise ConfigError(f"[vehicle] model is required: one of {list(RAIL_MODELS)} or a "
+        raise ConfigError(f"[vehicle] model is required: one of {model_names(kind='rail')} or a "
                           f"description file")  # fmt: skip
     check_keys(vehicle, ("model", "params", "submodel"), "vehicle")
     model = table_text(vehicle, "model", "vehicle", "a rail model or a description file")

@@ -10,7 +10,7 @@ import optimistix as optx
 from jaxtyping import Array
 
 from .._custom_types import Coordinates, ScalarLike
-from .._mechanics.constraints import AbstractConstrainedSystem, constrained_accelerations
+from .._mechanics.constraints import constrained_accelerations
 from .._mechanics.euler_lagrange import accelerations, inverse_mass_matrix, mass_matrix
 from .._mechanics.system import AbstractLagrangianSystem
 from .contact_events import _zeros_for_none
@@ -121,7 +121,7 @@ def _mass_constant(system: AbstractLagrangianSystem, t, q, *, check: bool):
     M varies with q."""
     if not system.has_constant_mass_matrix():
         return None
-    if isinstance(system, AbstractConstrainedSystem):
+    if system.constrained:
         return mass_matrix(system, t, q)
     return inverse_mass_matrix(system, t, q, check=check)
 
@@ -130,7 +130,7 @@ def _residual(system: AbstractLagrangianSystem, t, q, constant) -> Coordinates:
     """q̈(q) at rest [m/s²] (`constant`: `_mass_constant`); a constrained system's with its
     holonomic residual driven by β = 1/s."""
     zero = jnp.zeros(system.n_dof)
-    if isinstance(system, AbstractConstrainedSystem):
+    if system.constrained:
         return constrained_accelerations(system, t, q, zero, baumgarte=(0.0, 1.0),
                                          mass=constant)[0]  # fmt: skip
     return accelerations(system, t, q, zero, constant)
@@ -138,7 +138,7 @@ def _residual(system: AbstractLagrangianSystem, t, q, constant) -> Coordinates:
 
 def _newton(system, t, q0, *, rtol, atol, max_steps, throw):
     constant = _mass_constant(system, t, q0, check=throw)
-    if isinstance(system, AbstractConstrainedSystem):
+    if system.constrained:
         solver = optx.Newton(rtol=rtol, atol=atol, linear_solver=lx.SVD(),
                              cauchy_termination=True)  # fmt: skip
     else:
@@ -175,7 +175,7 @@ def _at_root_jvp(primals, tangents):
     _, r_dot = eqx.filter_jvp(
         lambda s, tt: _residual(s, tt, q, _mass_constant(s, tt, q, check=False)), (system, t),
         (system_dot, t_dot))  # fmt: skip
-    if isinstance(system, AbstractConstrainedSystem):
+    if system.constrained:
         q_dot = -jnp.linalg.pinv(J) @ r_dot
     else:
         q_dot = -jnp.linalg.solve(J, r_dot)

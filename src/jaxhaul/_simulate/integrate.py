@@ -11,7 +11,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .._custom_types import State
-from .._mechanics.constraints import AbstractConstrainedSystem, constrained_normal_form
+from .._mechanics.constraints import constrained_normal_form
 from .._mechanics.euler_lagrange import normal_form
 from .._mechanics.system import AbstractLagrangianSystem
 from .contact_events import WrappedController, contact_event_parts, has_contact_events
@@ -66,7 +66,7 @@ def integrate(
     if jnp.shape(x0) != (2 * n,):
         raise ValueError(f"x0 must have shape ({2 * n},) = (q, qd); got {jnp.shape(x0)}")
     t_start = ts[0] if t0 is None else t0
-    constrained = isinstance(system, AbstractConstrainedSystem)
+    constrained = system.constrained
     if constrained:  # the constraints by multipliers (docs/constraints.md), never dropped
         field = constrained_normal_form(system, t_start, baumgarte=baumgarte)
     else:

@@ -13,7 +13,7 @@ from jaxtyping import Array, Float, Int
 
 from .._compile import filter_jit
 from .._mechanics.constraints import (
-    AbstractConstrainedSystem, ConstrainedNormalForm, constrained_normal_form, project_velocities,
+    ConstrainedNormalForm, constrained_normal_form, project_velocities,
 )  # fmt: skip
 from .._mechanics.euler_lagrange import NormalForm, mass_cholesky, normal_form
 from .._mechanics.suspend import SuspendedSystem, suspended_system
@@ -74,7 +74,7 @@ def initial_state(vehicle: AbstractRideVehicle, road: Road, scenario: Scenario, 
         full = make_ride_system(vehicle, road, x0=scenario.x0, longitudinal_free=False)
         moving = suspended_system(full, (vehicle.longitudinal,), scenario.x0[None],
                                   scenario.speed[None])  # fmt: skip
-    if isinstance(moving, AbstractConstrainedSystem):
+    if moving.constrained:
         qd = project_velocities(moving, 0.0, q, qd)
     if free_x:
         i = vehicle.coordinate_names.index(vehicle.longitudinal)
@@ -118,7 +118,7 @@ class RideSolution(eqx.Module):
 def ride_field(system: AbstractLagrangianSystem, vehicle, *, check: bool = True):
     """The vector field of a ride system: `normal_form`, or `constrained_normal_form` with the
     vehicle's `baumgarte` rates for a constrained one."""
-    if isinstance(system, AbstractConstrainedSystem):
+    if system.constrained:
         return constrained_normal_form(system, 0.0, baumgarte=vehicle.baumgarte)
     return normal_form(system, 0.0, check=check)
 

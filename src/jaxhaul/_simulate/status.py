@@ -42,4 +42,5 @@ def status_reason(code: int) -> str:
 
 def status_reasons(codes) -> np.ndarray:
     """Vectorised `status_reason` over an array of codes."""
-    return np.array([status_reason(int(c)) for c in np.ravel(codes)], dtype=object).reshape(np.shape(codes))
+    why = [status_reason(int(c)) for c in np.ravel(codes)]
+    return np.array(why, dtype=object).reshape(np.shape(codes))

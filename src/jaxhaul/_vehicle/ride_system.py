@@ -165,7 +165,7 @@ class RideSystem(AbstractLagrangianSystem):
             return None
         if self.switch_control is not None:
             return self.switch_control, jnp.zeros(g.shape, bool)
-        if isinstance(self, AbstractConstrainedSystem) or v.longitudinal is not None:
+        if self.constrained or v.longitudinal is not None:
             raise ValueError(f"{type(v).__name__}: on-off switches (switch_guards) are resolved "
                              "from the accelerations M⁻¹ f of a vehicle without constraints or a "
                              "longitudinal coordinate; use control_switch = \"smooth\"")
