@@ -216,9 +216,7 @@ def _ride_system_of(vehicle, road, scenario):
 
 def _to_full(system):
     """(t, q, q̇) of `system` -> (q, q̇) of its RideSystem (X inserted when prescribed)."""
-    if isinstance(system, SuspendedSystem):
-        return lambda t, q, qd: (system.full_coordinates(t, q), system.full_velocities(qd))
-    return lambda t, q, qd: (q, qd)
+    return system.full_state
 
 
 def _power_rates(system):

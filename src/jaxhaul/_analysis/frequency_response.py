@@ -24,7 +24,6 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Complex, Float
 
 from .._compile import filter_jit
-from .._mechanics.suspend import SuspendedSystem
 from .._road.base import Road
 from .._road.base import FlatProfile
 from .._simulate.equilibrium import static_equilibrium
@@ -138,9 +137,7 @@ def _output_matrices(system, q_eq):
     n, m = system.n_dof, len(core.vehicle.tire_names)
 
     def full(q, qd):
-        if isinstance(system, SuspendedSystem):
-            return system.full_coordinates(0.0, q), system.full_velocities(qd)
-        return q, qd
+        return system.full_state(0.0, q, qd)
 
     def suspension(q):
         return core.vehicle.suspension_compression(full(q, jnp.zeros(n))[0])

@@ -21,7 +21,7 @@ import optimistix as optx
 from .._compile import filter_jit
 from .._mechanics.constraints import constrained_accelerations
 from .._mechanics.euler_lagrange import generalized_force_balance
-from .._mechanics.suspend import SuspendedSystem, suspended_system
+from .._mechanics.suspend import suspended_system
 from .._road.base import Road
 from .._simulate.equilibrium import static_equilibrium
 from .._simulate.ride import ride_system
@@ -81,9 +81,8 @@ def _solve(vehicle, road, scenario):
     guess_ok = guess.result == optx.RESULTS.successful
     ok = guess_ok & (eq.result == optx.RESULTS.successful)
     q, qd, q_guess = eq.q, jnp.zeros_like(eq.q), guess.q
-    if isinstance(system, SuspendedSystem):
-        q, qd = system.full_coordinates(0.0, q), system.full_velocities(qd)
-        q_guess = system.full_coordinates(0.0, q_guess)
+    q_guess = system.full_state(0.0, q_guess, qd)[0]
+    q, qd = system.full_state(0.0, q, qd)
     ok = ok & jnp.all(jnp.isfinite(q))
     # every force formed, X's too (drive, rolling resistance, drag), whatever `system` omits
     full = make_ride_system(vehicle, road, x0=scenario.x0, speed=scenario.speed,

@@ -78,8 +78,15 @@ class SuspendedSystem(AbstractLagrangianSystem):
         return self._insert(qd, self.velocity.astype(qd.dtype))
 
     def full_accelerations(self, qdd: Velocities) -> Float[Array, " n_full"]:
-        """The full system's q̈ from the reduced one (prescribed coordinates: constant speed)."""
-        return self._insert(qdd, jnp.zeros_like(self.velocity, dtype=qdd.dtype))
+        """The innermost system's q̈ from the reduced one (prescribed coordinates: constant
+        speed), as `full_state`."""
+        full = self._insert(qdd, jnp.zeros_like(self.velocity, dtype=qdd.dtype))
+        return self.system.full_accelerations(full)
+
+    def full_state(self, t, q, qd):
+        """(q, q̇) of the innermost system: this layer's held coordinates put back, then those
+        of the system it suspends, if that is suspended too."""
+        return self.system.full_state(t, self.full_coordinates(t, q), self.full_velocities(qd))
 
     def kinetic_energy(self, t, q, qd):
         return self.system.kinetic_energy(

@@ -62,6 +62,15 @@ class AbstractLagrangianSystem(eqx.Module):
     def n_dof(self) -> int:
         return len(self.coordinate_names)
 
+    def full_state(self, t: ScalarLike, q: Coordinates, qd: Velocities):
+        """(q, q̇) of the system this one reduces, with every held coordinate put back (a
+        `SuspendedSystem`'s, through all its layers). Default: (q, q̇) themselves."""
+        return q, qd
+
+    def full_accelerations(self, qdd: Velocities):
+        """q̈ of the system this one reduces (as `full_state`). Default: q̈ itself."""
+        return qdd
+
     def prepared(self) -> "AbstractLagrangianSystem":
         """The system with its design-dependent constants evaluated once (by `normal_form`,
         before any step): the same equations, cheaper to evaluate. Default: itself."""

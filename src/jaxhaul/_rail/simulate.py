@@ -32,11 +32,6 @@ def rail_vehicle_of(system):
     return rail_vehicle_of(system.system) if isinstance(system, SuspendedSystem) else system
 
 
-def _full_state(system, t, q, qd):
-    if isinstance(system, SuspendedSystem):
-        inner_q, inner_qd = system.full_coordinates(t, q), system.full_velocities(qd)
-        return _full_state(system.system, t, inner_q, inner_qd)
-    return q, qd
 
 
 def initial_state(system, initial: dict[str, float] | None = None):
@@ -57,7 +52,7 @@ def _run(system, ts, x0, settings):
     vehicle = rail_vehicle_of(system)
 
     def outputs(t, q, qd):
-        return vehicle.contact_outputs(t, *_full_state(system, t, q, qd))
+        return vehicle.contact_outputs(t, *system.full_state(t, q, qd))
 
     return traj, jax.vmap(outputs)(traj.ts, traj.q, traj.qd)
 

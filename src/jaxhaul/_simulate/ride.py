@@ -144,9 +144,8 @@ def _outputs(system, field, full: RideSystem, t, x):
         qdd, lam = field.accelerations(t, x)
     else:
         qdd, lam = field(t, x)[n:], None
-    if isinstance(system, SuspendedSystem):
-        q, qd = system.full_coordinates(t, q), system.full_velocities(qd)
-        qdd = system.full_accelerations(qdd)
+    q, qd = system.full_state(t, q, qd)
+    qdd = system.full_accelerations(qdd)
     delta = full.tire_compression(t, q)
     heights = delta + full.vehicle.wheel_heights(q)
     p_s, p_t = full.damper_powers(t, q, qd)
