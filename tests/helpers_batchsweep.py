@@ -33,7 +33,7 @@ def state_bound(num_steps, n_state: int, rtol: float, atol: float, scale) -> np.
 @eqx.filter_jit
 def _jacobians(vehicle, road, scenario):
     system, field, x0, _ = _ride._start(vehicle, road, scenario, False)
-    full = system.system if isinstance(system, _ride.SuspendedSystem) else system
+    full = system.innermost
 
     def outputs(x):
         out = _ride._outputs(system, field, full, jnp.zeros(()), x)

@@ -83,6 +83,13 @@ class SuspendedSystem(AbstractLagrangianSystem):
         full = self._insert(qdd, jnp.zeros_like(self.velocity, dtype=qdd.dtype))
         return self.system.full_accelerations(full)
 
+    @property
+    def innermost(self) -> AbstractLagrangianSystem:
+        return self.system.innermost
+
+    def with_innermost(self, system: AbstractLagrangianSystem) -> "SuspendedSystem":
+        return dataclasses.replace(self, system=self.system.with_innermost(system))
+
     def full_state(self, t, q, qd):
         """(q, q̇) of the innermost system: this layer's held coordinates put back, then those
         of the system it suspends, if that is suspended too."""

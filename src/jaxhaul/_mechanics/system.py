@@ -62,6 +62,15 @@ class AbstractLagrangianSystem(eqx.Module):
     def n_dof(self) -> int:
         return len(self.coordinate_names)
 
+    @property
+    def innermost(self) -> "AbstractLagrangianSystem":
+        """The system under every reduction layer (a `SuspendedSystem`'s). Default: itself."""
+        return self
+
+    def with_innermost(self, system: "AbstractLagrangianSystem") -> "AbstractLagrangianSystem":
+        """This system with `innermost` replaced by `system` (the same layers around it)."""
+        return system
+
     def full_state(self, t: ScalarLike, q: Coordinates, qd: Velocities):
         """(q, q̇) of the system this one reduces, with every held coordinate put back (a
         `SuspendedSystem`'s, through all its layers). Default: (q, q̇) themselves."""

@@ -9,7 +9,6 @@ import numpy as np
 import xarray as xr
 
 from .._compile import filter_jit
-from .._mechanics.suspend import SuspendedSystem
 from .._simulate.integrate import integrate
 from .._simulate.settings import SolverSettings
 from .._models import described
@@ -29,7 +28,7 @@ OUTPUTS = {  # name: (unit, long name); per wheel (wheelset, side) unless noted
 
 def rail_vehicle_of(system):
     """The described rail vehicle under `system` (itself or a `SuspendedSystem`'s)."""
-    return rail_vehicle_of(system.system) if isinstance(system, SuspendedSystem) else system
+    return system.innermost
 
 
 

@@ -16,7 +16,7 @@ from .._mechanics.constraints import (
     ConstrainedNormalForm, constrained_normal_form, project_velocities,
 )  # fmt: skip
 from .._mechanics.euler_lagrange import NormalForm, mass_cholesky, normal_form
-from .._mechanics.suspend import SuspendedSystem, suspended_system
+from .._mechanics.suspend import suspended_system
 from .._mechanics.system import AbstractLagrangianSystem
 from .._road.base import Road
 from .._vehicle.base import AbstractRideVehicle
@@ -162,7 +162,7 @@ def _start(vehicle, road, scenario, throw):
 
 def _solution(system, field, ts, xs, result, num_steps, eq_ok) -> RideSolution:
     """The outputs at the save times of one design's states `xs` (n_time, n_state)."""
-    full = system.system if isinstance(system, SuspendedSystem) else system
+    full = system.innermost
     outs = jax.vmap(lambda t, x: _outputs(system, field, full, t, x))(ts, xs)
     finite = jnp.all(jnp.isfinite(outs[0])) & jnp.all(jnp.isfinite(outs[3]))
     spd = jnp.all(jnp.isfinite(mass_cholesky(system, ts[0], xs[0, : system.n_dof], check=False)))

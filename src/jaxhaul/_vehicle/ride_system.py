@@ -11,7 +11,6 @@ from .._custom_types import Coordinates, Scalar, ScalarLike, TireVector, Velocit
 from .._force.tire import contact_guard, tire_damper_force, tire_elastic_energy, tire_force
 from .._mechanics.constraints import AbstractConstrainedSystem
 from .._mechanics.euler_lagrange import generalized_force_balance, mass_matrix
-from .._mechanics.suspend import SuspendedSystem
 from .._mechanics.system import AbstractLagrangianSystem
 from .._mechanics.virtual_work import deflection_jacobians, deflection_rate, virtual_work
 from .._road.base import Road
@@ -298,20 +297,16 @@ def make_ride_system(vehicle: AbstractRideVehicle, road: Road, **options) -> Rid
 
 def ride_core(system: AbstractLagrangianSystem) -> RideSystem | None:
     """The `RideSystem` inside `system` (itself, or the one a `SuspendedSystem` reduces)."""
-    if isinstance(system, RideSystem):
-        return system
-    if isinstance(system, SuspendedSystem) and isinstance(system.system, RideSystem):
-        return system.system
-    return None
+    core = system.innermost
+    return core if isinstance(core, RideSystem) else None
 
 
 def with_contact_inputs(system: AbstractLagrangianSystem, u, ud) -> AbstractLagrangianSystem:
     """`system` with the extra road height u + u̇ t under each tire [m, m/s]."""
-    if isinstance(system, RideSystem):
-        return dataclasses.replace(system, contact_input=u, contact_input_rate=ud)
-    if isinstance(system, SuspendedSystem) and isinstance(system.system, RideSystem):
-        return dataclasses.replace(system, system=with_contact_inputs(system.system, u, ud))
-    raise TypeError(f"{type(system).__name__} has no road contacts to take an input")
+    core = ride_core(system)
+    if core is None:
+        raise TypeError(f"{type(system).__name__} has no road contacts to take an input")
+    return system.with_innermost(dataclasses.replace(core, contact_input=u, contact_input_rate=ud))
 
 
 def road_input_at(system: AbstractLagrangianSystem, t: ScalarLike):
@@ -339,6 +334,4 @@ def on_road_input(system: AbstractLagrangianSystem, road_input) -> AbstractLagra
         ud = ud + core.contact_input_rate
     flat = Road(FlatProfile(), FlatProfile(), core.road.grade)
     frozen = dataclasses.replace(core, road=flat, contact_input=u, contact_input_rate=ud)
-    if isinstance(system, SuspendedSystem):
-        return dataclasses.replace(system, system=frozen)
-    return frozen
+    return system.with_innermost(frozen)
