@@ -344,3 +344,20 @@ def test_list_json_gives_every_model_with_its_commands_and_parameters(capsys):
     assert "per axle" in by_name[("adaptive-car", "k_s1")]["description"]
     assert {r for r in catalog["road_types"]} >= {"flat", "bump", "harmonic", "iso8608"}
     assert any(p["name"] == "seed000-spatial-truck" for p in catalog["presets"])
+
+
+def test_the_registry_refuses_a_model_a_command_does_not_run():
+    from jaxhaul._config.ride import check_model_runs
+    from jaxhaul._models import check_command, REGISTRY
+
+    for model in REGISTRY:  # every command an entry lists takes it
+        for command in model.commands:
+            check_command(model.name, command)
+    refusal = (r"model 'adaptive-car': `jaxhaul modes` does not run it \(the constrained car is "
+               r"not supported.*\); models it runs: \['quarter-car', 'planar-dump-truck', "
+               r"'spatial-dump-truck', 'quarter-bench'\]")  # fmt: skip
+    with pytest.raises(ValueError, match=refusal):
+        check_command("adaptive-car", "modes")
+    with pytest.raises(jh.ConfigError, match=r"\[vehicle\] model 'adaptive-car': `jaxhaul tune`"):
+        check_model_runs("adaptive-car", "tune")
+    check_command("mypackage.vehicles:Trailer", "modes")  # a user's model runs as a ride model
