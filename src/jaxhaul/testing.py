@@ -214,11 +214,6 @@ def _ride_system_of(vehicle, road, scenario):
     return system
 
 
-def _to_full(system):
-    """(t, q, q̇) of `system` -> (q, q̇) of its RideSystem (X inserted when prescribed)."""
-    return system.full_state
-
-
 def _power_rates(system):
     """(t, q, q̇) -> (power dissipated, power input) [W] of a ride system.
 
@@ -227,7 +222,7 @@ def _power_rates(system):
     a free X's drive, rolling resistance and drag, Q_X Ẋ; a prescribed coordinate's reaction
     (the force that keeps it at constant speed) times its speed, λ v.
     """
-    full, to_full = ride_core(system), _to_full(system)
+    full, to_full = ride_core(system), system.full_state
     constrained = system.constrained
     field = ride_field(system, full.vehicle)
     truck_free_x = isinstance(full.vehicle, AbstractTruck) and full.longitudinal_free

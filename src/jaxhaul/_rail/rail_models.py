@@ -17,11 +17,9 @@ from pathlib import Path
 
 from .._config import ConfigError, check_keys, table_number, table_text
 from .._general.description import DescriptionError
-from .._general.locomotive import mine_locomotive_class
 from .._general.rail_vehicle import AbstractDescribedRailVehicle, described_rail_vehicle
 from .._general.submodels import SUBMODELS, submodel, submodel_coordinates
-from .._models import model_names
-from .wheelset import Wheelset
+from .._models import model_class, model_names
 
 DESCRIPTIONS = Path(__file__).resolve().parent.parent / "presets" / "descriptions"
 _FIXED = ("speed", "track", "arrays",  # set by the analysis, the [track] table, prepared()
@@ -39,10 +37,10 @@ def rail_model_class(model: str, base_dir: Path = Path("."), *, described=False)
 
     `described`: the `wheelset` as its description (`restrained_wheelset.toml`: the same
     equations, tested, plus the wheel-rail outputs and a track), for time runs."""
-    if model == "wheelset":
-        return _described_wheelset_class() if described else Wheelset
-    if model == "mine-locomotive":
-        return mine_locomotive_class()
+    if model == "wheelset" and described:
+        return _described_wheelset_class()
+    if model in model_names(kind="rail"):
+        return model_class(model, "rail")
     if isinstance(model, str) and model.endswith(".toml"):
         path = Path(model) if Path(model).is_absolute() else Path(base_dir) / model
         try:
@@ -50,8 +48,7 @@ def rail_model_class(model: str, base_dir: Path = Path("."), *, described=False)
         except DescriptionError as e:
             raise ConfigError(f"[vehicle] model = {model!r}: {e}") from e
     raise ConfigError(f"[vehicle] model must be one of {model_names(kind='rail')} or a rail "
-                      f"vehicle "
-                      f"description file (*.toml); got {model!r}")  # fmt: skip
+                      f"vehicle description file (*.toml); got {model!r}")  # fmt: skip
 
 
 def model_parameters(cls) -> tuple[str, ...]:
